@@ -1,0 +1,62 @@
+"""The ``phonenav`` command: one sub-command per module in :mod:`phonenav.cli`.
+
+Every sub-command module defines ``register(subparsers)`` (adds its parser and sets
+``func``) and a ``run(args) -> int``. Bad input surfaces as a one-line ``phonenav: error: ...``
+message and exit code 2; no tracebacks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..recording import RecordingError
+
+COMMANDS = ["seed", "simulate", "measure", "characterize", "calibrate", "accuracy", "demo"]
+
+
+class UsageError(Exception):
+    """A problem with what the user asked for (not with the data)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="phonenav",
+        description="Inertial navigation with a smartphone: simulate, filter and measure.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"phonenav.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"phonenav.cli.{name}":
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except (RecordingError, UsageError) as exc:
+        print(f"phonenav: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        name = getattr(exc, "filename", None)
+        where = f"{name}: " if name else ""
+        print(f"phonenav: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("phonenav: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
