@@ -1,6 +1,15 @@
 """Trajectory generator: analytic motion of the phone -> :class:`Truth` (seed ch. 5, generalised).
 
-(Interface stub: the generator functions are being written; `Truth` is final.)
+The phone rests on waypoint k, moves to waypoint k+1, rests, ... Each move from ``P0`` to ``P1``
+over ``T`` seconds follows ``p = P0 (1 - s(u)) + P1 s(u) + b * bump(u)``, ``u = (t - t0)/T``, with
+``s`` minimum-jerk (``10u^3 - 15u^4 + 6u^5``) or the seed's sine profile
+(``u - sin(2 pi u)/(2 pi)``, i.e. ``a = f sin(w t)``) and ``bump(u) = 64 u^3 (1-u)^3`` a sideways
+bulge. Both start and end with zero velocity and acceleration. Attitude
+``R_nb = R_tilt R_z(psi(t)) R_0 R_wobble(t)``: heading ``psi`` rotates about the table normal
+during each move, the hand wobble (321 Euler angles, ``A bump(u) cos(2 pi c u + phi)``) is zero
+at both ends of a move. ``v``, ``a`` and ``w_b`` are analytic derivatives, so ``dp/dt = v``,
+``dv/dt = a`` and ``dR/dt = R S(w_b)`` hold to rounding. Before 0 and after ``duration`` the
+phone rests at the first / last waypoint.
 """
 
 from __future__ import annotations
@@ -9,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .frames import GRAVITY, dcm_to_euler, gravity_n
+from .frames import GRAVITY, dcm_to_euler, euler_rate_matrix, euler_to_dcm, gravity_n, rot_z
 
 
 @dataclass
@@ -45,3 +54,341 @@ class Truth:
     def specific_force(self, g: float = GRAVITY) -> np.ndarray:
         """(N, 3) ideal accelerometer output ``f_b = R_nb^T (a_n - g_n)``, m/s^2."""
         return np.einsum("nji,nj->ni", self.R, self.a - gravity_n(g))
+
+
+# ---------------------------------------------------------------------------------------------
+# Normalised move profiles s(u), u in [0, 1]: s(0) = 0, s(1) = 1, s' = s'' = 0 at both ends.
+
+
+def minjerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk ``s = 10u^3 - 15u^4 + 6u^5`` and its first two derivatives in u."""
+    u = np.asarray(u, dtype=float)
+    u2 = u * u
+    s = u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
+    ds = 30.0 * u2 * (1.0 - u) ** 2
+    dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
+    return s, ds, dds
+
+
+def sine_profile(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Seed ch. 5 profile ``s = u - sin(2 pi u)/(2 pi)`` (one period of ``a = f sin(w t)``), derivatives in u."""
+    u = np.asarray(u, dtype=float)
+    x = 2.0 * np.pi * u
+    return u - np.sin(x) / (2.0 * np.pi), 1.0 - np.cos(x), 2.0 * np.pi * np.sin(x)
+
+
+def bump(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``b = 64 u^3 (1-u)^3`` (peak 1 at u = 1/2; b, b', b'' zero at both ends) and derivatives in u."""
+    u = np.asarray(u, dtype=float)
+    q = u * (1.0 - u)
+    b = 64.0 * q**3
+    db = 192.0 * q**2 * (1.0 - 2.0 * u)
+    ddb = 384.0 * q * ((1.0 - 2.0 * u) ** 2 - q)
+    return b, db, ddb
+
+
+PROFILES = {"minjerk": minjerk, "sine": sine_profile}
+
+
+def _per_move(x, m: int, name: str) -> np.ndarray:
+    """Broadcast a scalar, (3,) or (m, 3) argument to (m, 3)."""
+    a = np.zeros(3) if x is None else np.asarray(x, dtype=float)
+    if a.ndim == 0:
+        a = np.full(3, float(a))
+    try:
+        return np.broadcast_to(a, (m, 3)).astype(float)
+    except ValueError:
+        raise ValueError(f"{name}: expected a scalar, (3,) or ({m}, 3), got shape {a.shape}") from None
+
+
+def _durations(x, n: int, name: str, positive: bool) -> np.ndarray:
+    d = np.asarray(x, dtype=float)
+    try:
+        d = np.broadcast_to(d, (n,)).astype(float)
+    except ValueError:
+        raise ValueError(f"{name}: expected a scalar or ({n},), got shape {d.shape}") from None
+    if not np.all(np.isfinite(d)) or np.any(d <= 0 if positive else d < 0):
+        raise ValueError(f"{name}: durations must be finite and {'> 0' if positive else '>= 0'} s")
+    return d
+
+
+class Motion:
+    """Continuous-time rest-move-rest motion; evaluate with :meth:`sample` or :meth:`truth`.
+
+    Attributes:
+        duration: end of the last rest, s (the motion starts at t = 0).
+        rests: (K, 2) rest intervals ``[t_start, t_end]``, s (rests of zero length left out).
+        corners: (K, 3) phone position in n during each of those rests, m.
+        waypoints: (K_all, 3) all waypoints in n, m; ``rest_intervals``: (K_all, 2) incl. zero-length.
+        moves: (K_all - 1, 2) move intervals, s.
+        headings: (K_all,) heading ``psi`` at each waypoint, rad (about the table normal).
+        rest_attitudes: (K_all, 3, 3) ``R_nb`` at each waypoint.
+        rate_hz: default rate of :meth:`truth`.
+        meta: shape name, sizes, profile, the drawn parameters.
+    """
+
+    def __init__(self, waypoints, move_durations, rest_durations, *, profile="minjerk",
+                 headings=None, wobble=None, wobble_cycles=0.0, wobble_phase=0.0, bulge=None,
+                 R_tilt=None, R_0=None, rate_hz=100.0, meta=None):
+        W = np.asarray(waypoints, dtype=float)
+        if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.all(np.isfinite(W)):
+            raise ValueError(f"waypoints: expected finite (K, 3) with K >= 2, got shape {W.shape}")
+        if profile not in PROFILES:
+            raise ValueError(f"profile: expected one of {sorted(PROFILES)}, got {profile!r}")
+        K = W.shape[0]
+        M = K - 1
+        self.profile = profile
+        self._s = PROFILES[profile]
+        self.waypoints = W
+        self.move_durations = _durations(move_durations, M, "move_durations", positive=True)
+        self.rest_durations = _durations(rest_durations, K, "rest_durations", positive=False)
+        starts = np.zeros(K)
+        starts[1:] = np.cumsum(self.rest_durations[:-1] + self.move_durations)
+        self.rest_intervals = np.stack([starts, starts + self.rest_durations], axis=1)
+        self.moves = np.stack([self.rest_intervals[:-1, 1], self.rest_intervals[1:, 0]], axis=1)
+        self.duration = float(self.rest_intervals[-1, 1])
+        keep = self.rest_durations > 0
+        self.rests = self.rest_intervals[keep].copy()
+        self.corners = W[keep].copy()
+        self.headings = np.zeros(K) if headings is None else np.asarray(headings, dtype=float)
+        if self.headings.shape != (K,):
+            raise ValueError(f"headings: expected ({K},), got {self.headings.shape}")
+        self.wobble = _per_move(wobble, M, "wobble")
+        self.wobble_cycles = _per_move(wobble_cycles, M, "wobble_cycles")
+        self.wobble_phase = _per_move(wobble_phase, M, "wobble_phase")
+        self.bulge = _per_move(bulge, M, "bulge")
+        self.R_tilt = np.eye(3) if R_tilt is None else np.asarray(R_tilt, dtype=float)
+        self.R_0 = np.eye(3) if R_0 is None else np.asarray(R_0, dtype=float)
+        self.rest_attitudes = self.R_tilt @ rot_z(self.headings) @ self.R_0
+        self.rate_hz = float(rate_hz)
+        self.meta = dict(meta or {})
+        self.meta.setdefault("profile", profile)
+
+    def at_rest(self, t) -> np.ndarray:
+        """(N,) bool: True where the phone is not moving (inside a rest, before 0, after the end)."""
+        return ~self._locate(np.atleast_1d(np.asarray(t, dtype=float)))[1]
+
+    def _locate(self, t):
+        m = np.searchsorted(self.moves[:, 0], t, side="right") - 1
+        mc = np.clip(m, 0, len(self.moves) - 1)
+        u = (t - self.moves[mc, 0]) / self.move_durations[mc]
+        in_move = (m >= 0) & (u < 1.0)
+        rest_k = np.where(m < 0, 0, m + 1)
+        return mc, in_move, rest_k, np.clip(u, 0.0, 1.0)
+
+    def sample(self, t) -> Truth:
+        """Evaluate the analytic p, v, a, R_nb, w_b at arbitrary times ``t`` (s), shape (N,)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if t.ndim != 1:
+            raise ValueError(f"t: expected shape (N,), got {t.shape}")
+        mc, mv, rk, u = self._locate(t)
+        col = mv[:, None]
+        T = self.move_durations[mc][:, None]
+
+        s, ds, dds = self._s(u)
+        b, db, ddb = bump(u)
+        P0, P1, B = self.waypoints[mc], self.waypoints[mc + 1], self.bulge[mc]
+        D = P1 - P0
+        p_move = P0 * (1.0 - s)[:, None] + P1 * s[:, None] + B * b[:, None]
+        p = np.where(col, p_move, self.waypoints[rk])
+        v = np.where(col, (D * ds[:, None] + B * db[:, None]) / T, 0.0)
+        a = np.where(col, (D * dds[:, None] + B * ddb[:, None]) / T**2, 0.0)
+
+        psi0, psi1 = self.headings[mc], self.headings[mc + 1]
+        psi = np.where(mv, psi0 * (1.0 - s) + psi1 * s, self.headings[rk])
+        dpsi = np.where(mv, (psi1 - psi0) * ds / T[:, 0], 0.0)
+
+        A, c, ph = self.wobble[mc], self.wobble_cycles[mc], self.wobble_phase[mc]
+        x = 2.0 * np.pi * c * u[:, None] + ph
+        g, dg = np.cos(x), -2.0 * np.pi * c * np.sin(x)
+        e = np.where(col, A * b[:, None] * g, 0.0)
+        de = np.where(col, A * (db[:, None] * g + b[:, None] * dg) / T, 0.0)
+
+        Re = euler_to_dcm(e)
+        R = self.R_tilt @ rot_z(psi) @ self.R_0 @ Re
+        # R = C1 Rz(psi) C2 Re: w_b = (C2 Re)^T z psi_dot + T(e)^-1 e_dot.
+        w_e = np.linalg.solve(euler_rate_matrix(e[:, 0], e[:, 1]), de[:, :, None])[:, :, 0]
+        w_b = np.einsum("nji,j->ni", Re, self.R_0[2]) * dpsi[:, None] + w_e
+        return Truth(t=t, p=p, v=v, a=a, R=R, w_b=w_b, rests=self.rests.copy(),
+                     corners=self.corners.copy(), meta=dict(self.meta))
+
+    def times(self, rate_hz: float | None = None) -> np.ndarray:
+        """Uniform grid ``k / rate_hz`` over ``[0, duration]`` (end included when on the grid)."""
+        r = self.rate_hz if rate_hz is None else float(rate_hz)
+        if not r > 0:
+            raise ValueError(f"rate_hz must be > 0, got {r}")
+        n = int(np.floor(self.duration * r + 1e-9)) + 1
+        return np.arange(n) / r
+
+    def truth(self, rate_hz: float | None = None) -> Truth:
+        """:meth:`sample` on the uniform grid :meth:`times` (default ``self.rate_hz``, 100 Hz)."""
+        return self.sample(self.times(rate_hz))
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk",
+             heading_changes=None, wobble=None, bulge=None, tilt=None, initial_attitude=None, *,
+             wobble_cycles=0.0, wobble_phase=0.0, rate_hz=100.0, meta=None) -> Motion:
+    """Rest at waypoint 0, move, rest at waypoint 1, ..., rest at waypoint K-1.
+
+    Args:
+        waypoints: (K, 3) rest positions in the scene (table) frame, m.
+        move_durations: scalar or (K-1,) s, > 0. rest_durations: scalar or (K,) s, >= 0
+            (a zero-length rest is a stop, not a rest: it is left out of ``rests``/``corners``).
+        profile: "minjerk" or "sine" (seed ch. 5), for position and heading.
+        heading_changes: scalar or (K-1,) rad; yaw about the table normal gained during each move.
+        wobble: (3,) or (K-1, 3) rad; roll/pitch/yaw amplitude ``A`` of the hand wobble
+            ``A bump(u) cos(2 pi wobble_cycles u + wobble_phase)`` during each move, zero at rests.
+        bulge: (3,) or (K-1, 3) m; mid-move offset of the path from the straight line, scene frame.
+        tilt: (roll, pitch) rad of the table: the scene (waypoints, bulges, phone) is rotated by
+            ``R_tilt = euler_to_dcm([roll, pitch, 0])`` about waypoint 0; n stays level ENU.
+        initial_attitude: 321 Euler angles (rad) of the phone on the table at waypoint 0
+            (default screen up, body axes = table axes).
+    """
+    W = np.asarray(waypoints, dtype=float)
+    if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2:
+        raise ValueError(f"waypoints: expected (K, 3) with K >= 2, got shape {W.shape}")
+    K = W.shape[0]
+    dpsi = np.zeros(K - 1) if heading_changes is None else np.asarray(heading_changes, dtype=float)
+    try:
+        dpsi = np.broadcast_to(dpsi, (K - 1,))
+    except ValueError:
+        raise ValueError(f"heading_changes: expected a scalar or ({K - 1},), got {dpsi.shape}") from None
+    headings = np.concatenate([[0.0], np.cumsum(dpsi)])
+    tilt_rp = np.zeros(2) if tilt is None else np.asarray(tilt, dtype=float).reshape(-1)
+    if tilt_rp.shape != (2,):
+        raise ValueError(f"tilt: expected (roll, pitch) in rad, got shape {tilt_rp.shape}")
+    R_tilt = euler_to_dcm(np.array([tilt_rp[0], tilt_rp[1], 0.0]))
+    W_n = W[0] + (W - W[0]) @ R_tilt.T
+    B_n = _per_move(bulge, K - 1, "bulge") @ R_tilt.T
+    R_0 = None if initial_attitude is None else euler_to_dcm(np.asarray(initial_attitude, dtype=float))
+    info = {"profile": profile, "waypoints_scene": W.tolist(), "tilt": tilt_rp.tolist(),
+            "heading_changes": dpsi.tolist()}
+    info.update(meta or {})
+    return Motion(W_n, move_durations, rest_durations, profile=profile, headings=headings,
+                  wobble=wobble, wobble_cycles=wobble_cycles, wobble_phase=wobble_phase,
+                  bulge=B_n, R_tilt=R_tilt, R_0=R_0, rate_hz=rate_hz, meta=info)
+
+
+SEED_SIDE = 0.3
+"""Seed square side, m."""
+SEED_OMEGA = np.pi
+"""Seed ``w``, rad/s: one period of ``a = f sin(w t)`` per 2-s side."""
+SEED_F = 0.3 * np.pi / 2
+"""Seed ``f = 0.4712 m/s^2``, so that ``p(2 s) = (f/w)(2 - sin(2w)/w) = 0.3 m``."""
+
+
+def seed_square() -> Motion:
+    """The seed's run (ch. 5): 0.3 m square in x-y, ``a = f sin(pi t)`` along each 2-s side, R = I.
+
+    t = 0..16 s: +x [0,2], rest, +y [4,6], rest, -x [8,10], rest, -y [12,14], rest. It moves first
+    (t = 0 is a stop with v = a = 0, not a rest), so ``rests`` = [2,4], [6,8], [10,12], [14,16] and
+    ``corners`` = (0.3,0,0), (0.3,0.3,0), (0,0.3,0), (0,0,0). 100 Hz by default.
+    """
+    L = SEED_SIDE
+    W = [[0, 0, 0], [L, 0, 0], [L, L, 0], [0, L, 0], [0, 0, 0]]
+    return scenario(W, 2.0, [0.0, 2.0, 2.0, 2.0, 2.0], profile="sine", rate_hz=100.0,
+                    meta={"shape": "seed_square", "size": [L, L]})
+
+
+def seed_square_truth() -> Truth:
+    """:func:`seed_square` sampled at 100 Hz: 1601 samples, t = 0, 0.01, ..., 16 s."""
+    return seed_square().truth(100.0)
+
+
+def _shape(W, shape, kw):
+    meta = dict(kw.pop("meta", None) or {})
+    meta.update(shape)
+    return scenario(W, meta=meta, **kw)
+
+
+def rectangle(L: float, W: float, **kw) -> Motion:
+    """Rests at A=(0,0,0), B=(L,0,0), C=(L,W,0), D=(0,W,0), A: 5 rests. ``kw`` -> :func:`scenario`."""
+    pts = [[0, 0, 0], [L, 0, 0], [L, W, 0], [0, W, 0], [0, 0, 0]]
+    return _shape(pts, {"shape": "rectangle", "size": [float(L), float(W)]}, kw)
+
+
+def box(L: float, W: float, H: float, **kw) -> Motion:
+    """Top face A, B, C, D, A as :func:`rectangle`, then down to A'=(0,0,-H): 6 rests."""
+    pts = [[0, 0, 0], [L, 0, 0], [L, W, 0], [0, W, 0], [0, 0, 0], [0, 0, -H]]
+    return _shape(pts, {"shape": "box", "size": [float(L), float(W), float(H)]}, kw)
+
+
+def _points3(points) -> np.ndarray:
+    P = np.asarray(points, dtype=float)
+    if P.ndim != 2 or P.shape[1] not in (2, 3):
+        raise ValueError(f"points: expected (K, 2) or (K, 3), got shape {P.shape}")
+    return np.hstack([P, np.zeros((len(P), 1))]) if P.shape[1] == 2 else P
+
+
+def polygon(points, **kw) -> Motion:
+    """Rests on each of the (K, 2|3) points in turn and back on the first: K + 1 rests."""
+    P = _points3(points)
+    if len(P) < 3:
+        raise ValueError(f"polygon: need at least 3 points, got {len(P)}")
+    return _shape(np.vstack([P, P[:1]]), {"shape": "polygon", "points": P.tolist()}, kw)
+
+
+def path(points, **kw) -> Motion:
+    """Rests on each of the (K, 2|3) points in order (a measuring tape): K rests."""
+    P = _points3(points)
+    return _shape(P, {"shape": "path", "points": P.tolist()}, kw)
+
+
+def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=None,
+              move_range=(1.2, 2.8), rest_range=(1.6, 3.0), wobble_deg=(1.0, 5.0),
+              wobble_cycles=(0.5, 2.0), heading_deg=5.0, bulge_side_m=(0.003, 0.02),
+              bulge_up_m=(0.0, 0.01), tilt_deg=0.0, rate_hz=100.0) -> Motion:
+    """A hand-held run of ``shape`` ("rectangle", "box", "polygon", "path"), all drawn from ``rng``.
+
+    Minimum-jerk moves of U(move_range) s, rests of U(rest_range) s; per move and axis a wobble of
+    amplitude U(wobble_deg) deg (random sign, U(wobble_cycles) cycles, random phase); heading change
+    U(-heading_deg, heading_deg) deg per move; bulge U(bulge_side_m) m sideways (random side,
+    horizontal and perpendicular to the move) plus U(bulge_up_m) m up (sideways only, in a random
+    horizontal direction, for vertical moves); table tilt roll, pitch U(-tilt_deg, tilt_deg) deg.
+    ``size`` is (L, W[, H]) for rectangle/box; ``points`` the corners for polygon/path.
+    """
+    if rng is None:
+        raise TypeError("realistic: pass a numpy Generator (or an int seed) as rng")
+    if not isinstance(rng, np.random.Generator):
+        rng = np.random.default_rng(rng)
+    if shape == "rectangle":
+        W = np.array([[0, 0, 0], [size[0], 0, 0], [size[0], size[1], 0], [0, size[1], 0], [0, 0, 0]], float)
+        info = {"size": [float(x) for x in size[:2]]}
+    elif shape == "box":
+        L, Wd, H = (float(x) for x in size)
+        W = np.array([[0, 0, 0], [L, 0, 0], [L, Wd, 0], [0, Wd, 0], [0, 0, 0], [0, 0, -H]])
+        info = {"size": [L, Wd, H]}
+    elif shape in ("polygon", "path"):
+        if points is None:
+            raise ValueError(f"realistic: shape {shape!r} needs points")
+        P = _points3(points)
+        W = np.vstack([P, P[:1]]) if shape == "polygon" else P
+        info = {"points": P.tolist()}
+    else:
+        raise ValueError(f"realistic: unknown shape {shape!r} (rectangle, box, polygon, path)")
+    K = len(W)
+    M = K - 1
+    moves = rng.uniform(*move_range, size=M)
+    rests = rng.uniform(*rest_range, size=K)
+    amp = np.radians(rng.uniform(*wobble_deg, size=(M, 3))) * rng.choice([-1.0, 1.0], size=(M, 3))
+    cyc = rng.uniform(*wobble_cycles, size=(M, 3))
+    phase = rng.uniform(-np.pi, np.pi, size=(M, 3))
+    dpsi = np.radians(rng.uniform(-heading_deg, heading_deg, size=M))
+    side = rng.uniform(*bulge_side_m, size=M) * rng.choice([-1.0, 1.0], size=M)
+    up = rng.uniform(*bulge_up_m, size=M)
+    az = rng.uniform(-np.pi, np.pi, size=M)
+    tilt = np.radians(rng.uniform(-tilt_deg, tilt_deg, size=2)) if tilt_deg > 0 else np.zeros(2)
+    bulge = np.zeros((M, 3))
+    for k in range(M):
+        d = W[k + 1] - W[k]
+        h = np.hypot(d[0], d[1])
+        if h > 1e-9 and h > 1e-6 * abs(d[2]):
+            bulge[k] = side[k] * np.array([-d[1], d[0], 0.0]) / h + [0.0, 0.0, up[k]]
+        else:
+            bulge[k] = side[k] * np.array([np.cos(az[k]), np.sin(az[k]), 0.0])
+    info.update({"shape": shape, "realistic": True})
+    return scenario(W, moves, rests, "minjerk", heading_changes=dpsi, wobble=amp, bulge=bulge,
+                    tilt=tilt, wobble_cycles=cyc, wobble_phase=phase, rate_hz=rate_hz, meta=info)
