@@ -30,7 +30,7 @@ GRAVITY = 9.81
 """Default local gravity magnitude, m/s^2."""
 
 #: Pitch within this distance of +-90 deg (rad) is treated as gimbal lock.
-GIMBAL_LOCK_TOL = 1e-6
+GIMBAL_LOCK_TOL = 1e-9
 #: The Euler-rate matrix T refuses |cos(theta)| below this.
 EULER_RATE_MIN_COS = 1e-3
 
@@ -106,9 +106,10 @@ def dcm_to_euler(R: np.ndarray) -> np.ndarray:
     ``euler_to_dcm(dcm_to_euler(R)) == R`` still holds.
     """
     R = np.asarray(R, dtype=float)
-    s_theta = np.clip(-R[..., 2, 0], -1.0, 1.0)
-    theta = np.arcsin(s_theta)
-    locked = np.abs(np.abs(s_theta) - 1.0) < GIMBAL_LOCK_TOL
+    s_theta = -R[..., 2, 0]
+    c_theta = np.hypot(R[..., 0, 0], R[..., 1, 0])
+    theta = np.arctan2(s_theta, c_theta)
+    locked = c_theta < GIMBAL_LOCK_TOL
     phi = np.arctan2(R[..., 2, 1], R[..., 2, 2])
     psi = np.arctan2(R[..., 1, 0], R[..., 0, 0])
     # Gimbal lock: R = Rz(psi) Ry(+-pi/2) Rx(phi); with phi = 0, R[0,1] = -sin(psi), R[1,1] = cos(psi).
