@@ -1,23 +1,177 @@
-"""Sensor error models and presets: :class:`Truth` -> :class:`ImuData`.
+"""Sensor error models and presets: motion (or :class:`~phonenav.motion.Truth`) -> :class:`ImuData`.
 
-(Interface stub: the simulator and presets are being written; the `SensorProfile` fields are final.)
+All :class:`SensorProfile` fields are SI, continuous-time where that applies.
 
-All fields are SI, continuous-time where that applies:
-noise densities in (m/s^2)/sqrt(Hz) and (rad/s)/sqrt(Hz) (one-sided; a white sequence sampled
-at ``fs`` has per-sample sigma ``density * sqrt(fs)``), biases in m/s^2 and rad/s, bias
-instability as the 1-sigma of a first-order Gauss-Markov process with correlation time ``tau``,
-rate random walk in (m/s^3)/sqrt(Hz) and (rad/s^2)/sqrt(Hz).
+White noise: a density ``N`` (accelerometer (m/s^2)/sqrt(Hz), gyro (rad/s)/sqrt(Hz)) such that a
+white sequence sampled at ``fs`` has per-sample sigma ``N * sqrt(fs)`` and Allan deviation
+``N / sqrt(tau)``. ``N`` is the velocity / angular random-walk coefficient (m/s/sqrt(s),
+rad/sqrt(s)); ``N^2`` is the two-sided PSD level. A datasheet "noise density" is taken as ``N``
+(the common practice).
+
+Measurement model, per stream (accelerometer: ``x = f_b``; gyro: ``x = w_nb^b``)::
+
+    y = Q(sat((I + diag(s + k_s dT) + M) x + b + b_fixed + k_b dT + b_gm(t) + b_rrw(t) + N sqrt(fs) w))
+
+with ``s`` scale-factor errors, ``M`` misalignment / cross-coupling (zero diagonal, six
+independent elements), ``b`` the turn-on bias drawn per run, ``dT = T(t) - temperature_ref``,
+``b_gm`` a first-order Gauss-Markov process (exact discretisation ``phi = exp(-dt/tau)``,
+driving sigma ``sigma sqrt(1 - phi^2)``, started stationary), ``b_rrw`` a random walk
+(variance ``K^2 t``, starting at 0), ``w ~ N(0, I)``, ``sat`` clipping at +-full scale and ``Q``
+rounding to the LSB.
+
+Accelerometer and gyro run on their own clocks (rates, gyro offset, interval jitter); each is
+sampled from ``motion.sample(t_stream)`` and both are linearly interpolated onto one uniform time
+base by :func:`phonenav.recording.align_streams`. Where the output instants fall between stream
+samples, interpolation lowers the white-noise variance by ``(1-u)^2 + u^2`` (``u`` the fraction
+of the interval), just as it does for a resampled phone log; statistics that need the raw
+streams find them in ``imu.meta["streams"]``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numba
+import numpy as np
+
+from .frames import GRAVITY
+from .recording import ImuData, align_streams
+
+# --------------------------------------------------------------------------- unit helpers
+
+_DEG = math.pi / 180.0
+
+
+def _times(x, k: float):
+    return np.asarray(x, float) * k if np.ndim(x) else float(x) * k
+
+
+def ug(x):
+    """Micro-g to m/s^2: ``x * 9.81e-6`` (1 g = :data:`phonenav.frames.GRAVITY` = 9.81 m/s^2)."""
+    return _times(x, 1e-6 * GRAVITY)
+
+
+def mg(x):
+    """Milli-g to m/s^2: ``x * 9.81e-3`` (1 g = 9.81 m/s^2)."""
+    return _times(x, 1e-3 * GRAVITY)
+
+
+def ug_per_rthz(x):
+    """Accelerometer noise density ug/sqrt(Hz) to (m/s^2)/sqrt(Hz): ``x * 9.81e-6``."""
+    return _times(x, 1e-6 * GRAVITY)
+
+
+def mps_per_rthr(x):
+    """Velocity random walk m/s/sqrt(h) to (m/s^2)/sqrt(Hz): ``x / 60`` (sqrt(3600 s) = 60 sqrt(s))."""
+    return _times(x, 1.0 / 60.0)
+
+
+def dps(x):
+    """deg/s to rad/s: ``x * pi / 180``."""
+    return _times(x, _DEG)
+
+
+def dps_per_rthz(x):
+    """Gyro noise density (deg/s)/sqrt(Hz) to (rad/s)/sqrt(Hz): ``x * pi / 180``."""
+    return _times(x, _DEG)
+
+
+def deg_per_rthr(x):
+    """Angular random walk deg/sqrt(h) to (rad/s)/sqrt(Hz): ``x * pi / 180 / 60``."""
+    return _times(x, _DEG / 60.0)
+
+
+def deg_per_hr(x):
+    """deg/h to rad/s: ``x * pi / 180 / 3600``."""
+    return _times(x, _DEG / 3600.0)
+
+
+def percent(x):
+    """Percent to a fraction: ``x / 100`` (scale-factor errors)."""
+    return _times(x, 1e-2)
+
+
+def mrad(x):
+    """Milliradian to rad: ``x * 1e-3``."""
+    return _times(x, 1e-3)
+
+
+def lsb(full_scale: float, bits: int) -> float:
+    """Resolution of a signed ``bits``-bit converter spanning +-``full_scale``: ``2 FS / 2^bits``."""
+    return 2.0 * float(full_scale) / 2.0**bits
+
+
+# --------------------------------------------------------------------------- profile
+
+#: Unit of every numeric :class:`SensorProfile` field (the "units" block of :meth:`SensorProfile.to_dict`).
+UNITS: dict[str, str] = {
+    "accel_noise_density": "(m/s^2)/sqrt(Hz)",
+    "gyro_noise_density": "(rad/s)/sqrt(Hz)",
+    "accel_bias_sigma": "m/s^2",
+    "gyro_bias_sigma": "rad/s",
+    "accel_bias_instability": "m/s^2",
+    "gyro_bias_instability": "rad/s",
+    "accel_bias_tau": "s",
+    "gyro_bias_tau": "s",
+    "accel_rate_random_walk": "(m/s^3)/sqrt(Hz)",
+    "gyro_rate_random_walk": "(rad/s^2)/sqrt(Hz)",
+    "accel_scale_sigma": "1",
+    "gyro_scale_sigma": "1",
+    "accel_misalignment_sigma": "rad",
+    "gyro_misalignment_sigma": "rad",
+    "accel_resolution": "m/s^2",
+    "gyro_resolution": "rad/s",
+    "accel_rate_hz": "Hz",
+    "gyro_rate_hz": "Hz",
+    "timing_jitter": "1",
+    "accel_bias_temp_coeff": "(m/s^2)/K",
+    "gyro_bias_temp_coeff": "(rad/s)/K",
+    "accel_scale_temp_coeff": "1/K",
+    "gyro_scale_temp_coeff": "1/K",
+    "accel_full_scale": "m/s^2",
+    "gyro_full_scale": "rad/s",
+    "accel_bias_fixed": "m/s^2",
+    "gyro_bias_fixed": "rad/s",
+    "gyro_time_offset": "s",
+    "output_rate_hz": "Hz",
+    "temperature_ref": "degC",
+}
+
+#: Error sources that :meth:`SensorProfile.with_sources` can switch off, and the fields each zeroes.
+SOURCES: dict[str, tuple[str, ...]] = {
+    "white_noise": ("accel_noise_density", "gyro_noise_density"),
+    "bias": ("accel_bias_sigma", "gyro_bias_sigma", "accel_bias_fixed", "gyro_bias_fixed"),
+    "bias_instability": ("accel_bias_instability", "gyro_bias_instability"),
+    "rate_random_walk": ("accel_rate_random_walk", "gyro_rate_random_walk"),
+    "scale_misalignment": (
+        "accel_scale_sigma", "gyro_scale_sigma", "accel_misalignment_sigma", "gyro_misalignment_sigma",
+    ),
+    "temperature": (
+        "accel_bias_temp_coeff", "gyro_bias_temp_coeff", "accel_scale_temp_coeff", "gyro_scale_temp_coeff",
+    ),
+    "quantisation": ("accel_resolution", "gyro_resolution"),
+    "saturation": ("accel_full_scale", "gyro_full_scale"),
+    "jitter": ("timing_jitter", "gyro_time_offset"),
+}
+
+_VECTOR_FIELDS = ("accel_bias_fixed", "gyro_bias_fixed")
+_POSITIVE_FIELDS = ("accel_bias_tau", "gyro_bias_tau", "accel_rate_hz", "gyro_rate_hz")
+_SIGNED_FIELDS = ("temperature_ref",)
+#: Largest accepted ``timing_jitter`` (fraction of the sample interval).
+MAX_TIMING_JITTER = 0.5
 
 
 @dataclass
 class SensorProfile:
-    """A sensor's error model in SI units. ``sources`` tells, per field, where the number came from
-    ('datasheet', 'measured', 'default', 'seed')."""
+    """A sensor's error model in SI units (see the module docstring for the model).
+
+    ``sources`` tells, per field, where the number came from ('datasheet', 'measured', 'default',
+    'seed', possibly followed by detail); ``notes`` are free text. Zero switches an error off.
+    Construction validates (``ValueError`` naming the field).
+    """
 
     name: str = "custom"
     accel_noise_density: float = 0.0  # (m/s^2)/sqrt(Hz)
@@ -45,3 +199,624 @@ class SensorProfile:
     gyro_scale_temp_coeff: float = 0.0
     sources: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
+    # Added with the simulator:
+    accel_full_scale: float = 0.0  # m/s^2, each axis clipped to +-this (0: no saturation)
+    gyro_full_scale: float = 0.0  # rad/s
+    accel_bias_fixed: tuple = (0.0, 0.0, 0.0)  # m/s^2, deterministic bias, added to the drawn one
+    gyro_bias_fixed: tuple = (0.0, 0.0, 0.0)  # rad/s
+    gyro_time_offset: float = 0.0  # s, gyro clock's first sample after the accelerometer's (t = 0)
+    output_rate_hz: float = 0.0  # Hz, common output time base (0: the faster stream's rate)
+    temperature_ref: float = 25.0  # degC, temperature at which dT = 0
+
+    def __post_init__(self):
+        for name in _VECTOR_FIELDS:
+            v = getattr(self, name)
+            try:
+                vec = tuple(float(x) for x in np.asarray(v, float).reshape(-1))
+            except (TypeError, ValueError):
+                raise ValueError(f"SensorProfile.{name}: expected 3 numbers, got {v!r}") from None
+            setattr(self, name, vec)
+        self.sources = dict(self.sources)
+        self.notes = list(self.notes)
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the field if a value is of the wrong type, non-finite or out of range."""
+        if not isinstance(self.name, str):
+            raise ValueError(f"SensorProfile.name: expected a string, got {self.name!r}")
+        for f in dataclasses.fields(self):
+            name = f.name
+            if name not in UNITS:
+                continue
+            v = getattr(self, name)
+            if name in _VECTOR_FIELDS:
+                if len(v) != 3 or not all(math.isfinite(x) for x in v):
+                    raise ValueError(f"SensorProfile.{name}: expected 3 finite numbers ({UNITS[name]}), got {v!r}")
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ValueError(f"SensorProfile.{name}: expected a number ({UNITS[name]}), got {v!r}")
+            if not math.isfinite(v):
+                raise ValueError(f"SensorProfile.{name}: must be finite, got {v!r}")
+            if name in _SIGNED_FIELDS:
+                continue
+            if name in _POSITIVE_FIELDS and not v > 0:
+                raise ValueError(f"SensorProfile.{name}: must be > 0 {UNITS[name]}, got {v!r}")
+            if v < 0:
+                raise ValueError(f"SensorProfile.{name}: must be >= 0 {UNITS[name]}, got {v!r}")
+        if self.timing_jitter > MAX_TIMING_JITTER:
+            raise ValueError(
+                f"SensorProfile.timing_jitter: must be <= {MAX_TIMING_JITTER} (a fraction of the "
+                f"sample interval), got {self.timing_jitter!r}"
+            )
+        if not isinstance(self.sources, dict) or not all(isinstance(k, str) for k in self.sources):
+            raise ValueError("SensorProfile.sources: expected a dict of field name -> string")
+        if not all(isinstance(n, str) for n in self.notes):
+            raise ValueError("SensorProfile.notes: expected a list of strings")
+
+    # ----------------------------------------------------------- switching sources
+
+    def with_sources(self, **flags: bool) -> "SensorProfile":
+        """Copy with the named error sources switched off (``name=False``); ``True`` keeps one.
+
+        Names are the keys of :data:`SOURCES` (``white_noise``, ``bias``, ``bias_instability``,
+        ``rate_random_walk``, ``scale_misalignment``, ``temperature``, ``quantisation``,
+        ``saturation``, ``jitter`` - jitter covers the timing errors: interval jitter and the gyro
+        clock offset). Switching off sets the source's fields to zero.
+        """
+        unknown = sorted(set(flags) - set(SOURCES))
+        if unknown:
+            raise ValueError(f"unknown error source(s) {unknown}; known: {list(SOURCES)}")
+        changes: dict[str, Any] = {}
+        off = [k for k, on in flags.items() if not on]
+        for src in off:
+            for name in SOURCES[src]:
+                changes[name] = (0.0, 0.0, 0.0) if name in _VECTOR_FIELDS else 0.0
+        out = dataclasses.replace(self, **changes)
+        out.sources = dict(self.sources)
+        out.notes = list(self.notes)
+        if off:
+            out.notes.append("error sources switched off: " + ", ".join(off))
+        return out
+
+    def only(self, *names: str) -> "SensorProfile":
+        """Copy with every error source except ``names`` switched off (e.g. ``only("white_noise")``)."""
+        unknown = sorted(set(names) - set(SOURCES))
+        if unknown:
+            raise ValueError(f"unknown error source(s) {unknown}; known: {list(SOURCES)}")
+        return self.with_sources(**{k: (k in names) for k in SOURCES})
+
+    def without(self, *names: str) -> "SensorProfile":
+        """Copy with the error sources ``names`` switched off."""
+        return self.with_sources(**{k: False for k in names})
+
+    def active_sources(self) -> tuple[str, ...]:
+        """Names of the error sources with at least one non-zero field."""
+        def on(name):
+            v = getattr(self, name)
+            return any(x != 0 for x in v) if name in _VECTOR_FIELDS else v != 0
+        return tuple(k for k, names in SOURCES.items() if any(on(n) for n in names))
+
+    # ----------------------------------------------------------- serialisation
+
+    def to_dict(self) -> dict:
+        """JSON-able dict: every field, plus a ``units`` block (field -> unit), ``sources`` and ``notes``."""
+        d: dict[str, Any] = {"name": self.name}
+        for name in UNITS:
+            v = getattr(self, name)
+            d[name] = [float(x) for x in v] if name in _VECTOR_FIELDS else float(v)
+        d["units"] = dict(UNITS)
+        d["sources"] = {str(k): str(v) for k, v in self.sources.items()}
+        d["notes"] = [str(n) for n in self.notes]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SensorProfile":
+        """Inverse of :meth:`to_dict`. Missing fields take their defaults; unknown keys, a unit
+        other than the SI unit of :data:`UNITS`, wrong types or negative values raise
+        ``ValueError`` naming the field."""
+        if not isinstance(d, dict):
+            raise ValueError(f"sensor profile: expected a JSON object, got {type(d).__name__}")
+        d = dict(d)
+        units = d.pop("units", None)
+        if units is not None:
+            if not isinstance(units, dict):
+                raise ValueError("sensor profile 'units': expected an object of field -> unit")
+            for k, u in units.items():
+                if k not in UNITS:
+                    raise ValueError(f"sensor profile 'units': unknown field {k!r}")
+                if u != UNITS[k]:
+                    raise ValueError(
+                        f"sensor profile field {k!r}: unit {u!r} given, expected {UNITS[k]!r} "
+                        "(convert to SI before loading)"
+                    )
+        allowed = set(UNITS) | {"name", "sources", "notes"}
+        unknown = sorted(set(d) - allowed)
+        if unknown:
+            raise ValueError(f"sensor profile: unknown field(s) {unknown}")
+        if "sources" in d and not isinstance(d["sources"], dict):
+            raise ValueError("SensorProfile.sources: expected an object of field name -> string")
+        if "notes" in d and not isinstance(d["notes"], list):
+            raise ValueError("SensorProfile.notes: expected a list of strings")
+        return cls(**d)
+
+    def describe(self) -> str:
+        """Multi-line human summary in datasheet units."""
+        a = gy = self
+        lines = [
+            f"sensor profile '{self.name}'",
+            f"  accel: noise {a.accel_noise_density / ug(1):.1f} ug/sqrt(Hz), bias {a.accel_bias_sigma / mg(1):.3g} mg,"
+            f" instability {a.accel_bias_instability / mg(1):.3g} mg (tau {a.accel_bias_tau:g} s),"
+            f" scale {a.accel_scale_sigma * 100:.3g} %, misalignment {a.accel_misalignment_sigma * 1e3:.3g} mrad,"
+            f" {a.accel_rate_hz:g} Hz",
+            f"  gyro:  noise {gy.gyro_noise_density / dps(1):.4g} deg/s/sqrt(Hz), bias {gy.gyro_bias_sigma / dps(1):.3g} deg/s,"
+            f" instability {gy.gyro_bias_instability / dps(1):.3g} deg/s (tau {gy.gyro_bias_tau:g} s),"
+            f" scale {gy.gyro_scale_sigma * 100:.3g} %, misalignment {gy.gyro_misalignment_sigma * 1e3:.3g} mrad,"
+            f" {gy.gyro_rate_hz:g} Hz",
+            f"  fixed bias accel {[round(x, 6) for x in self.accel_bias_fixed]} m/s^2,"
+            f" gyro {[round(x, 7) for x in self.gyro_bias_fixed]} rad/s",
+            f"  timing jitter {self.timing_jitter * 100:.3g} %, active sources: {', '.join(self.active_sources()) or 'none'}",
+        ]
+        return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- presets
+
+
+def _ideal() -> SensorProfile:
+    """No errors: 100 Hz, one clock."""
+    return SensorProfile(
+        name="ideal",
+        output_rate_hz=100.0,
+        sources={k: "default" for k in UNITS},
+        notes=["error-free sensor, accelerometer and gyro on one 100 Hz clock"],
+    )
+
+
+def _seed2012() -> SensorProfile:
+    """The seed thesis's simulation numbers (Kyllo 2012, ch. 5.3), used as the seed used them."""
+    vrw_sample = 0.0033  # m/s^2 per sample at 100 Hz (reading: m/s^2)
+    arw_sample = 0.0187  # deg/s per sample at 100 Hz (reading: deg/s)
+    fs = 100.0
+    b_a = 0.001962  # m/s^2 = 0.2 mg
+    b_g = dps(0.01443)  # rad/s
+    return SensorProfile(
+        name="seed2012",
+        accel_noise_density=vrw_sample / math.sqrt(fs),
+        gyro_noise_density=dps(arw_sample) / math.sqrt(fs),
+        accel_bias_fixed=(b_a, b_a, b_a),
+        gyro_bias_fixed=(b_g, b_g, b_g),
+        accel_rate_hz=fs,
+        gyro_rate_hz=fs,
+        output_rate_hz=fs,
+        sources={
+            "accel_noise_density": "seed: VRW = 0.0033 per-sample sigma at 100 Hz, read as m/s^2",
+            "gyro_noise_density": "seed: ARW = 0.0187 per-sample sigma at 100 Hz, read as deg/s",
+            "accel_bias_fixed": "seed: beta_a = 0.001962 m/s^2 on every axis",
+            "gyro_bias_fixed": "seed: beta_g = 0.01443 deg/s on every axis",
+            **{k: "default" for k in UNITS if k not in (
+                "accel_noise_density", "gyro_noise_density", "accel_bias_fixed", "gyro_bias_fixed")},
+        },
+        notes=[
+            "VRW = 0.0033 and ARW = 0.0187 are the seed's per-sample standard deviations at 100 Hz "
+            "(units not stated there); read as m/s^2 and deg/s. Densities = sigma / sqrt(100 Hz): "
+            "accel 3.3e-4 (m/s^2)/sqrt(Hz) = 33.6 ug/sqrt(Hz) = 0.0198 m/s/sqrt(h); "
+            "gyro 1.87e-3 deg/s/sqrt(Hz) = 3.264e-5 (rad/s)/sqrt(Hz) = 0.112 deg/sqrt(h).",
+            "Biases are deterministic and equal on all three axes, as in the seed's code: "
+            "beta_a = 0.001962 m/s^2 = 0.2 mg; beta_g = 0.01443 deg/s = 2.519e-4 rad/s = 51.9 deg/h "
+            "(the seed's code added 0.01443 as rad/s, 57 times too large; its pseudocode swaps the two).",
+        ],
+    )
+
+
+def _smartphone() -> SensorProfile:
+    """A calibrated consumer MEMS IMU of the BMI160 / LSM6DS class."""
+    fs_a = 8 * GRAVITY
+    fs_g = dps(2000.0)
+    ds = "datasheet: BMI160/LSM6DS class, calibrated (issue numbers)"
+    return SensorProfile(
+        name="smartphone",
+        accel_noise_density=ug_per_rthz(150.0),
+        accel_bias_sigma=mg(5.0),
+        accel_bias_instability=mg(0.5),
+        accel_bias_tau=100.0,
+        accel_scale_sigma=percent(0.2),
+        accel_misalignment_sigma=mrad(1.0),
+        accel_full_scale=fs_a,
+        accel_resolution=lsb(fs_a, 16),
+        gyro_noise_density=dps_per_rthz(0.007),
+        gyro_bias_sigma=dps(0.05),
+        gyro_bias_instability=dps(0.01),
+        gyro_bias_tau=100.0,
+        gyro_scale_sigma=percent(0.2),
+        gyro_misalignment_sigma=mrad(1.0),
+        gyro_full_scale=fs_g,
+        gyro_resolution=lsb(fs_g, 16),
+        accel_bias_temp_coeff=mg(0.1),
+        gyro_bias_temp_coeff=dps(0.01),
+        accel_scale_temp_coeff=percent(0.01),
+        gyro_scale_temp_coeff=percent(0.01),
+        accel_rate_hz=100.0,
+        gyro_rate_hz=100.0,
+        gyro_time_offset=0.0043,
+        timing_jitter=0.05,
+        output_rate_hz=100.0,
+        sources={
+            **{k: ds for k in UNITS},
+            "accel_bias_tau": "default: 100 s (not given)",
+            "gyro_bias_tau": "default: 100 s (not given)",
+            "accel_rate_random_walk": "default: 0 (not given)",
+            "gyro_rate_random_walk": "default: 0 (not given)",
+            "accel_bias_temp_coeff": "default: 0.1 mg/K, order of consumer datasheets",
+            "gyro_bias_temp_coeff": "default: 0.01 deg/s/K, order of consumer datasheets",
+            "accel_scale_temp_coeff": "default: 0.01 %/K, order of consumer datasheets",
+            "gyro_scale_temp_coeff": "default: 0.01 %/K, order of consumer datasheets",
+            "gyro_time_offset": "default: gyro clock starts 4.3 ms after the accelerometer's",
+            "accel_bias_fixed": "default: 0",
+            "gyro_bias_fixed": "default: 0",
+            "temperature_ref": "default: 25 degC",
+        },
+        notes=[
+            "accelerometer: 150 ug/sqrt(Hz), residual bias 5 mg (1 sigma), bias instability 0.5 mg, "
+            "scale 0.2 %, misalignment 1 mrad, 16 bit at +-8 g (LSB 2.39e-3 m/s^2)",
+            "gyro: 0.007 deg/s/sqrt(Hz), residual bias 0.05 deg/s, bias instability 0.01 deg/s, "
+            "scale 0.2 %, misalignment 1 mrad, 16 bit at +-2000 deg/s (LSB 0.061 deg/s)",
+            "accelerometer and gyro at 100 Hz on separate clocks (gyro offset 4.3 ms), 5 % interval "
+            "jitter, output resampled to 100 Hz",
+            "temperature coefficients are order-of-magnitude choices (not from the issue), as 1 sigma",
+        ],
+    )
+
+
+_PRESET_BUILDERS: dict[str, Callable[[], SensorProfile]] = {
+    "ideal": _ideal,
+    "seed2012": _seed2012,
+    "smartphone": _smartphone,
+}
+
+#: Names accepted by :func:`preset`.
+PRESETS: tuple[str, ...] = tuple(_PRESET_BUILDERS)
+
+
+def preset(name: str) -> SensorProfile:
+    """A fresh copy of a named profile.
+
+    - ``ideal``: no errors, 100 Hz.
+    - ``seed2012``: the seed's numbers: per-sample sigma 0.0033 m/s^2 and 0.0187 deg/s at 100 Hz
+      (densities 3.3e-4 (m/s^2)/sqrt(Hz) and 3.264e-5 (rad/s)/sqrt(Hz)), fixed biases
+      0.001962 m/s^2 and 0.01443 deg/s on every axis, one 100 Hz clock.
+    - ``smartphone``: calibrated BMI160/LSM6DS-class IMU: accel 150 ug/sqrt(Hz), bias 5 mg,
+      instability 0.5 mg, scale 0.2 %, misalignment 1 mrad, 16 bit +-8 g; gyro 0.007
+      deg/s/sqrt(Hz), bias 0.05 deg/s, instability 0.01 deg/s, scale 0.2 %, misalignment 1 mrad,
+      16 bit +-2000 deg/s; both 100 Hz on own clocks with 5 % jitter, output 100 Hz.
+    """
+    try:
+        return _PRESET_BUILDERS[name]()
+    except KeyError:
+        raise ValueError(f"unknown sensor preset {name!r}; known: {', '.join(PRESETS)}") from None
+
+
+# --------------------------------------------------------------------------- realised errors
+
+
+@dataclass
+class TrueErrors:
+    """The errors realised in one simulated run (SI units, body axes).
+
+    Static: ``*_bias`` (3,) constant bias (fixed + turn-on draw), ``*_scale`` (3,) scale-factor
+    errors ``s``, ``*_misalignment`` (3, 3) ``M`` with zero diagonal, ``*_bias_temp_coeff`` (3,)
+    per K, ``*_scale_temp_coeff`` (3,) per K, ``temperature_ref`` degC.
+    Dynamic (filled by :func:`simulate_imu`): Gauss-Markov start/end values (3,), the random
+    walk's end value (3,) (it starts at 0), stream time stamps, and ``*_bias_series`` (N, 3): the
+    total additive bias ``b + k_b dT + b_gm + b_rrw`` interpolated onto the output time base.
+    """
+
+    accel_bias: np.ndarray
+    gyro_bias: np.ndarray
+    accel_scale: np.ndarray
+    gyro_scale: np.ndarray
+    accel_misalignment: np.ndarray
+    gyro_misalignment: np.ndarray
+    accel_bias_temp_coeff: np.ndarray
+    gyro_bias_temp_coeff: np.ndarray
+    accel_scale_temp_coeff: np.ndarray
+    gyro_scale_temp_coeff: np.ndarray
+    temperature_ref: float = 25.0
+    accel_gm_start: np.ndarray | None = None
+    accel_gm_end: np.ndarray | None = None
+    gyro_gm_start: np.ndarray | None = None
+    gyro_gm_end: np.ndarray | None = None
+    accel_rrw_end: np.ndarray | None = None
+    gyro_rrw_end: np.ndarray | None = None
+    t_accel: np.ndarray | None = None
+    t_gyro: np.ndarray | None = None
+    accel_bias_series: np.ndarray | None = None
+    gyro_bias_series: np.ndarray | None = None
+
+    def accel_matrix(self, dT: float = 0.0) -> np.ndarray:
+        """``I + diag(s + k_s dT) + M`` for the accelerometer at temperature offset ``dT`` (K)."""
+        return np.eye(3) + np.diag(self.accel_scale + self.accel_scale_temp_coeff * dT) + self.accel_misalignment
+
+    def gyro_matrix(self, dT: float = 0.0) -> np.ndarray:
+        """``I + diag(s + k_s dT) + M`` for the gyro at temperature offset ``dT`` (K)."""
+        return np.eye(3) + np.diag(self.gyro_scale + self.gyro_scale_temp_coeff * dT) + self.gyro_misalignment
+
+    def static(self) -> "TrueErrors":
+        """Copy holding only the static errors (to simulate the same sensor again via ``errors=``)."""
+        keep = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        for name in ("accel_gm_start", "accel_gm_end", "gyro_gm_start", "gyro_gm_end", "accel_rrw_end",
+                     "gyro_rrw_end", "t_accel", "t_gyro", "accel_bias_series", "gyro_bias_series"):
+            keep[name] = None
+        return TrueErrors(**keep)
+
+    def to_dict(self) -> dict:
+        """JSON-able dict of the static errors and the (3,) end values (not the series or time stamps)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            if f.name in ("t_accel", "t_gyro", "accel_bias_series", "gyro_bias_series"):
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = None if v is None else np.asarray(v, float).tolist()
+        return out
+
+
+def draw_errors(profile: SensorProfile, rng: np.random.Generator) -> TrueErrors:
+    """Draw the static errors of one run: turn-on biases ``N(0, sigma^2)`` (+ the fixed bias), scale
+    factors, misalignment (6 off-diagonal elements), temperature coefficients, all per axis.
+
+    Unit normals are drawn for every quantity whatever its sigma, so switching a source off does
+    not change the others' realisation.
+    """
+    p = profile
+
+    def draw(prefix):
+        z = rng.standard_normal(18)
+        bias = np.asarray(getattr(p, f"{prefix}_bias_fixed"), float) + getattr(p, f"{prefix}_bias_sigma") * z[0:3]
+        scale = getattr(p, f"{prefix}_scale_sigma") * z[3:6]
+        M = np.zeros((3, 3))
+        M[~np.eye(3, dtype=bool)] = getattr(p, f"{prefix}_misalignment_sigma") * z[6:12]
+        kb = getattr(p, f"{prefix}_bias_temp_coeff") * z[12:15]
+        ks = getattr(p, f"{prefix}_scale_temp_coeff") * z[15:18]
+        return bias, scale, M, kb, ks
+
+    ba, sa, Ma, kba, ksa = draw("accel")
+    bg, sg, Mg, kbg, ksg = draw("gyro")
+    return TrueErrors(ba, bg, sa, sg, Ma, Mg, kba, kbg, ksa, ksg, float(p.temperature_ref))
+
+
+# --------------------------------------------------------------------------- processes
+
+
+@numba.njit(cache=True)
+def _ar1(phi, drive, x0):
+    n = drive.shape[0] + 1
+    m = x0.shape[0]
+    out = np.empty((n, m))
+    for j in range(m):
+        out[0, j] = x0[j]
+    for k in range(n - 1):
+        for j in range(m):
+            out[k + 1, j] = phi[k] * out[k, j] + drive[k, j]
+    return out
+
+
+def gauss_markov(t: np.ndarray, sigma: float, tau: float, rng: np.random.Generator,
+                 x0: np.ndarray | None = None, dim: int = 3) -> np.ndarray:
+    """First-order Gauss-Markov process ``dx/dt = -x/tau + w`` with stationary sigma ``sigma``, at
+    the increasing times ``t`` (s), by exact discretisation:
+    ``x_{k+1} = phi_k x_k + sigma sqrt(1 - phi_k^2) w_k``, ``phi_k = exp(-(t_{k+1} - t_k)/tau)``.
+    ``x0`` defaults to a draw from the stationary distribution ``N(0, sigma^2)``. Returns (N, dim).
+    """
+    t = np.asarray(t, float)
+    if x0 is None:
+        x0 = sigma * rng.standard_normal(dim)
+    x0 = np.asarray(x0, float).reshape(dim)
+    phi = np.exp(-np.diff(t) / tau)
+    drive = (sigma * np.sqrt(1.0 - phi**2))[:, None] * rng.standard_normal((t.size - 1, dim))
+    return _ar1(phi, drive, x0)
+
+
+def random_walk(t: np.ndarray, k: float, rng: np.random.Generator, dim: int = 3) -> np.ndarray:
+    """Random walk ``dx/dt = k w`` (``k`` the rate-random-walk density) starting at 0 at ``t[0]``:
+    increments ``k sqrt(dt) w_k``, so ``var x(t) = k^2 (t - t0)``. Returns (N, dim)."""
+    t = np.asarray(t, float)
+    inc = (k * np.sqrt(np.diff(t)))[:, None] * rng.standard_normal((t.size - 1, dim))
+    out = np.zeros((t.size, dim))
+    np.cumsum(inc, axis=0, out=out[1:])
+    return out
+
+
+#: Smallest jittered sample interval, as a fraction of the nominal one (keeps clocks increasing).
+MIN_INTERVAL_FRACTION = 0.1
+
+
+def sample_times(duration: float, rate_hz: float, jitter: float, rng: np.random.Generator,
+                 offset: float = 0.0) -> np.ndarray:
+    """Sample instants of one sensor clock on ``[offset, duration]`` (s).
+
+    Without jitter ``offset + k / rate_hz``. With jitter each interval is
+    ``(1 + jitter z_k) / rate_hz``, ``z_k ~ N(0, 1)`` iid, floored at
+    ``MIN_INTERVAL_FRACTION / rate_hz`` so the clock never goes backwards.
+    """
+    span = float(duration) - float(offset)
+    if span <= 0:
+        raise ValueError(f"clock offset {offset} s is not inside the duration {duration} s")
+    if jitter == 0:
+        n = int(math.floor(span * rate_hz + 1e-9)) + 1
+        return offset + np.arange(n) / rate_hz
+    chunks = []
+    total = 0.0
+    n_est = int(span * rate_hz * 1.05) + 16
+    while total <= span:
+        dt = (1.0 + jitter * rng.standard_normal(n_est)) / rate_hz
+        np.maximum(dt, MIN_INTERVAL_FRACTION / rate_hz, out=dt)
+        chunks.append(dt)
+        total += dt.sum()
+        n_est = max(16, n_est // 10)
+    t = offset + np.concatenate([[0.0], np.cumsum(np.concatenate(chunks))])
+    return t[t <= duration]
+
+
+# --------------------------------------------------------------------------- simulation
+
+
+def _temperature_function(temperature, duration: float, truth_t: np.ndarray | None):
+    """Normalise the ``temperature`` argument of :func:`simulate_imu` to ``T(t)`` (degC) or None."""
+    if temperature is None:
+        return None
+    if callable(temperature):
+        return lambda t: np.broadcast_to(np.asarray(temperature(t), float), np.shape(t)).astype(float)
+    if np.isscalar(temperature):
+        value = float(temperature)
+        return lambda t: np.full(np.shape(t), value)
+    if isinstance(temperature, (tuple, list)) and len(temperature) == 2 and np.ndim(temperature[0]) == 1:
+        tt = np.asarray(temperature[0], float)
+        vv = np.asarray(temperature[1], float)
+        if tt.shape != vv.shape or tt.size < 2 or (np.diff(tt) <= 0).any():
+            raise ValueError("temperature (t, values): need two equal-length arrays with t strictly increasing")
+        return lambda t: np.interp(t, tt, vv)
+    arr = np.asarray(temperature, float)
+    if arr.ndim == 2 and arr.shape[0] == 2:
+        return _temperature_function((arr[0], arr[1]), duration, truth_t)
+    if arr.ndim != 1 or arr.size < 2:
+        raise ValueError(f"temperature: expected None, a number, a callable T(t), a (t, values) pair or a 1-D array, got shape {arr.shape}")
+    if truth_t is not None:
+        if arr.size != truth_t.size:
+            raise ValueError(f"temperature array has {arr.size} values, the truth has {truth_t.size} samples")
+        grid = truth_t
+    else:
+        grid = np.linspace(0.0, duration, arr.size)
+    return lambda t: np.interp(t, grid, arr)
+
+
+def _corrupt(t, x, fs, prefix, p: SensorProfile, e: TrueErrors, temp_fn, rngs):
+    """Apply one stream's errors; returns (y, additive bias series, gm start, gm end, rrw end)."""
+    n = t.size
+    dT = np.zeros(n) if temp_fn is None else temp_fn(t) - e.temperature_ref
+    s = getattr(e, f"{prefix}_scale")
+    ks = getattr(e, f"{prefix}_scale_temp_coeff")
+    M = getattr(e, f"{prefix}_misalignment")
+    y = x * (1.0 + s + ks * dT[:, None]) + x @ M.T
+    bias = getattr(e, f"{prefix}_bias") + getattr(e, f"{prefix}_bias_temp_coeff") * dT[:, None]
+    sigma_gm = getattr(p, f"{prefix}_bias_instability")
+    if sigma_gm > 0:
+        gm = gauss_markov(t, sigma_gm, getattr(p, f"{prefix}_bias_tau"), rngs["gm"])
+        bias = bias + gm
+        gm0, gm1 = gm[0].copy(), gm[-1].copy()
+    else:
+        gm0 = gm1 = np.zeros(3)
+    k_rrw = getattr(p, f"{prefix}_rate_random_walk")
+    if k_rrw > 0:
+        rw = random_walk(t, k_rrw, rngs["rrw"])
+        bias = bias + rw
+        rw1 = rw[-1].copy()
+    else:
+        rw1 = np.zeros(3)
+    bias = np.broadcast_to(bias, (n, 3))
+    y = y + bias
+    density = getattr(p, f"{prefix}_noise_density")
+    if density > 0:
+        y = y + density * math.sqrt(fs) * rngs["white"].standard_normal((n, 3))
+    fsc = getattr(p, f"{prefix}_full_scale")
+    if fsc > 0:
+        y = np.clip(y, -fsc, fsc)
+    q = getattr(p, f"{prefix}_resolution")
+    if q > 0:
+        y = np.round(y / q) * q
+    return y, np.array(bias), gm0, gm1, rw1
+
+
+def _child_rngs(rng: np.random.Generator) -> dict:
+    seeds = rng.integers(0, 2**63 - 1, size=9)
+    names = ("static", "clock_accel", "clock_gyro", "accel_white", "gyro_white",
+             "accel_gm", "gyro_gm", "accel_rrw", "gyro_rrw")
+    return {k: np.random.default_rng(int(s)) for k, s in zip(names, seeds)}
+
+
+def simulate_imu(motion, profile: SensorProfile, rng, g: float = GRAVITY, temperature=None,
+                 errors: TrueErrors | None = None) -> ImuData:
+    """Simulate the phone's IMU output for a motion.
+
+    Args:
+        motion: an object with ``sample(t) -> Truth`` and ``duration`` (s; the run is
+            ``[0, duration]``), sampled at each stream's own clock; or a :class:`Truth`, used at
+            ``truth.t`` for both streams (no separate clocks, no jitter, rate from ``truth.t``).
+        profile: the error model; ``profile.only(...)`` / ``without(...)`` isolate sources.
+        rng: ``numpy.random.Generator`` or an int seed. Each error source draws from its own
+            child generator, so switching one source off leaves the others' realisation unchanged.
+        g: local gravity, m/s^2 (``f_b = R_nb^T (a_n - [0, 0, -g])``).
+        temperature: sensor temperature, degC: None (at ``temperature_ref``, not recorded), a
+            number, a callable ``T(t)``, a ``(t, values)`` pair, or a 1-D array (at ``truth.t`` for
+            a Truth, else evenly spread over ``[0, duration]``). Recorded as ``ImuData.temperature``.
+        errors: static errors to use instead of drawing them (e.g. ``imu.meta["true_errors"].static()``
+            to simulate the same sensor again); used as given, whatever the profile's sigmas.
+
+    Returns:
+        ImuData on one uniform time base (``profile.output_rate_hz`` or the faster stream's rate),
+        with ``meta``: ``source='simulation'``, ``device``, ``profile`` (name), ``profile_params``
+        (``to_dict()``), ``accel_rate_hz``, ``gyro_rate_hz``, ``rate_hz``, ``g``, ``units``,
+        ``true_errors`` (:class:`TrueErrors`), ``streams`` (raw ``t_accel, accel, t_gyro, gyro``).
+    """
+    if not isinstance(rng, np.random.Generator):
+        rng = np.random.default_rng(rng)
+    profile.validate()
+    p = profile
+    rngs = _child_rngs(rng)
+    e = draw_errors(p, rngs["static"])
+    if errors is not None:
+        e = dataclasses.replace(errors.static())
+    notes: list[str] = []
+
+    if not hasattr(motion, "sample"):  # a sampled Truth
+        t_a = t_g = np.asarray(motion.t, float)
+        if t_a.size < 2 or (np.diff(t_a) <= 0).any():
+            raise ValueError("truth.t must be strictly increasing with at least 2 samples")
+        fs_a = fs_g = float(1.0 / np.median(np.diff(t_a)))
+        f_true = motion.specific_force(g)
+        w_true = np.asarray(motion.w_b, float)
+        temp_fn = _temperature_function(temperature, float(t_a[-1] - t_a[0]), t_a)
+        if p.timing_jitter or p.gyro_time_offset or p.accel_rate_hz != p.gyro_rate_hz:
+            notes.append("simulated from a sampled Truth: one clock at truth.t; the profile's rates, "
+                         "clock offset and jitter are not used")
+    else:
+        duration = float(motion.duration)
+        fs_a, fs_g = float(p.accel_rate_hz), float(p.gyro_rate_hz)
+        t_a = sample_times(duration, fs_a, p.timing_jitter, rngs["clock_accel"])
+        t_g = sample_times(duration, fs_g, p.timing_jitter, rngs["clock_gyro"], offset=p.gyro_time_offset)
+        f_true = motion.sample(t_a).specific_force(g)
+        w_true = np.asarray(motion.sample(t_g).w_b, float)
+        temp_fn = _temperature_function(temperature, duration, None)
+
+    acc, bias_a, gma0, gma1, rwa1 = _corrupt(
+        t_a, f_true, fs_a, "accel", p, e, temp_fn,
+        {"white": rngs["accel_white"], "gm": rngs["accel_gm"], "rrw": rngs["accel_rrw"]})
+    gyr, bias_g, gmg0, gmg1, rwg1 = _corrupt(
+        t_g, w_true, fs_g, "gyro", p, e, temp_fn,
+        {"white": rngs["gyro_white"], "gm": rngs["gyro_gm"], "rrw": rngs["gyro_rrw"]})
+    e.accel_gm_start, e.accel_gm_end, e.accel_rrw_end = gma0, gma1, rwa1
+    e.gyro_gm_start, e.gyro_gm_end, e.gyro_rrw_end = gmg0, gmg1, rwg1
+    e.t_accel, e.t_gyro = t_a, t_g
+
+    meta = {
+        "source": "simulation",
+        "device": f"simulated IMU ({p.name})",
+        "profile": p.name,
+        "profile_params": p.to_dict(),
+        "accel_rate_hz": fs_a,
+        "gyro_rate_hz": fs_g,
+        "g": float(g),
+        "units": {"t": "s", "accel": "m/s^2", "gyro": "rad/s", "temperature": "degC"},
+        "true_errors": e,
+        "streams": {"t_accel": t_a, "accel": acc, "t_gyro": t_g, "gyro": gyr},
+        "notes": notes,
+    }
+    if t_a is t_g:
+        temp = None if temp_fn is None else temp_fn(t_a)
+        meta["rate_hz"] = fs_a
+        imu = ImuData(t_a, acc, gyr, temp, meta)
+    else:
+        rate = p.output_rate_hz or max(fs_a, fs_g)
+        tpair = None if temp_fn is None else (t_a, temp_fn(t_a))
+        imu = align_streams(t_a, acc, t_g, gyr, rate_hz=rate, temperature=tpair, meta=meta)
+    e.accel_bias_series = np.column_stack([np.interp(imu.t, t_a, bias_a[:, k]) for k in range(3)])
+    e.gyro_bias_series = np.column_stack([np.interp(imu.t, t_g, bias_g[:, k]) for k in range(3)])
+    return imu
