@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .frames import GRAVITY, dcm_to_euler, euler_rate_matrix, euler_to_dcm, gravity_n, rot_z
+from .frames import GRAVITY, dcm_to_euler, euler_to_dcm, gravity_n, rot_z
 
 
 @dataclass
@@ -165,20 +165,20 @@ class Motion:
         self.meta.setdefault("profile", profile)
 
     def at_rest(self, t) -> np.ndarray:
-        """(N,) bool: True where the phone is not moving (inside a rest, before 0, after the end)."""
+        """(N,) bool: True where the phone is still: in a closed rest interval, before 0, after the end."""
         return ~self._locate(np.atleast_1d(np.asarray(t, dtype=float)))[1]
 
     def _locate(self, t):
         m = np.searchsorted(self.moves[:, 0], t, side="right") - 1
         mc = np.clip(m, 0, len(self.moves) - 1)
         u = (t - self.moves[mc, 0]) / self.move_durations[mc]
-        in_move = (m >= 0) & (u < 1.0)
-        rest_k = np.where(m < 0, 0, m + 1)
+        in_move = (m >= 0) & (u > 0.0) & (u < 1.0)
+        rest_k = np.where(m < 0, 0, np.where(u <= 0.0, mc, mc + 1))
         return mc, in_move, rest_k, np.clip(u, 0.0, 1.0)
 
     def sample(self, t) -> Truth:
         """Evaluate the analytic p, v, a, R_nb, w_b at arbitrary times ``t`` (s), shape (N,)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        t = np.array(t, dtype=float, ndmin=1)
         if t.ndim != 1:
             raise ValueError(f"t: expected shape (N,), got {t.shape}")
         mc, mv, rk, u = self._locate(t)
@@ -194,21 +194,29 @@ class Motion:
         v = np.where(col, (D * ds[:, None] + B * db[:, None]) / T, 0.0)
         a = np.where(col, (D * dds[:, None] + B * ddb[:, None]) / T**2, 0.0)
 
-        psi0, psi1 = self.headings[mc], self.headings[mc + 1]
-        psi = np.where(mv, psi0 * (1.0 - s) + psi1 * s, self.headings[rk])
-        dpsi = np.where(mv, (psi1 - psi0) * ds / T[:, 0], 0.0)
-
-        A, c, ph = self.wobble[mc], self.wobble_cycles[mc], self.wobble_phase[mc]
-        x = 2.0 * np.pi * c * u[:, None] + ph
+        # Attitude: rest samples hold the rest attitude with w_b = 0; evaluate the moving ones.
+        R = self.rest_attitudes[rk]
+        w_b = np.zeros_like(p)
+        i = np.flatnonzero(mv)
+        k, ui, si, dsi, Ti = mc[i], u[i, None], s[i], ds[i], T[i]
+        psi = self.headings[k] * (1.0 - si) + self.headings[k + 1] * si
+        dpsi = (self.headings[k + 1] - self.headings[k]) * dsi / Ti[:, 0]
+        A, c, ph = self.wobble[k], self.wobble_cycles[k], self.wobble_phase[k]
+        x = 2.0 * np.pi * c * ui + ph
         g, dg = np.cos(x), -2.0 * np.pi * c * np.sin(x)
-        e = np.where(col, A * b[:, None] * g, 0.0)
-        de = np.where(col, A * (db[:, None] * g + b[:, None] * dg) / T, 0.0)
-
+        e = A * b[i, None] * g
+        de = A * (db[i, None] * g + b[i, None] * dg) / Ti
         Re = euler_to_dcm(e)
-        R = self.R_tilt @ rot_z(psi) @ self.R_0 @ Re
-        # R = C1 Rz(psi) C2 Re: w_b = (C2 Re)^T z psi_dot + T(e)^-1 e_dot.
-        w_e = np.linalg.solve(euler_rate_matrix(e[:, 0], e[:, 1]), de[:, :, None])[:, :, 0]
-        w_b = np.einsum("nji,j->ni", Re, self.R_0[2]) * dpsi[:, None] + w_e
+        # R = C1 Rz(psi) C2 Re, built as R^T (stack @ constant is the fast matmul order).
+        X = np.swapaxes(Re, 1, 2) @ self.R_0.T
+        R[i] = np.swapaxes(X @ np.swapaxes(rot_z(psi), 1, 2) @ self.R_tilt.T, 1, 2)
+        # w_b = (C2 Re)^T z psi_dot + T(e)^-1 e_dot, T^-1 = [[1,0,-s_th],[0,c_ph,s_ph c_th],[0,-s_ph,c_ph c_th]].
+        sp, cp = np.sin(e[:, 0]), np.cos(e[:, 0])
+        st, ct = np.sin(e[:, 1]), np.cos(e[:, 1])
+        w_b[i, 0] = de[:, 0] - st * de[:, 2]
+        w_b[i, 1] = cp * de[:, 1] + sp * ct * de[:, 2]
+        w_b[i, 2] = -sp * de[:, 1] + cp * ct * de[:, 2]
+        w_b[i] += X[:, :, 2] * dpsi[:, None]
         return Truth(t=t, p=p, v=v, a=a, R=R, w_b=w_b, rests=self.rests.copy(),
                      corners=self.corners.copy(), meta=dict(self.meta))
 
@@ -354,11 +362,13 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
         raise TypeError("realistic: pass a numpy Generator (or an int seed) as rng")
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)
+    if shape in ("rectangle", "box") and len(size) < (3 if shape == "box" else 2):
+        raise ValueError(f"realistic: shape {shape!r} needs size (L, W{', H' if shape == 'box' else ''}), got {size!r}")
     if shape == "rectangle":
         W = np.array([[0, 0, 0], [size[0], 0, 0], [size[0], size[1], 0], [0, size[1], 0], [0, 0, 0]], float)
         info = {"size": [float(x) for x in size[:2]]}
     elif shape == "box":
-        L, Wd, H = (float(x) for x in size)
+        L, Wd, H = (float(x) for x in size[:3])
         W = np.array([[0, 0, 0], [L, 0, 0], [L, Wd, 0], [0, Wd, 0], [0, 0, 0], [0, 0, -H]])
         info = {"size": [L, Wd, H]}
     elif shape in ("polygon", "path"):
