@@ -1,0 +1,488 @@
+"""Corners -> sides, length, width, height, area, volume, each with an honest 1-sigma.
+
+Input: the smoothed phone positions at the middle of each rest (the *corners*, n frame, m) and
+their JOINT covariance ``C`` (3K x 3K, from the smoother's cross-covariances). Corners of one
+recording are strongly correlated (they share the drift of everything before them), so every
+sigma here is propagated through the full ``C``, never through the diagonal blocks alone.
+
+Shapes (the measuring protocol, see DESIGN.md):
+
+- ``rectangle``: 5 rests A, B, C, D, A. A generalised-least-squares (GLS) fit of a rectangle
+  ``P_i = O + R_nr [L u_i, W v_i, 0]`` (origin O, orientation R_nr in SO(3), so the plane is
+  estimated too; ``(u, v) = (0,0), (1,0), (1,1), (0,1), (0,0)``) to all 5 corners, weighted by
+  ``C^-1`` (Gauss-Newton, right-perturbation ``R exp(S(d))``). The two estimates of each side,
+  the right angles, the common plane and the closure at A are all used, each with its correct
+  weight (drift between correlated corners cancels in the differences, the closure pulls the
+  accumulated drift out of the far corners). ``cov(theta) = (J^T C^-1 J)^-1``; length = |AB|
+  side (L), width = |BC| side (W), area = L W with ``sigma^2 = g^T cov g``, ``g = [W, L]``.
+- ``box``: 6 rests A, B, C, D, A, A' (A' on the floor below A). The same fit with one more
+  parameter H: ``P_A' = O + H R_nr e_3`` (the vertical edge is normal to the top face);
+  height = |H|, volume = L W |H|.
+- ``polygon``: K rests, the last back on the first corner; K-1 vertices estimated by linear GLS
+  (the closure is used as a second observation of vertex 1). Area = ``|a|`` with the vector area
+  ``a = 1/2 sum x_i x x_{i+1}``: the area of the projection onto the plane that maximises it,
+  which for a (near-)planar polygon is its best-fit plane. ``d|a|/dx_i = 1/2 n x (x_{i-1} - x_{i+1})``.
+- ``path``: the rests in order; ``sides`` are the distances between consecutive rests and
+  ``length`` is their sum (a measuring tape).
+
+For every shape ``sides`` are the distances between consecutive measured corners, with sigma
+``u^T (C_kk + C_jj - C_kj - C_jk) u`` (u the unit vector of the side).
+
+What zero-velocity updates cannot observe (:func:`sensor_error_covariance`): a scale-factor and
+misalignment error ``E`` of the accelerometer (``f_meas = (I + E) f``, ``E = diag(s) + M``) turns a
+move's displacement ``d`` into ``(I + R E R^T) d`` (R the attitude during the move). ZUPTs pin the
+velocity at both ends of the move, which a constant ``E`` does not disturb, so the filter cannot
+see it, and ``E`` is common to every side of a recording (the errors of two estimates of one side
+are correlated, averaging does not remove them). Likewise a gyro scale/misalignment error turns
+the phone's heading changes into a heading error that rotates the later sides. Both are linear in
+the 18 elements of ``E_a, E_g``; :func:`sensor_error_jacobian` gives the (3K, 18) sensitivity of
+the corners and the added covariance is ``B Sigma_E B^T`` with the profile's
+``accel_scale_sigma``, ``accel_misalignment_sigma`` (and the gyro ones).
+
+Too many or too few rests for ``rectangle`` / ``box`` is an error (:class:`ShapeError`, a
+ValueError): using "the first N" could silently measure the wrong corners.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import stats
+
+from .frames import skew, so3_exp
+
+SHAPES = ("rectangle", "box", "polygon", "path")
+
+#: Rests each shape needs: exact for rectangle/box, a minimum for polygon/path.
+REQUIRED_RESTS = {"rectangle": 5, "box": 6, "polygon": 4, "path": 2}
+
+#: A fit whose chi-square exceeds this quantile of chi2(dof) gets a warning.
+FIT_WARN_QUANTILE = 0.999
+
+_RECT_UV = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+
+
+class ShapeError(ValueError):
+    """The rests found do not fit the requested shape (too few, too many, degenerate)."""
+
+
+def check_rest_count(n_rests: int, shape: str) -> None:
+    """Raise :class:`ShapeError` when ``n_rests`` does not suit ``shape``, saying found vs needed."""
+    if shape not in SHAPES:
+        raise ShapeError(f"unknown shape {shape!r} (choose from {', '.join(SHAPES)})")
+    need = REQUIRED_RESTS[shape]
+    if n_rests == 0:
+        raise ShapeError(f"the phone never rests: no rests found, the {shape} needs {need}"
+                         + ("" if shape in ("rectangle", "box") else " or more")
+                         + " (hold it still ~2 s on each corner)")
+    if shape in ("rectangle", "box"):
+        order = "A, B, C, D, A" + (", and the floor corner below A" if shape == "box" else "")
+        if n_rests < need:
+            raise ShapeError(f"found {n_rests} rest(s), the {shape} needs {need} ({order}); "
+                             "hold the phone still ~2 s on each corner")
+        if n_rests > need:
+            raise ShapeError(f"found {n_rests} rests, the {shape} needs exactly {need} ({order}); "
+                             "was the phone put down between corners? (--shape path measures all rests)")
+    elif n_rests < need:
+        what = "a closed polygon (3 corners and back to the first)" if shape == "polygon" else "a path"
+        raise ShapeError(f"found {n_rests} rest(s), {what} needs at least {need}")
+
+
+@dataclass
+class Measurement:
+    """Result of measuring one recording. Lengths in m, areas in m^2, volumes in m^3; n frame.
+
+    ``to_json_dict()`` gives exactly the keys of the ``measure`` contract (DESIGN.md). The extra
+    attributes (covariances, fit, rests, details) are for reports and studies.
+    """
+
+    shape: str
+    corners: np.ndarray  # (K, 3) measured corners (smoothed positions mid-rest)
+    corner_cov: np.ndarray  # (3K, 3K) joint covariance used (filter + unobservable sensor errors)
+    sides: np.ndarray  # (K-1,) distances between consecutive corners
+    sides_sigma: np.ndarray
+    length: float | None = None
+    length_sigma: float | None = None
+    width: float | None = None
+    width_sigma: float | None = None
+    height: float | None = None
+    height_sigma: float | None = None
+    area: float | None = None
+    area_sigma: float | None = None
+    volume: float | None = None
+    volume_sigma: float | None = None
+    warnings: list = field(default_factory=list)
+    fitted_corners: np.ndarray | None = None  # (K, 3) corners of the fitted shape
+    chi2: float | None = None
+    dof: int | None = None
+    rests: np.ndarray | None = None  # (K, 2) rest intervals, s
+    details: dict = field(default_factory=dict)  # e.g. the filter Solution, rest list, ImuData
+
+    @property
+    def n_rests(self) -> int:
+        return int(self.corners.shape[0])
+
+    def to_json_dict(self) -> dict:
+        def f(x):
+            return None if x is None else float(x)
+
+        return {
+            "shape": self.shape,
+            "n_rests": self.n_rests,
+            "corners_m": [[float(c) for c in row] for row in self.corners],
+            "sides_m": [float(s) for s in self.sides],
+            "sides_sigma_m": [float(s) for s in self.sides_sigma],
+            "length_m": f(self.length),
+            "length_sigma_m": f(self.length_sigma),
+            "width_m": f(self.width),
+            "width_sigma_m": f(self.width_sigma),
+            "height_m": f(self.height),
+            "height_sigma_m": f(self.height_sigma),
+            "area_m2": f(self.area),
+            "area_sigma_m2": f(self.area_sigma),
+            "volume_m3": f(self.volume),
+            "volume_sigma_m3": f(self.volume_sigma),
+            "warnings": [str(w) for w in self.warnings],
+        }
+
+
+# ----------------------------------------------------------------------------------------------
+# covariance helpers
+
+
+def _whitener(C: np.ndarray) -> np.ndarray:
+    """``W`` with ``W C W^T = I`` (inverse Cholesky factor), after a tiny relative jitter.
+
+    The first corner of a recording can have an almost singular covariance (the filter starts
+    there); a jitter of 1e-10 of the mean variance (plus (1 um)^2) keeps the factorisation
+    well-posed without changing any sigma noticeably.
+    """
+    C = 0.5 * (C + C.T)
+    n = C.shape[0]
+    jitter = 1e-10 * np.trace(C) / n + 1e-12
+    Lc = np.linalg.cholesky(C + jitter * np.eye(n))
+    return np.linalg.solve(Lc, np.eye(n))
+
+
+def _difference_gradients(P: np.ndarray) -> np.ndarray:
+    """(K-1, 3K): row k-1 is the gradient of ``|P_k - P_{k-1}|`` w.r.t. the stacked corners."""
+    K = P.shape[0]
+    d = np.diff(P, axis=0)
+    u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
+    G = np.zeros((K - 1, K, 3))
+    G[np.arange(K - 1), np.arange(1, K)] = u
+    G[np.arange(K - 1), np.arange(K - 1)] = -u
+    return G.reshape(K - 1, 3 * K)
+
+
+def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
+    """Distances between consecutive corners ``|P_k - P_{k-1}|`` and (with ``cov``) their 1-sigma.
+
+    ``corners`` may be a stack ``(..., K, 3)`` when ``cov`` is None; ``cov`` is the (3K, 3K) joint
+    covariance of one ``(K, 3)`` set.
+    """
+    P = np.asarray(corners, float)
+    d = np.diff(P, axis=-2)
+    s = np.linalg.norm(d, axis=-1)
+    if cov is None:
+        return s
+    G = _difference_gradients(P)
+    return s, np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", G, cov, G), 0.0))
+
+    return s, sig
+
+
+# ----------------------------------------------------------------------------------------------
+# rectangle / box: GLS fit, batched over a stack of corner sets
+
+
+def _template(shape: str) -> np.ndarray:
+    """(K, 3) coefficients of (L, W, H) for each rest: ``a_i = [L c0, W c1, H c2]``."""
+    T = np.zeros((6 if shape == "box" else 5, 3))
+    T[:5, :2] = _RECT_UV
+    if shape == "box":
+        T[5, 2] = 1.0
+    return T
+
+
+def fit_cuboid(corners: np.ndarray, cov: np.ndarray, shape: str = "rectangle", iterations: int = 8):
+    """GLS fit of a rectangle (5 corners) or box (6 corners) to corners with joint covariance.
+
+    Model ``P_i = O + R [L T_i0, W T_i1, H T_i2]`` (see :func:`_template`). ``corners`` is
+    ``(K, 3)`` or a stack ``(M, K, 3)`` sharing one ``cov`` (3K, 3K).
+    Returns a dict of stacked arrays: ``O (M,3)``, ``R (M,3,3)``, ``dims (M,p_d)`` = [L, W(, H)]
+    (H signed along ``R e3``), ``cov_dims (M,p_d,p_d)``, ``chi2 (M,)``, ``dof``, ``fitted (M,K,3)``.
+    """
+    P = np.asarray(corners, float)
+    single = P.ndim == 2
+    if single:
+        P = P[None]
+    M, K, _ = P.shape
+    T = _template(shape)
+    if K != T.shape[0]:
+        raise ShapeError(f"the {shape} fit needs {T.shape[0]} corners, got {K}")
+    nd = 3 if shape == "box" else 2
+    Wm = _whitener(np.asarray(cov, float))
+
+    # initial guess from A, B, D (and A')
+    O = 0.5 * (P[:, 0] + P[:, 4])
+    e1 = P[:, 1] - O
+    L = np.linalg.norm(e1, axis=1)
+    e1 = e1 / L[:, None]
+    e2 = P[:, 3] - O
+    e2 = e2 - np.sum(e2 * e1, axis=1)[:, None] * e1
+    Wd = np.linalg.norm(e2, axis=1)
+    if np.any(L < 1e-6) or np.any(Wd < 1e-6):
+        raise ShapeError(f"degenerate {shape}: corners A, B, D do not span a rectangle")
+    e2 = e2 / Wd[:, None]
+    R = np.stack([e1, e2, np.cross(e1, e2)], axis=2)
+    dims = np.zeros((M, nd))
+    dims[:, 0], dims[:, 1] = L, Wd
+    if nd == 3:
+        dims[:, 2] = np.sum((P[:, 5] - O) * R[:, :, 2], axis=1)
+
+    npar = 6 + nd
+    Tn = T[:, :nd]
+    for _ in range(iterations):
+        a = Tn[None] * dims[:, None, :]  # (M, K, nd)
+        a3 = np.zeros((M, K, 3))
+        a3[..., :nd] = a
+        pred = O[:, None, :] + np.einsum("mij,mkj->mki", R, a3)
+        r = (P - pred).reshape(M, 3 * K)
+        J = np.zeros((M, K, 3, npar))
+        J[:, :, :, 0:3] = np.eye(3)
+        J[:, :, :, 3:6] = -np.einsum("mij,mkjl->mkil", R, skew(a3))
+        for j in range(nd):
+            J[:, :, :, 6 + j] = R[:, None, :, j] * Tn[None, :, j, None]
+        J = J.reshape(M, 3 * K, npar)
+        Jw = np.einsum("ij,mjp->mip", Wm, J)
+        rw = r @ Wm.T
+        N = np.einsum("mip,miq->mpq", Jw, Jw)
+        g = np.einsum("mip,mi->mp", Jw, rw)
+        step = np.linalg.solve(N, g[..., None])[..., 0]
+        O = O + step[:, 0:3]
+        R = R @ so3_exp(step[:, 3:6])
+        dims = dims + step[:, 6:]
+        if np.max(np.abs(step)) < 1e-12:
+            break
+    a3 = np.zeros((M, K, 3))
+    a3[..., :nd] = Tn[None] * dims[:, None, :]
+    pred = O[:, None, :] + np.einsum("mij,mkj->mki", R, a3)
+    rw = (P - pred).reshape(M, 3 * K) @ Wm.T
+    cov_theta = np.linalg.inv(N)
+    out = {
+        "O": O, "R": R, "dims": dims, "cov_dims": cov_theta[:, 6:, 6:],
+        "chi2": np.sum(rw ** 2, axis=1), "dof": 3 * K - npar, "fitted": pred,
+    }
+    if single:
+        out = {k: (v[0] if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+    return out
+
+
+def cuboid_dimensions(dims: np.ndarray, cov_dims: np.ndarray) -> dict:
+    """Length, width (height), area, volume and 1-sigma from fitted ``[L, W(, H)]`` and their covariance.
+
+    Linear propagation: ``var(LW) = g^T C g`` with ``g = [W, L]``; ``var(LW|H|) `` with
+    ``g = [W|H|, L|H|, LW sign H]``. Accepts stacks ``(M, p)``, ``(M, p, p)``.
+    """
+    dims = np.asarray(dims, float)
+    C = np.asarray(cov_dims, float)
+    L, W = dims[..., 0], dims[..., 1]
+    out = {
+        "length": np.abs(L), "length_sigma": np.sqrt(C[..., 0, 0]),
+        "width": np.abs(W), "width_sigma": np.sqrt(C[..., 1, 1]),
+        "area": np.abs(L * W),
+    }
+    g = np.stack([W, L], axis=-1)
+    out["area_sigma"] = np.sqrt(np.einsum("...i,...ij,...j->...", g, C[..., :2, :2], g))
+    if dims.shape[-1] == 3:
+        H = dims[..., 2]
+        out["height"] = np.abs(H)
+        out["height_sigma"] = np.sqrt(C[..., 2, 2])
+        out["volume"] = np.abs(L * W * H)
+        g = np.stack([W * np.abs(H), L * np.abs(H), L * W * np.sign(H)], axis=-1)
+        out["volume_sigma"] = np.sqrt(np.einsum("...i,...ij,...j->...", g, C, g))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# polygon
+
+
+def polygon_vertices(corners: np.ndarray, cov: np.ndarray):
+    """Linear GLS estimate of the K-1 vertices of a closed polygon from K rests (last = first).
+
+    ``P = H X + e``, ``X = (H^T C^-1 H)^-1 H^T C^-1 P``; returns ``(X (..., K-1, 3), cov_X)``.
+    """
+    P = np.asarray(corners, float)
+    K = P.shape[-2]
+    V = K - 1
+    H = np.zeros((3 * K, 3 * V))
+    H[: 3 * V, : 3 * V] = np.eye(3 * V)
+    H[3 * V:, :3] = np.eye(3)
+    Wm = _whitener(np.asarray(cov, float))
+    Hw = Wm @ H
+    cov_X = np.linalg.inv(Hw.T @ Hw)
+    gain = cov_X @ Hw.T @ Wm  # (3V, 3K)
+    X = (P.reshape(P.shape[:-2] + (3 * K,)) @ gain.T).reshape(P.shape[:-2] + (V, 3))
+    return X, cov_X
+
+
+def vector_area(X: np.ndarray) -> np.ndarray:
+    """Vector area ``1/2 sum_i x_i x x_{i+1}`` of closed polygons ``(..., V, 3)`` -> ``(..., 3)`` (m^2)."""
+    X = np.asarray(X, float)
+    return 0.5 * np.sum(np.cross(X, np.roll(X, -1, axis=-2)), axis=-2)
+
+
+def polygon_area(X: np.ndarray, cov_X: np.ndarray | None = None):
+    """Area ``|a|`` of closed polygon(s) ``(..., V, 3)`` and (with ``cov_X``) its 1-sigma."""
+    a = vector_area(X)
+    A = np.linalg.norm(a, axis=-1)
+    if cov_X is None:
+        return A
+    n = a / np.maximum(A, 1e-300)[..., None]
+    grad = 0.5 * np.cross(n[..., None, :], np.roll(X, 1, axis=-2) - np.roll(X, -1, axis=-2))
+    g = grad.reshape(grad.shape[:-2] + (-1,))
+    return A, np.sqrt(np.einsum("...i,ij,...j->...", g, cov_X, g))
+
+
+# ----------------------------------------------------------------------------------------------
+# errors ZUPTs cannot observe
+
+
+def _sensor_sigma_vector(profile) -> np.ndarray:
+    """(18,) 1-sigma of vec(E_a) (row-major) then vec(E_g): scale on the diagonal, misalignment off it."""
+    out = np.empty(18)
+    for k, (s, m) in enumerate((
+        (getattr(profile, "accel_scale_sigma", 0.0), getattr(profile, "accel_misalignment_sigma", 0.0)),
+        (getattr(profile, "gyro_scale_sigma", 0.0), getattr(profile, "gyro_misalignment_sigma", 0.0)),
+    )):
+        E = np.full((3, 3), float(m))
+        np.fill_diagonal(E, float(s))
+        out[9 * k:9 * k + 9] = E.ravel()
+    return out
+
+
+def sensor_error_jacobian(t, R_nb, accel, gyro, rest_index) -> np.ndarray:
+    """(3K, 18) sensitivity of the K corners to ``vec(E_a)``, ``vec(E_g)`` (``f_meas = (I+E_a) f``).
+
+    Per move (from the end of rest m to the start of rest m+1, duration T, tau = t - t_start):
+    the acceleration error ``da_n = R E_a (f_b - f_rest) - S(R f_b) dtheta`` with the attitude
+    error ``dtheta = dpsi0 e_z + int R E_g (w_b - w_rest)`` (heading carried over from earlier
+    moves, tilt re-observed at every rest). With zero velocity pinned at both ends the smoother
+    removes the velocity error as a constant acceleration, leaving the position error
+    ``dp = int (T/2 - tau) da dt`` (constant errors drop out; a constant ``R`` gives
+    ``dp = R E_a R^T d`` exactly). Corner k accumulates the moves before it.
+
+    ``t (N,)``, ``R_nb (N,3,3)``, ``accel, gyro (N,3)`` (the phone's readings, bias-corrected or not:
+    only their changes matter), ``rest_index (K,2)`` sample index ``[start, end]`` of each rest.
+    """
+    t = np.asarray(t, float)
+    R = np.asarray(R_nb, float)
+    f = np.asarray(accel, float)
+    w = np.asarray(gyro, float)
+    idx = np.asarray(rest_index, int)
+    K = idx.shape[0]
+    B = np.zeros((K, 3, 18))
+    dpsi0 = np.zeros(9)  # heading error per unit E_g element, carried across moves
+    for m in range(K - 1):
+        i0, i1 = int(idx[m, 1]), int(idx[m + 1, 0])
+        if i1 <= i0:
+            B[m + 1] = B[m]
+            continue
+        sl = slice(i0, i1 + 1)
+        tt = t[sl]
+        dt = np.gradient(tt)
+        tau = tt - tt[0]
+        kern = (0.5 * (tt[-1] - tt[0]) - tau) * dt
+        Rm = R[sl]
+        f_ref = 0.5 * (f[idx[m, 0]:idx[m, 1] + 1].mean(0) + f[idx[m + 1, 0]:idx[m + 1, 1] + 1].mean(0))
+        w_ref = 0.5 * (w[idx[m, 0]:idx[m, 1] + 1].mean(0) + w[idx[m + 1, 0]:idx[m + 1, 1] + 1].mean(0))
+        df = f[sl] - f_ref
+        dw = w[sl] - w_ref
+        Ba = np.einsum("t,tai,tj->aij", kern, Rm, df).reshape(3, 9)
+        # attitude error per unit E_g element: (n, 3, 9)
+        G = np.cumsum(np.einsum("t,tai,tj->taij", dt, Rm, dw).reshape(-1, 3, 9), axis=0)
+        G[:, 2, :] += dpsi0
+        f_n = np.einsum("tij,tj->ti", Rm, f[sl])
+        Bg = -np.einsum("t,tab,tbk->ak", kern, skew(f_n), G)
+        B[m + 1, :, :9] = B[m, :, :9] + Ba
+        B[m + 1, :, 9:] = B[m, :, 9:] + Bg
+        dpsi0 = G[-1, 2, :]
+    return B.reshape(3 * K, 18)
+
+
+def sensor_error_covariance(t, R_nb, accel, gyro, rest_index, profile) -> np.ndarray:
+    """(3K, 3K) corner covariance from the unobservable scale/misalignment errors: ``B S B^T``."""
+    B = sensor_error_jacobian(t, R_nb, accel, gyro, rest_index)
+    s = _sensor_sigma_vector(profile)
+    return (B * s ** 2) @ B.T
+
+
+def sensor_error_note(profile) -> str | None:
+    """A one-line note for the output when unobservable sensor errors were added (None if none)."""
+    sa = getattr(profile, "accel_scale_sigma", 0.0)
+    ma = getattr(profile, "accel_misalignment_sigma", 0.0)
+    sg = getattr(profile, "gyro_scale_sigma", 0.0)
+    if not (sa or ma or sg):
+        return None
+    return (f"sigmas include accelerometer scale-factor ({sa * 100:.2g} %) and misalignment "
+            f"({ma * 1e3:.2g} mrad) and gyro scale ({sg * 100:.2g} %) uncertainty of the sensor "
+            "profile, which resting the phone cannot reveal; calibrate the phone to shrink them")
+
+
+# ----------------------------------------------------------------------------------------------
+# the one entry point
+
+
+def measure_corners(corners, corner_cov, shape: str = "rectangle", extra_cov=None,
+                    rests=None) -> Measurement:
+    """Measure ``shape`` from corners ``(K, 3)`` (m, n frame) with joint covariance ``(3K, 3K)``.
+
+    ``extra_cov`` (e.g. :func:`sensor_error_covariance`) is added to ``corner_cov``. Raises
+    :class:`ShapeError` when K does not suit the shape.
+    """
+    P = np.asarray(corners, float)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise ShapeError(f"corners must have shape (K, 3), got {P.shape}")
+    K = P.shape[0]
+    check_rest_count(K, shape)
+    C = np.asarray(corner_cov, float)
+    if C.shape != (3 * K, 3 * K):
+        raise ShapeError(f"corner covariance must be ({3 * K}, {3 * K}), got {C.shape}")
+    if extra_cov is not None:
+        C = C + np.asarray(extra_cov, float)
+    C = 0.5 * (C + C.T)
+    sides, sides_sigma = side_lengths(P, C)
+    m = Measurement(shape=shape, corners=P, corner_cov=C, sides=sides, sides_sigma=sides_sigma,
+                    rests=None if rests is None else np.asarray(rests, float))
+    if shape in ("rectangle", "box"):
+        fit = fit_cuboid(P, C, shape)
+        d = cuboid_dimensions(fit["dims"], fit["cov_dims"])
+        for k, v in d.items():
+            setattr(m, k, float(v))
+        m.fitted_corners, m.chi2, m.dof = fit["fitted"], float(fit["chi2"]), int(fit["dof"])
+        m.details["fit"] = fit
+        limit = stats.chi2.ppf(FIT_WARN_QUANTILE, m.dof)
+        if m.chi2 > limit:
+            m.warnings.append(
+                f"the corners do not fit a {shape} within their uncertainty (chi2 = {m.chi2:.1f} for "
+                f"{m.dof} degrees of freedom, 99.9 % limit {limit:.1f}): a corner may have been "
+                "missed or the object is not rectangular; the sigmas may be too small")
+        closure = np.linalg.norm(P[4] - P[0])
+        m.details["closure_m"] = float(closure)
+        if min(m.length, m.width) < 0.02:
+            m.warnings.append(f"a side is shorter than 2 cm ({min(m.length, m.width) * 1e3:.1f} mm): "
+                              "were the corners visited in order A, B, C, D, A?")
+    elif shape == "polygon":
+        X, cov_X = polygon_vertices(P, C)
+        A, sA = polygon_area(X, cov_X)
+        m.area, m.area_sigma = float(A), float(sA)
+        m.fitted_corners = np.vstack([X, X[:1]])
+        m.details["vertices"], m.details["vertices_cov"] = X, cov_X
+    else:  # path
+        m.length = float(sides.sum())
+        g = _difference_gradients(P).sum(axis=0)
+        m.length_sigma = float(np.sqrt(max(g @ C @ g, 0.0)))
+    return m
