@@ -754,7 +754,8 @@ def simulate_imu(motion, profile: SensorProfile, rng, g: float = GRAVITY, temper
         ImuData on one uniform time base (``profile.output_rate_hz`` or the faster stream's rate),
         with ``meta``: ``source='simulation'``, ``device``, ``profile`` (name), ``profile_params``
         (``to_dict()``), ``accel_rate_hz``, ``gyro_rate_hz``, ``rate_hz``, ``g``, ``units``,
-        ``true_errors`` (:class:`TrueErrors`), ``streams`` (raw ``t_accel, accel, t_gyro, gyro``).
+        ``true_errors`` (:class:`TrueErrors`), ``streams`` (raw ``t_accel, accel, t_gyro, gyro``),
+        ``true_rests`` / ``true_corners`` (from the motion's Truth, when it has them).
     """
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)
@@ -766,6 +767,7 @@ def simulate_imu(motion, profile: SensorProfile, rng, g: float = GRAVITY, temper
         e = dataclasses.replace(errors.static())
     notes: list[str] = []
 
+    truth_a = motion
     if not hasattr(motion, "sample"):  # a sampled Truth
         t_a = t_g = np.asarray(motion.t, float)
         if t_a.size < 2 or (np.diff(t_a) <= 0).any():
@@ -782,7 +784,8 @@ def simulate_imu(motion, profile: SensorProfile, rng, g: float = GRAVITY, temper
         fs_a, fs_g = float(p.accel_rate_hz), float(p.gyro_rate_hz)
         t_a = sample_times(duration, fs_a, p.timing_jitter, rngs["clock_accel"])
         t_g = sample_times(duration, fs_g, p.timing_jitter, rngs["clock_gyro"], offset=p.gyro_time_offset)
-        f_true = motion.sample(t_a).specific_force(g)
+        truth_a = motion.sample(t_a)
+        f_true = truth_a.specific_force(g)
         w_true = np.asarray(motion.sample(t_g).w_b, float)
         temp_fn = _temperature_function(temperature, duration, None)
 
@@ -809,6 +812,9 @@ def simulate_imu(motion, profile: SensorProfile, rng, g: float = GRAVITY, temper
         "streams": {"t_accel": t_a, "accel": acc, "t_gyro": t_g, "gyro": gyr},
         "notes": notes,
     }
+    for key in ("rests", "corners"):
+        if getattr(truth_a, key, None) is not None:
+            meta[f"true_{key}"] = np.asarray(getattr(truth_a, key), float).copy()
     if t_a is t_g:
         temp = None if temp_fn is None else temp_fn(t_a)
         meta["rate_hz"] = fs_a
