@@ -337,6 +337,7 @@ def test_separate_clocks_are_aligned_onto_one_time_base():
     assert not np.array_equal(np.diff(e.t_accel), np.diff(e.t_gyro))
     np.testing.assert_allclose(np.diff(data.t), 0.01, rtol=1e-9)
     assert data.meta["rate_hz"] == 100.0 and data.t[0] >= prof.gyro_time_offset
+    assert any("interpolated" in n for n in data.meta["notes"])
     # error-free streams, linearly interpolated: |error| <= max|f''| h^2 / 8 with |f''| <= g |w|^2
     R = np.stack([R_TILT @ so3_exp(w * t) for t in data.t])
     h = np.diff(e.t_accel).max()

@@ -821,6 +821,10 @@ def simulate_imu(motion, profile: SensorProfile, rng, g: float = GRAVITY, temper
         imu = ImuData(t_a, acc, gyr, temp, meta)
     else:
         rate = p.output_rate_hz or max(fs_a, fs_g)
+        if not (np.array_equal(t_a, t_g) and rate == fs_a):
+            notes.append(f"accelerometer and gyro streams linearly interpolated onto {rate:g} Hz: between "
+                         "stream samples this lowers the white-noise variance and blurs quantisation "
+                         "steps; the raw streams are in meta['streams']")
         tpair = None if temp_fn is None else (t_a, temp_fn(t_a))
         imu = align_streams(t_a, acc, t_g, gyr, rate_hz=rate, temperature=tpair, meta=meta)
     e.accel_bias_series = np.column_stack([np.interp(imu.t, t_a, bias_a[:, k]) for k in range(3)])
