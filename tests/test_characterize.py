@@ -1,0 +1,345 @@
+"""Tests for phonenav.characterize: Allan analysis, noise terms, bias SE, stillness, temperature,
+integrated spread, multi-position calibration. Synthetic sequences are generated here directly
+(white, flicker by FFT shaping, Gauss-Markov by AR(1), random walk) with known parameters."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+from scipy.spatial.transform import Rotation
+
+from phonenav import characterize as C
+from phonenav.recording import ImuData, RecordingError
+
+FS = 100.0
+G = 9.81
+
+
+def white(rng, n, density, dim=3):
+    return density * math.sqrt(FS) * rng.standard_normal((n, dim))
+
+
+def flicker(rng, n, B, dim=3):
+    """1/f noise with one-sided PSD h/f, 2 ln2 h = (0.664 B)^2: the Allan floor is 0.664 B."""
+    h = (C.BI_FACTOR * B) ** 2 / (2 * math.log(2))
+    f = np.fft.rfftfreq(n, 1 / FS)
+    amp = np.zeros_like(f)
+    amp[1:] = np.sqrt(h / f[1:] * FS * n / 2)
+    z = (rng.standard_normal((dim, f.size)) + 1j * rng.standard_normal((dim, f.size))) / math.sqrt(2)
+    return np.fft.irfft(z * amp, n).T
+
+
+def gauss_markov(rng, n, sigma, T, dim=3):
+    phi = math.exp(-1 / (FS * T))
+    e = rng.standard_normal((n, dim)) * sigma * math.sqrt(1 - phi**2)
+    x0 = rng.standard_normal((1, dim)) * sigma
+    return lfilter([1], [1, -phi], e, axis=0) + x0 * phi ** np.arange(1, n + 1)[:, None]
+
+
+def static_imu(accel_noise, gyro_noise, ba=(0.0, 0.0, 0.0), bg=(0.0, 0.0, 0.0), temperature=None, f0=(0, 0, G)):
+    n = accel_noise.shape[0]
+    t = np.arange(n) / FS
+    return ImuData(t, np.asarray(f0) + np.asarray(ba) + accel_noise, np.asarray(bg) + gyro_noise, temperature, {"source": "sim"})
+
+
+# phone-like parameters (smartphone preset order): 150 ug/rtHz, 0.5 mg; 0.0057 deg/s/rtHz, 0.01 deg/s
+NA, BA = 1.5e-3, 5e-4
+NG, BG = 1e-4, 1.7e-4
+BIAS_A = np.array([0.02, -0.015, 0.03])
+BIAS_G = np.array([1e-3, -2e-3, 5e-4])
+
+
+@pytest.fixture(scope="module")
+def two_hours():
+    rng = np.random.default_rng(20261214)
+    n = int(2 * 3600 * FS)
+    imu = static_imu(white(rng, n, NA) + flicker(rng, n, BA), white(rng, n, NG) + flicker(rng, n, BG), BIAS_A, BIAS_G)
+    return imu, C.characterize(imu)
+
+
+# ------------------------------------------------------------------------------ Allan basics
+
+
+def test_allan_of_white_noise_matches_theory_and_intervals_cover():
+    rng = np.random.default_rng(1)
+    x = white(rng, 360000, 2e-3, 1)[:, 0]
+    r = C.allan_deviation(x, FS)
+    theory = 2e-3 / np.sqrt(r.tau)
+    assert np.all(np.abs(r.adev / theory - 1) < 3 / np.sqrt(2 * r.edf))
+    assert np.allclose(r.adev[:6] / theory[:6], 1, atol=0.02)
+    cover = np.mean((r.lo <= theory) & (theory <= r.hi))
+    assert 0.45 <= cover <= 0.95  # 68 % intervals, ~15 correlated points
+    assert np.all(r.lo < r.adev) and np.all(r.adev < r.hi)
+
+
+def test_gm_adev_limits():
+    s, T = 2.0, 10.0
+    tau = np.array([1e-3, 1e-2])
+    assert np.allclose(C.gm_adev(tau, s, T), s * np.sqrt(2 * tau / (3 * T)), rtol=1e-2)  # RRW, K^2 = 2 s^2/T
+    tau = np.array([1e5, 1e6])
+    assert np.allclose(C.gm_adev(tau, s, T), s * np.sqrt(2 * T / tau), rtol=1e-3)  # white, N^2 = 2 s^2 T
+    x = np.linspace(0.1, 10, 10000)
+    y = C.gm_adev(x * T, s, T)
+    assert abs(x[np.argmax(y)] - C.GM_PEAK_X) < 0.01 and abs(y.max() / s - C.GM_PEAK) < 1e-3
+
+
+def test_gm_adev_matches_simulated_gauss_markov():
+    rng = np.random.default_rng(2)
+    x = gauss_markov(rng, 400000, 1.0, 5.0, 1)[:, 0]
+    r = C.allan_deviation(x, FS)
+    sel = (r.tau > 0.1) & (r.tau < 200)
+    assert np.allclose(r.adev[sel], C.gm_adev(r.tau[sel], 1.0, 5.0), rtol=0.12)
+
+
+def test_allan_fit_white_plus_flicker_one_hour():
+    rng = np.random.default_rng(3)
+    n = 360000
+    x = white(rng, n, NA, 1)[:, 0] + flicker(rng, n, BA, 1)[:, 0]
+    r = C.allan_deviation(x, FS)
+    f = C.allan_fit(r.tau, r.adev, r.edf)
+    assert abs(f.white / NA - 1) < 0.10
+    assert abs(f.bias_instability / BA - 1) < 0.30
+    assert not f.bi_upper_bound
+
+
+def test_allan_fit_rate_random_walk():
+    rng = np.random.default_rng(4)
+    n = 360000
+    K = 2e-5  # (rad/s)/s/rtHz
+    rw = np.cumsum(K / math.sqrt(FS) * rng.standard_normal(n))
+    x = white(rng, n, NG, 1)[:, 0] + rw
+    r = C.allan_deviation(x, FS)
+    f = C.allan_fit(r.tau, r.adev, r.edf)
+    assert f.rrw is not None and abs(f.rrw / K - 1) < 0.30
+    assert abs(f.white / NG - 1) < 0.10
+
+
+def test_allan_fit_short_record_says_so():
+    rng = np.random.default_rng(5)
+    n = int(60 * FS)
+    x = white(rng, n, NA, 1)[:, 0] + flicker(rng, n, BA / 10, 1)[:, 0]
+    r = C.allan_deviation(x, FS)
+    f = C.allan_fit(r.tau, r.adev, r.edf)
+    assert f.bi_upper_bound and f.rrw is None
+    assert any("too short for bias instability" in m for m in f.messages)
+    assert f.bias_instability >= BA / 10 * 0.9  # an upper bound
+
+
+def test_gauss_markov_fit_recovers_sigma_and_tau():
+    rng = np.random.default_rng(6)
+    n = int(3 * 3600 * FS)
+    x = white(rng, n, 2e-4, 1)[:, 0] + gauss_markov(rng, n, 3e-4, 60.0, 1)[:, 0]
+    r = C.allan_deviation(x, FS)
+    f = C.allan_fit(r.tau, r.adev, r.edf)
+    assert abs(f.gm_sigma / 3e-4 - 1) < 0.3
+    assert abs(f.gm_tau / 60.0 - 1) < 0.5
+
+
+# -------------------------------------------------------------------------- characterize()
+
+
+def test_characterize_validation_two_hours(two_hours):
+    imu, c = two_hours
+    d = c.to_json_dict()
+    assert list(d) == [
+        "duration_s", "rate_hz", "accel_bias_mps2", "gyro_bias_radps", "accel_noise_density_mps2_rthz",
+        "gyro_noise_density_radps_rthz", "accel_bias_instability_mps2", "gyro_bias_instability_radps",
+        "accel_rate_random_walk", "gyro_rate_random_walk", "temperature", "warnings",
+    ]
+    assert abs(d["duration_s"] - 7200) < 0.1 and abs(d["rate_hz"] - FS) < 1e-6
+    assert np.all(np.abs(np.array(d["accel_noise_density_mps2_rthz"]) / NA - 1) < 0.10)
+    assert np.all(np.abs(np.array(d["gyro_noise_density_radps_rthz"]) / NG - 1) < 0.10)
+    assert np.all(np.abs(np.array(d["accel_bias_instability_mps2"]) / BA - 1) < 0.30)
+    assert np.all(np.abs(np.array(d["gyro_bias_instability_radps"]) / BG - 1) < 0.30)
+    assert np.all(np.abs(c.accel.bias - BIAS_A) < 3 * c.accel.bias_se)
+    assert np.all(np.abs(c.gyro.bias - BIAS_G) < 3 * c.gyro.bias_se)
+    assert d["temperature"] is None and c.gravity_axis == "+z"
+
+
+def test_bias_standard_error_is_honest_for_correlated_noise(two_hours):
+    imu, c = two_hours
+    naive = imu.accel.std(axis=0, ddof=1) / math.sqrt(len(imu))
+    assert np.all(c.accel.bias_se > 3 * naive)  # flicker dominates the mean's error
+    # Gauss-Markov: Var(mean over T_rec) -> (2 s^2 Tc + N^2) / T_rec for T_rec >> Tc
+    rng = np.random.default_rng(21)
+    n, s, Tc = int(3600 * FS), 3e-4, 30.0
+    x = white(rng, n, NA, 12) + gauss_markov(rng, n, s, Tc, 12)
+    theory = math.sqrt((2 * s**2 * Tc + NA**2) / 3600)
+    se = np.array([C.standard_error_of_mean(x[:, k], FS)[0] for k in range(12)])
+    assert 0.7 < np.median(se) / theory < 1.4
+    assert np.sqrt(np.mean(x.mean(axis=0) ** 2)) / theory < 1.6  # the theory is the actual scatter
+
+
+def test_standard_error_of_white_noise_is_sigma_over_root_n():
+    rng = np.random.default_rng(7)
+    se = np.array([C.standard_error_of_mean(rng.standard_normal(20000), FS)[0] for _ in range(200)])
+    assert abs(np.median(se) * math.sqrt(20000) - 1) < 0.25 and np.all(se >= 1 / math.sqrt(20000) * 0.9)
+
+
+def test_profile_from_characterization(two_hours):
+    _, c = two_hours
+    p = c.to_profile()
+    assert p.sources["accel_noise_density"] == "measured" and p.sources["gyro_noise_density"] == "measured"
+    assert abs(p.accel_noise_density / NA - 1) < 0.1
+    assert p.sources["accel_bias_sigma"] != "measured"  # one run cannot measure the turn-on spread
+    from phonenav.imu import SensorProfile
+
+    q = SensorProfile.from_dict(p.to_dict())
+    assert q.accel_noise_density == p.accel_noise_density and q.sources == p.sources
+
+
+def test_moving_recording_is_rejected():
+    rng = np.random.default_rng(8)
+    n = int(300 * FS)
+    imu = static_imu(white(rng, n, NA), white(rng, n, NG))
+    ang = np.zeros(n)
+    ang[n // 2 :] = np.radians(20.0)  # tipped over by 20 deg half-way
+    a = imu.accel.copy()
+    a[:, 1] = G * np.sin(ang) + a[:, 1]
+    a[:, 2] = G * np.cos(ang) + (a[:, 2] - G)
+    moved = ImuData(imu.t, a, imu.gyro, None, {"source": "walk.csv"})
+    with pytest.raises(RecordingError, match="moved"):
+        C.characterize(moved)
+    shaken = ImuData(imu.t, imu.accel + np.where((imu.t % 60 < 5)[:, None], 2.0 * rng.standard_normal((n, 3)), 0), imu.gyro, None, {"source": "x"})
+    with pytest.raises(RecordingError, match="moved"):
+        C.characterize(shaken)
+
+
+def test_too_short_record_is_an_error_and_short_one_warns():
+    rng = np.random.default_rng(9)
+    n = int(5 * FS)
+    with pytest.raises(RecordingError, match="too short"):
+        C.characterize(static_imu(white(rng, n, NA), white(rng, n, NG)))
+    n = int(120 * FS)
+    c = C.characterize(static_imu(white(rng, n, NA), white(rng, n, NG)))
+    assert any("short record" in w for w in c.warnings)
+    assert c.to_json_dict()["accel_rate_random_walk"] is None
+
+
+def test_temperature_regression_recovers_coefficient():
+    rng = np.random.default_rng(10)
+    n = int(3600 * FS)
+    t = np.arange(n) / FS
+    temp = 25 + 3 * np.sin(2 * np.pi * t / 1200) + 0.002 * t  # warm-up and cycles
+    ka = np.array([2e-3, 0.0, -1e-3])  # (m/s^2)/K
+    kg = np.array([0.0, 5e-5, 0.0])  # (rad/s)/K
+    an = white(rng, n, NA) + flicker(rng, n, BA / 5) + np.outer(temp - 25, ka)
+    gn = white(rng, n, NG) + flicker(rng, n, BG / 5) + np.outer(temp - 25, kg)
+    c = C.characterize(static_imu(an, gn, temperature=temp))
+    tf = c.temperature
+    assert np.all(np.abs(tf.accel_coeff - ka) < 3 * tf.accel_sigma)
+    assert np.all(np.abs(tf.gyro_coeff - kg) < 3 * tf.gyro_sigma)
+    assert list(tf.accel_significant) == [True, False, True] and list(tf.gyro_significant) == [False, True, False]
+    d = c.to_json_dict()["temperature"]
+    assert d["accel_significant"] == [True, False, True]
+    assert c.to_profile().sources["accel_bias_temp_coeff"].startswith("measured")
+
+
+def test_temperature_with_simulate_imu():
+    imu_mod = pytest.importorskip("phonenav.imu")
+    if not hasattr(imu_mod, "simulate_imu"):
+        pytest.skip("simulate_imu not available")
+    from phonenav.motion import Truth
+
+    n = int(1800 * FS)
+    t = np.arange(n) / FS
+    z = np.zeros((n, 3))
+    truth = Truth(t, z, z, z, np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z)
+    prof = imu_mod.SensorProfile(accel_noise_density=NA, gyro_noise_density=NG, accel_bias_temp_coeff=1e-3, gyro_bias_temp_coeff=2e-5)
+    imu = imu_mod.simulate_imu(truth, prof, np.random.default_rng(11), temperature=lambda tt: 20 + 10 * tt / tt[-1])
+    c = C.characterize(imu)
+    e = imu.meta["true_errors"]
+    tf = c.temperature
+    assert np.all(np.abs(tf.accel_coeff - e.accel_bias_temp_coeff) < 3 * tf.accel_sigma)
+    assert np.all(np.abs(tf.gyro_coeff - e.gyro_bias_temp_coeff) < 3 * tf.gyro_sigma)
+    assert any("cannot be told apart" in m for m in tf.messages)  # a pure ramp looks like drift
+
+
+def test_integrated_spread_follows_random_walk_law():
+    rng = np.random.default_rng(12)
+    n = int(1200 * FS)
+    imu = static_imu(white(rng, n, NA), white(rng, n, NG))
+    s = C.integrated_spread(imu, window_s=10.0)
+    assert s["n_windows"] == 120
+    sel = s["t"] > 1.0
+    pred_v = NA * np.sqrt(s["t"][sel])[:, None]
+    pred_a = NG * np.sqrt(s["t"][sel])[:, None]
+    assert np.all(np.abs(s["vel_spread"][sel] / pred_v - 1) < 0.25)
+    assert np.all(np.abs(s["ang_spread"][sel] / pred_a - 1) < 0.25)
+
+
+# ----------------------------------------------------------------------------- calibration
+
+
+def multipose(rng, Rs, T_err, b, bg, rest_s=4.0, move_s=1.0):
+    """Rests in orientations ``Rs`` (R_nb) with moves between; measured ``f_m = T_err f + b + noise``."""
+    chunks_a, chunks_w = [], []
+    nr, nm = int(rest_s * FS), int(move_s * FS)
+    for R in Rs:
+        f = R.T @ np.array([0, 0, G])
+        chunks_a.append(f @ T_err.T + b + white(rng, nr, NA))
+        chunks_w.append(bg + white(rng, nr, NG))
+        chunks_a.append(f @ T_err.T + b + 1.5 * rng.standard_normal((nm, 3)))
+        chunks_w.append(bg + 1.0 * rng.standard_normal((nm, 3)))
+    a, w = np.vstack(chunks_a), np.vstack(chunks_w)
+    return ImuData(np.arange(len(a)) / FS, a, w, None, {"source": "sim"})
+
+
+FACES = [Rotation.from_euler("x", a, degrees=True).as_matrix() for a in (0, 90, 180, 270)] + [
+    Rotation.from_euler("y", a, degrees=True).as_matrix() for a in (90, -90)
+]
+
+
+def test_calibration_six_faces_recovers_bias_and_scale():
+    rng = np.random.default_rng(13)
+    s = np.array([0.01, -0.02, 0.015])
+    b = np.array([0.05, -0.08, 0.12])
+    bg = np.array([0.01, -0.005, 0.002])
+    imu = multipose(rng, FACES, np.diag(1 + s), b, bg)
+    cal = C.calibrate_multiposition(imu)
+    assert cal.n_poses == 6 and cal.model == "diag"
+    assert np.all(np.abs(cal.accel_bias - b) < 2e-3)  # mg level
+    assert np.all(np.abs(np.diag(cal.accel_T) - 1 / (1 + s)) < 2e-4)
+    assert np.all(np.abs(cal.gyro_bias - bg) < 1e-4)
+    assert any("misalignment not observable" in m for m in cal.notes)
+    assert any("gyro scale" in m for m in cal.notes)
+    fixed = cal.apply(imu)
+    rest = fixed.accel[: int(4 * FS)]
+    assert abs(np.linalg.norm(rest.mean(axis=0)) - G) < 2e-3
+    back = C.Calibration.from_dict(cal.to_dict())
+    assert np.allclose(back.accel_T, cal.accel_T) and back.model == "diag"
+    p = cal.to_profile()
+    assert p.sources["accel_scale_sigma"] == "measured (calibration)"
+
+
+def test_calibration_many_poses_recovers_misalignment():
+    rng = np.random.default_rng(14)
+    Rs = [Rotation.from_rotvec(v).as_matrix() for v in Rotation.random(14, random_state=5).as_rotvec()]
+    Tinv = np.array([[1.01, 0.004, -0.003], [0.0, 0.985, 0.006], [0.0, 0.0, 1.02]])  # upper-triangular error
+    b = np.array([0.05, -0.08, 0.12])
+    imu = multipose(rng, Rs, Tinv, b, np.zeros(3))
+    cal = C.calibrate_multiposition(imu)
+    assert cal.model == "full" and cal.n_poses == 14
+    assert np.all(np.abs(cal.accel_bias - b) < 3e-3)
+    assert np.allclose(cal.accel_T, np.linalg.inv(Tinv), atol=1e-3)
+    assert np.all(np.abs(cal.accel_T - np.linalg.inv(Tinv)) < 5 * cal.accel_T_sigma + 1e-6)
+
+
+def test_calibration_too_few_poses_is_a_clear_error():
+    rng = np.random.default_rng(15)
+    imu = multipose(rng, FACES[:5], np.eye(3), np.zeros(3), np.zeros(3))
+    with pytest.raises(RecordingError, match="found 5 distinct resting orientation"):
+        C.calibrate_multiposition(imu)
+
+
+def test_calibration_axis_never_vertical_is_unobservable():
+    rng = np.random.default_rng(16)
+    # six poses, all with x horizontal: rotations about x only
+    Rs = [Rotation.from_euler("x", a, degrees=True).as_matrix() for a in (0, 60, 120, 180, 240, 300)]
+    imu = multipose(rng, Rs, np.eye(3), np.zeros(3), np.zeros(3))
+    with pytest.raises(RecordingError, match="not observable"):
+        C.calibrate_multiposition(imu)
