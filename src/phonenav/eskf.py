@@ -24,9 +24,12 @@ let the turn-on bias decay). Driving density ``q_b^2 = 2 sigma_inst^2 / tau + RR
 variance ``sigma_turnon^2 + sigma_inst^2 + fixed^2``.
 
 White-noise densities include the quantisation (``LSB^2/12`` per sample = density
-``LSB^2/(12 fs)``). Scale-factor and misalignment errors of the accelerometer are covered as
-acceleration-proportional white noise on the velocity (see :func:`_unmodelled_density`) - a
-constant scale error is *not* observable by ZUPTs on level moves; it stays in the uncertainty.
+``LSB^2/(12 fs)``). Scale-factor and misalignment errors are *not* observable by ZUPTs on level
+moves (velocity is pinned at both ends of a move, which a constant scale error does not
+disturb): they are not states here; their corner covariance is added exactly, as a common
+error of all sides, by :func:`phonenav.geometry.sensor_error_covariance` (``B Sigma_E B'``).
+``FilterConfig.unmodelled`` optionally covers them in the filter instead, as
+acceleration-proportional white noise (:func:`_unmodelled_density`; cruder).
 
 Continuous covariance ``dP/dt = F P + P F' + G Q G'``; discrete ``Phi = expm(F T)``,
 ``Qd = int_0^T Phi(s) G Q G' Phi(s)' ds`` (Van Loan; the seed's "k2dS").
@@ -458,8 +461,11 @@ def _forward(t, acc, gyr, ep_idx, ep_flag, q0, v0, p0, ba0, bg0, P0, g_n, qc, de
         ep_seg[e, :] = seg
         _build_F(seg, att_b, decay_a, decay_g, F)
         a2 = (ax_ + ay_ + az_) / T
+        # trapezoidal integration of white samples: the two end samples weigh dt/2, so the
+        # velocity increment over m samples has variance (m - 1/2) q^2 dt, not m q^2 dt
+        trap = 1.0 - 0.5 / (k1 - k0)
         for j in range(3):
-            qs[3 + j] = qc[3 + j] + k_sf2 * a2
+            qs[3 + j] = qc[3 + j] * trap + k_sf2 * a2
         _discrete(F, qs, T, order, Phi, Qd)
         P = np.dot(np.dot(Phi, P), Phi.T) + Qd
         for i in range(n):
@@ -709,7 +715,10 @@ class FilterConfig:
         rest_velocity_sigma: 1-sigma of the true velocity of a "resting" phone, m/s (table or
             hand micro-motion; 0 for a perfectly still phone, e.g. simulated true rests).
         heading_floor_sigma: rad, floor of the heading-hold sigma.
-        unmodelled: cover accelerometer scale/misalignment by acceleration-proportional noise.
+        unmodelled: cover accelerometer scale/misalignment by acceleration-proportional white
+            noise in the filter. Off by default: :func:`phonenav.geometry.sensor_error_covariance`
+            adds their (unobservable, common to all sides) covariance to the corners exactly;
+            both together would count them twice.
         init_gyro_bias_from_rest: start ``b_g^`` at the first rest's mean rate.
         sigma_p0, sigma_yaw0: initial position (m) and yaw (rad) 1-sigma (both 0 by definition
             of the n frame; tiny, to keep P positive definite).
@@ -731,7 +740,7 @@ class FilterConfig:
     heading_hold: bool = False
     rest_velocity_sigma: float = 0.0
     heading_floor_sigma: float = 1e-5
-    unmodelled: bool = True
+    unmodelled: bool = False
     init_gyro_bias_from_rest: bool = False
     sigma_p0: float = 1e-6
     sigma_yaw0: float = 1e-6
@@ -929,9 +938,10 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     decay_a = 1.0 / float(_get(profile, "accel_bias_tau", 100.0)) if gm else 0.0
     decay_g = 1.0 / float(_get(profile, "gyro_bias_tau", 100.0)) if gm else 0.0
     k_sf2 = _unmodelled_density(profile, "accel", fs) ** 2 if cfg.unmodelled else 0.0
-    # ZUPT: true velocity of a resting phone + accel white noise over one update interval
-    T_upd = cfg.rest_step / fs
-    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + qa * qa * T_upd / 3.0)
+    # ZUPT: the velocity of a resting phone (rest_velocity_sigma) + the accelerometer white noise
+    # the random-walk model misses: the trapezoidal mechanisation weights the epoch's own sample
+    # by dt/2, a white velocity error of variance (dt/2)^2 (q^2 fs) = q^2 / (4 fs).
+    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + qa * qa / (4.0 * fs))
     r_zupt = np.full(3, sig_zupt**2)
     # ZARU: one gyro sample at fs (white noise incl. quantisation)
     r_zaru = np.full(3, qg * qg * fs)
