@@ -513,13 +513,13 @@ def _parse_dates(col: np.ndarray, where: str, name: str) -> np.ndarray:
     raise RecordingError(where, f"non-numeric time {first!r} in column {name!r} (not a known date format)")
 
 
-def _time(tab: _Table, j: int, unit: str | None, notes: list) -> tuple[np.ndarray, int, str]:
-    """Column ``j`` -> (seconds relative to its first sample, origin in integer ns, unit used)."""
+def _time(tab: _Table, j: int, unit: str | None, notes: list) -> tuple[np.ndarray, tuple, str]:
+    """Column ``j`` -> (seconds relative to its first sample, origin as (integer ns, remainder s), unit)."""
     col = tab.data[:, j]
     name = tab.header[j]
     if not _is_num(col[0]):
         us = _parse_dates(col, tab.where, name)
-        return (us - us[0]) * 1e-6, int(us[0]) * 1000, "date text"
+        return (us - us[0]) * 1e-6, (int(us[0]) * 1000, 0.0), "date text"
     exact = False
     if unit in ("ns", "us", "ms", None) and np.char.isdigit(np.char.lstrip(col, "-")).all():
         raw = col.astype(np.int64)  # exact integer ticks (ns epoch does not fit a float)
@@ -537,7 +537,11 @@ def _time(tab: _Table, j: int, unit: str | None, notes: list) -> tuple[np.ndarra
     sc = _TIME_SCALE.get(unit)
     if sc is None:
         raise RecordingError(tab.where, f"unknown time unit {unit!r} in column {name!r}")
-    origin = o * round(sc * 1e9) if exact and sc >= 1e-9 else int(round(o * sc * 1e9))
+    if exact:
+        origin = (o * round(sc * 1e9), 0.0)
+    else:
+        ns = int(np.floor(o * sc * 1e9))
+        origin = (ns, o * sc - ns * 1e-9)
     return rel * sc, origin, unit
 
 
@@ -552,7 +556,7 @@ class _Stream:
     unit: str | None
     unit_src: str  # header, user, documented, none
     lines: np.ndarray
-    origin: int = 0  # ns, of t = 0
+    origin: tuple = (0, 0.0)  # time of t = 0: (integer ns, remainder in s)
     time_unit: str = "s"
 
 
@@ -563,7 +567,7 @@ def _stream(tab: _Table, g: dict, role: str, notes: list, *, unit_src: str = "he
     if g.get("time") is not None:
         t, origin, tu = _time(tab, g["time"], g.get("time_unit") or time_unit, notes)
     elif rate_hz:
-        t, origin, tu = np.arange(len(xyz)) / float(rate_hz), 0, "rate"
+        t, origin, tu = np.arange(len(xyz)) / float(rate_hz), (0, 0.0), "rate"
     else:
         raise RecordingError(tab.where, "no time column: pass the sample rate (rate_hz=..., --rate HZ)")
     src = unit_src if g.get("unit") else "none"
@@ -621,15 +625,18 @@ def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     si = nm * _ACCEL_SCALE.get(unit, 1.0)
     if unit is not None and 7.0 <= si <= 12.5:
         return s.xyz * _ACCEL_SCALE[unit], unit
+    if unit == "m/s^2" and 0.7 <= nm <= 1.3 and s.unit_src == "documented":
+        warnings.append(f"{s.where}: median |a| = {nm:.3g}: values are in g, not m/s^2; converted")
+        return s.xyz * G0, "g"
+    if unit == "m/s^2" and 0.7 <= nm <= 1.3:
+        raise RecordingError(s.where, f"median |a| = {nm:.3g} m/s^2, not ~9.81: the values look like g (pass "
+                                      "units accel=g), or this is linear acceleration without gravity")
     if si < 3.0 and nm < 3.0:
         raise RecordingError(s.where, f"median |a| = {nm:.3g} {unit or ''}: this is linear acceleration without "
                                       "gravity; record the accelerometer WITH gravity (raw accelerometer) instead")
     if 15.0 <= nm <= 80.0:
         raise RecordingError(s.where, f"median |value| = {nm:.3g}, not ~9.8 m/s^2 or ~1 g: this looks like a "
                                       "magnetometer (uT), not an accelerometer")
-    if unit == "m/s^2" and 0.7 <= nm <= 1.3 and s.unit_src == "documented":
-        warnings.append(f"{s.where}: median |a| = {nm:.3g}: values are in g, not m/s^2; converted")
-        return s.xyz * G0, "g"
     hint = " (looks like g: pass units accel=g)" if 0.7 <= nm <= 1.3 else ""
     raise RecordingError(s.where, f"median |a| = {nm:.4g} {unit or '(no unit)'} is not ~9.81 m/s^2 "
                                   f"at rest{hint}; check the accelerometer units")
@@ -659,6 +666,11 @@ def _rate(t: np.ndarray) -> float:
     return float(1.0 / np.median(np.diff(t)))
 
 
+def _offset(origin: tuple, o: int) -> float:
+    """Seconds from ``o`` (integer ns) to ``origin``."""
+    return (origin[0] - o) * 1e-9 + origin[1]
+
+
 def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | None = None) -> ImuData:
     """Clean, convert, check, align the two streams and build the ImuData."""
     warnings = meta.setdefault("warnings", [])
@@ -668,10 +680,10 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | 
     gyr = _clean(gyr, "gyroscope", warnings)
     a, au = _accel_si(acc, warnings)
     w, gu = _gyro_si(gyr, warnings)
-    o = min(acc.origin, gyr.origin)
+    o = min(acc.origin[0], gyr.origin[0])
     if 0 <= o < 60 * 10**9:
         o = 0  # a relative clock starting near 0 (phyphox experiment time): keep the file's times
-    ta, tg = acc.t + (acc.origin - o) * 1e-9, gyr.t + (gyr.origin - o) * 1e-9
+    ta, tg = acc.t + _offset(acc.origin, o), gyr.t + _offset(gyr.origin, o)
     if o > 10**17:
         meta.setdefault("start_time_unix", o * 1e-9)
     # gaps: refuse (default) or keep the longest gap-free piece common to both streams
@@ -698,7 +710,7 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | 
     meta.setdefault("units", {}).update({"accel": au, "gyro": gu, "time": acc.time_unit})
     temp_pair = None
     if temp is not None:
-        temp_pair = (temp.t + (temp.origin - o) * 1e-9, temp.xyz[:, 0])
+        temp_pair = (temp.t + _offset(temp.origin, o), temp.xyz[:, 0])
     same = ta.shape == tg.shape and np.array_equal(ta, tg)
     rate = opts.get("rate_hz") if acc.time_unit != "rate" else None
     if same and rate is None:
@@ -880,7 +892,7 @@ def _read_sensorlogger(files: _Files, opts: dict) -> ImuData:
         if user is not None and grav is not None:
             user = _clean(user, "accelerometer", meta["warnings"])
             grav = _clean(grav, "gravity", meta["warnings"])
-            gt = grav.t + (grav.origin - user.origin) * 1e-9
+            gt = grav.t + _offset(grav.origin, user.origin[0]) - user.origin[1]
             gi = np.column_stack([np.interp(user.t, gt, grav.xyz[:, k]) for k in range(3)])
             acc = _Stream(user.t, user.xyz + gi, user.where, user.unit, user.unit_src, user.lines, user.origin,
                           user.time_unit)
