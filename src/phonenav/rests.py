@@ -1,0 +1,566 @@
+"""Rest (zero-velocity) detection from accelerometer and gyro together.
+
+An accelerometer alone cannot tell a slow level move from a tilt: a horizontal acceleration
+``a`` turns the measured specific force by ``|a|/g`` rad and changes its norm only by
+``|a|^2/(2g)``. The gyro tells how the attitude really changed, so the accelerometer is first
+turned into one fixed frame with the gyro-integrated attitude,
+
+    F_k = C_k f_k,   C_{k+1} = C_k Exp((w_k - b_w) dt_k),   C_0 = I      (m/s^2, body-0 frame),
+
+and then any change of ``F`` is acceleration (the gravity direction predicted by the gyro is
+subtracted). At rest ``F`` is constant (``-g`` plus the accelerometer bias, in body-0 axes) and
+the bias-free gyro reads only noise.
+
+Two tests, both in units of the sensor noise (per-sample sigmas ``s_a``, m/s^2, and ``s_w``, rad/s):
+
+1. Window test (SHOE-type GLRT, centred window ``W_k`` of ``n_k`` samples, mean ``Fbar_k``)::
+
+       T_k = sum_{j in W_k} |F_j - Fbar_k|^2 / s_a^2  +  sum_{j in W_k} |w_j - b_w|^2 / s_w^2
+
+   Under rest with white Gaussian noise ``T_k ~ chi2(6 n_k - 3)`` (dimensionless). Samples with
+   ``T_k`` below ``chi2.isf(p_false, dof)`` are rest candidates (hysteresis: a candidate must
+   contain a sample below the stricter ``chi2.isf(p_seed, dof)``).
+
+2. Reference test (long baseline; it catches slow smooth moves whose acceleration hardly
+   changes within one window): within a candidate rest of reference ``F_ref`` (median of ``F``
+   over the candidate), with ``Fbar2_k`` the mean of ``F`` over a short centred window of
+   ``m_k`` samples::
+
+       D_k = m_k |Fbar2_k - F_ref|^2 / s_a^2   ~ chi2(3) under rest.
+
+   Samples with ``D_k > chi2.isf(p_ref, 3)`` are removed; the candidate is re-split and the
+   references re-estimated (a few passes). Candidates shorter than ``min_rest_s`` are dropped.
+
+Noise sigmas come from a :class:`~phonenav.imu.SensorProfile` if given (``density*sqrt(fs)``,
+plus the quantisation ``LSB^2/12``), else from the data: the ``quiet_quantile`` of moving-window
+variances divided by the same quantile of ``chi2(nu)/nu`` (unbiased when at least that fraction of
+windows is at rest). The gyro bias ``b_w`` is the median gyro over the quietest windows.
+All moving sums are cumulative sums: the cost is O(N) numpy plus one numba loop for ``C_k``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numba
+import numpy as np
+from scipy import ndimage, special, stats
+
+from .recording import ImuData
+
+#: Plausibility caps for noise estimated from the data (per sqrt(Hz)): above these the quiet
+#: windows are not at rest (a phone that never rests), and the caps are used instead.
+MAX_ACCEL_DENSITY = 2e-3 * 9.81  # 2 mg/sqrt(Hz)
+MAX_GYRO_DENSITY = np.deg2rad(0.1)  # 0.1 deg/s/sqrt(Hz)
+
+
+@dataclass(frozen=True)
+class RestConfig:
+    """Parameters of :func:`detect_rests`. Defaults suit a phone resting ~1-3 s on corners.
+
+    Attributes:
+        window_s: length of the window test's centred window, s.
+        p_false: per-window false-alarm probability under rest of the window test (its threshold).
+        p_seed: stricter probability: a candidate must reach ``T < chi2.isf(p_seed)`` somewhere.
+        ref_window_s: window of the reference test's mean ``Fbar2``, s (0 disables the test).
+        p_ref: false-alarm probability of the reference test per sample.
+        ref_span_s: span of the local reference ``F_ref`` (rest samples around the short window), s.
+        ref_passes: re-estimate passes of the reference test.
+        p_confirm: a motion between rests must reach ``chi2.isf(p_confirm)`` (window or reference
+            test) somewhere, else it is a false alarm and turned back to rest.
+        p_velocity: false-alarm probability of the velocity check between rests (0 disables).
+        attitude_sigma: gyro-integration attitude error over one move assumed by that check, rad.
+        accel_bias_max: largest accelerometer bias that may turn with the phone, m/s^2.
+        ref_samples: samples at each end of a rest used as its reference in the velocity check.
+        min_rest_s: shorter rests are dropped, s.
+        noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
+        quiet_window_s: window of the noise estimate from data, s.
+        quiet_quantile: quantile of window variances taken as the rest noise.
+    """
+
+    window_s: float = 0.1
+    p_false: float = 1e-4
+    p_seed: float = 0.5
+    ref_window_s: float = 0.25
+    p_ref: float = 1e-4
+    ref_span_s: float = 2.0
+    ref_passes: int = 4
+    p_confirm: float = 1e-9
+    p_velocity: float = 1e-6
+    attitude_sigma: float = 3e-4
+    accel_bias_max: float = 0.1
+    ref_samples: int = 50
+    min_rest_s: float = 0.4
+    noise_scale: float = 1.0
+    quiet_window_s: float = 0.5
+    quiet_quantile: float = 0.1
+
+    @classmethod
+    def phone(cls, **kw) -> "RestConfig":
+        """Defaults for a hand-held phone resting on the corners of an object."""
+        return cls(**kw)
+
+    @classmethod
+    def foot(cls, **kw) -> "RestConfig":
+        """Short stance phases (0.1-0.5 s) of a foot-mounted IMU while walking."""
+        base = dict(window_s=0.05, p_false=1e-3, p_seed=0.5, ref_window_s=0.0, p_velocity=0.0, min_rest_s=0.06,
+                    quiet_window_s=0.1, quiet_quantile=0.1)
+        base.update(kw)
+        return cls(**base)
+
+
+@dataclass(frozen=True)
+class Rest:
+    """One detected rest: samples ``imu.t[i_start:i_end]`` (``i_end`` exclusive).
+
+    ``confidence`` in [0, 1] is ``Phi(z_thr - z)``: ``z`` is the Wilson-Hilferty normal score of the
+    whole-rest statistic ``S = sum |F_j - Fbar|^2/s_a^2 + sum |w_j - b_w|^2/s_w^2`` (chi2(6n-3)
+    under rest, ``n`` samples in the rest) and ``z_thr`` the normal score of ``p_false``. A clean rest
+    scores ~1 (``z ~ N(0,1)`` vs ``z_thr ~ 3.7``), a rest just at the detection threshold 0.5.
+    """
+
+    t_start: float
+    t_end: float
+    i_start: int
+    i_end: int
+    confidence: float
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+
+@dataclass
+class NoiseLevels:
+    """Per-sample noise sigmas used by the tests and where they came from."""
+
+    sigma_accel: float  # m/s^2
+    sigma_gyro: float  # rad/s
+    gyro_bias: np.ndarray  # (3,) rad/s
+    source: str  # 'profile' or 'data'
+    warnings: list = field(default_factory=list)
+
+
+@dataclass
+class RestStatistic:
+    """Per-sample test statistics (for plotting and checks).
+
+    Attributes:
+        t: (N,) time, s.
+        T: (N,) window statistic ``T_k`` (dimensionless, chi2(dof) under rest).
+        dof: (N,) its degrees of freedom ``6 n_k - 3`` (smaller near the ends).
+        threshold: (N,) detection threshold ``chi2.isf(p_false, dof)``.
+        D: (N,) reference statistic ``D_k`` (chi2(3) under rest) inside candidates, NaN elsewhere.
+        D_threshold: ``chi2.isf(p_ref, 3)``.
+        rest_mask: (N,) bool, final rest samples.
+        noise: the :class:`NoiseLevels` used.
+    """
+
+    t: np.ndarray
+    T: np.ndarray
+    dof: np.ndarray
+    threshold: np.ndarray
+    D: np.ndarray
+    D_threshold: float
+    rest_mask: np.ndarray
+    noise: NoiseLevels
+
+    @property
+    def normalized(self) -> np.ndarray:
+        """``T_k / dof_k``: about 1 at rest, larger when moving."""
+        return self.T / self.dof
+
+
+# ---------------------------------------------------------------------------------------------
+# moving-window sums
+
+
+def _window_bounds(n: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start (inclusive) and end (exclusive) of the centred ``w``-sample window at each sample."""
+    k = np.arange(n)
+    lo = np.clip(k - w // 2, 0, n)
+    hi = np.clip(k - w // 2 + w, 0, n)
+    return lo, hi
+
+
+def _csum(x: np.ndarray) -> np.ndarray:
+    c = np.zeros((x.shape[0] + 1,) + x.shape[1:])
+    np.cumsum(x, axis=0, out=c[1:])
+    return c
+
+
+def _moving_sum(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return c[hi] - c[lo]
+
+
+def _samples(seconds: float, rate: float, minimum: int = 1) -> int:
+    return max(minimum, int(round(seconds * rate)))
+
+
+# ---------------------------------------------------------------------------------------------
+# attitude and noise
+
+
+@numba.njit(cache=True)
+def _rotate_to_first(accel, gyro, dt):
+    """``F_k = C_k f_k`` with ``C_{k+1} = C_k Exp(w dt)`` (w = mean of samples k, k+1), via quaternions."""
+    n = accel.shape[0]
+    out = np.empty_like(accel)
+    qw, qx, qy, qz = 1.0, 0.0, 0.0, 0.0
+    for k in range(n):
+        # rotate f_k by q = C_k
+        vx, vy, vz = accel[k, 0], accel[k, 1], accel[k, 2]
+        tx = 2.0 * (qy * vz - qz * vy)
+        ty = 2.0 * (qz * vx - qx * vz)
+        tz = 2.0 * (qx * vy - qy * vx)
+        out[k, 0] = vx + qw * tx + (qy * tz - qz * ty)
+        out[k, 1] = vy + qw * ty + (qz * tx - qx * tz)
+        out[k, 2] = vz + qw * tz + (qx * ty - qy * tx)
+        if k == n - 1:
+            break
+        ax = 0.5 * (gyro[k, 0] + gyro[k + 1, 0]) * dt[k]
+        ay = 0.5 * (gyro[k, 1] + gyro[k + 1, 1]) * dt[k]
+        az = 0.5 * (gyro[k, 2] + gyro[k + 1, 2]) * dt[k]
+        ang = np.sqrt(ax * ax + ay * ay + az * az)
+        if ang > 1e-12:
+            s = np.sin(0.5 * ang) / ang
+            dw, dx, dy, dz = np.cos(0.5 * ang), ax * s, ay * s, az * s
+        else:
+            dw, dx, dy, dz = 1.0, 0.5 * ax, 0.5 * ay, 0.5 * az
+        qw, qx, qy, qz = (
+            qw * dw - qx * dx - qy * dy - qz * dz,
+            qw * dx + qx * dw + qy * dz - qz * dy,
+            qw * dy - qx * dz + qy * dw + qz * dx,
+            qw * dz + qx * dy - qy * dx + qz * dw,
+        )
+        nq = np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        qw, qx, qy, qz = qw / nq, qx / nq, qy / nq, qz / nq
+    return out
+
+
+def gyro_compensated_accel(imu: ImuData, gyro_bias: np.ndarray | None = None) -> np.ndarray:
+    """(N, 3) specific force turned into the body frame of the first sample, ``F_k = C_k f_k``, m/s^2."""
+    b = np.zeros(3) if gyro_bias is None else np.asarray(gyro_bias, float)
+    return _rotate_to_first(imu.accel, imu.gyro - b, np.diff(imu.t))
+
+
+def _window_var(x: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-window (non-overlapping, ``w`` samples) pooled variance over the 3 axes, and window means."""
+    m = x.shape[0] // w
+    xb = x[: m * w].reshape(m, w, 3)
+    mean = xb.mean(axis=1)
+    var = ((xb - mean[:, None, :]) ** 2).sum(axis=(1, 2)) / (3 * (w - 1))
+    return var, mean
+
+
+def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None) -> NoiseLevels:
+    """Per-sample noise sigmas (from ``profile`` if given, else from the quietest data windows) and gyro bias.
+
+    From data: ``s^2 = Q_q(var_win) / (chi2.ppf(q, nu)/nu)``, ``nu = 3(w-1)``, over non-overlapping
+    windows of ``quiet_window_s``. The gyro bias is the median of the gyro window means over the
+    windows quiet in both sensors (both variances below their ``2q`` quantile).
+    """
+    cfg = config or RestConfig()
+    fs = imu.rate_hz
+    w = min(_samples(cfg.quiet_window_s, fs, 3), max(len(imu) // 4, 3))
+    if len(imu) < 2 * w:
+        w = max(2, len(imu) // 2)
+    va, _ = _window_var(imu.accel, w)
+    vg, mg = _window_var(imu.gyro, w)
+    nu = 3 * (w - 1)
+    q = cfg.quiet_quantile
+    corr = stats.chi2.ppf(q, nu) / nu
+    warnings: list[str] = []
+    quiet = (va <= np.quantile(va, min(1.0, 2 * q))) & (vg <= np.quantile(vg, min(1.0, 2 * q)))
+    if not quiet.any():
+        quiet = vg <= np.quantile(vg, min(1.0, 2 * q))
+    bias = np.median(mg[quiet], axis=0)
+    if profile is not None:
+        sa2 = profile.accel_noise_density**2 * fs + profile.accel_resolution**2 / 12.0
+        sg2 = profile.gyro_noise_density**2 * fs + profile.gyro_resolution**2 / 12.0
+        src = "profile"
+    else:
+        sa2 = np.quantile(va, q) / corr
+        sg2 = np.quantile(vg, q) / corr
+        src = "data"
+        cap_a, cap_g = MAX_ACCEL_DENSITY**2 * fs, MAX_GYRO_DENSITY**2 * fs
+        if sa2 > cap_a or sg2 > cap_g:
+            warnings.append(
+                "noise estimated from the quietest windows is implausibly high for a resting sensor "
+                f"(accel {np.sqrt(sa2 / fs) / 9.81 * 1e6:.0f} ug/sqrt(Hz), gyro "
+                f"{np.rad2deg(np.sqrt(sg2 / fs)):.3f} deg/s/sqrt(Hz)): the sensor may never rest"
+            )
+            sa2, sg2 = min(sa2, cap_a), min(sg2, cap_g)
+        tiny = 1e-12
+        sa2, sg2 = max(sa2, tiny), max(sg2, tiny)
+    s = cfg.noise_scale
+    return NoiseLevels(float(np.sqrt(sa2)) * s, float(np.sqrt(sg2)) * s, bias, src, warnings)
+
+
+# ---------------------------------------------------------------------------------------------
+# the tests
+
+
+def _window_statistic(F, wb, sa, sg, w):
+    """``T_k`` and its dof for centred windows of ``w`` samples (see module docstring)."""
+    n = F.shape[0]
+    lo, hi = _window_bounds(n, w)
+    cnt = (hi - lo).astype(float)
+    Fc = F - np.median(F, axis=0)
+    s1 = _moving_sum(_csum(Fc), lo, hi)
+    s2 = _moving_sum(_csum((Fc**2).sum(axis=1)), lo, hi)
+    scatter = np.maximum(s2 - (s1**2).sum(axis=1) / cnt, 0.0)
+    g2 = _moving_sum(_csum((wb**2).sum(axis=1)), lo, hi)
+    T = scatter / sa**2 + g2 / sg**2
+    return T, 6 * cnt - 3, s1 / cnt[:, None] + np.median(F, axis=0)
+
+
+def _chi2_isf(p: float, dof: np.ndarray) -> np.ndarray:
+    u, inv = np.unique(dof, return_inverse=True)
+    return stats.chi2.isf(p, u)[inv]
+
+
+def _segments(mask: np.ndarray) -> np.ndarray:
+    """(K, 2) ``[start, end)`` of the runs of True in ``mask``."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return np.column_stack([np.flatnonzero(d == 1), np.flatnonzero(d == -1)])
+
+
+def _mask_from(seg: np.ndarray, n: int) -> np.ndarray:
+    d = np.zeros(n + 1, int)
+    np.add.at(d, seg[:, 0], 1)
+    np.add.at(d, seg[:, 1], -1)
+    return np.cumsum(d[:-1]) > 0
+
+
+def _drop_short(mask: np.ndarray, t: np.ndarray, min_s: float) -> np.ndarray:
+    seg = _segments(mask)
+    if len(seg) == 0:
+        return mask
+    tt = np.append(t, t[-1] + (t[-1] - t[-2]))
+    keep = (tt[seg[:, 1]] - tt[seg[:, 0]]) >= min_s
+    return _mask_from(seg[keep], len(mask))
+
+
+def _masked_window_sums(F, mask, lo, hi):
+    cm = _csum(mask.astype(float))
+    cF = _csum(F * mask[:, None])
+    return _moving_sum(cF, lo, hi), _moving_sum(cm, lo, hi)
+
+
+def _reference_statistic(F, sa, cand, mask, m, M):
+    """``D_k = |Fbar_k - F_ref,k|^2 / (s_a^2 (1/m_k + 1/M_k))`` (chi2(3) under rest).
+
+    ``Fbar_k``: mean of ``F`` over the ``m_k`` candidate samples (``cand``) of the centred
+    ``m``-sample window; ``F_ref,k``: mean over the ``M_k`` rest samples (``mask``) of the centred
+    ``M``-sample window outside the short one.
+    """
+    n = F.shape[0]
+    lo, hi = _window_bounds(n, m)
+    Lo, Hi = _window_bounds(n, M)
+    sL, nL = _masked_window_sums(F, mask, Lo, Hi)
+    sS, nS = _masked_window_sums(F, mask, lo, hi)
+    sC, nC = _masked_window_sums(F, cand, lo, hi)
+    nref = nL - nS
+    with np.errstate(invalid="ignore", divide="ignore"):
+        Fbar = sC / nC[:, None]
+        ref = (sL - sS) / nref[:, None]
+        D = ((Fbar - ref) ** 2).sum(axis=1) / (sa**2 * (1.0 / nC + 1.0 / nref))
+    D[(nref < 1) | (nC < 1)] = 0.0
+    return D
+
+
+def _velocity_check(F, wb, t, mask, sa, cfg, g):
+    """Drop rests reached with a velocity or with an unexplained jump of the reference ``F``.
+
+    Between the last accepted rest (mean ``F_1`` over its last ``ref_samples``) and the next
+    candidate (``F_2``, first ``ref_samples``): the jump ``dF = F_2 - F_1`` can only come from the
+    accelerometer bias turning with the phone, ``|dF| <= accel_bias_max * theta`` with ``theta =
+    sum |w_j - b_w| dt_j`` the gyro's turn angle over the gap (bound), so
+    ``dF^T dF / (s_a^2 (1/n_1 + 1/n_2) + (accel_bias_max theta)^2) > chi2.isf(p_velocity, 3)``
+    means the candidate still accelerates (a plateau of a slow move). The velocity change is
+    ``dv = sum_gap (F_j - F_ref(t_j)) dt_j``,
+    ``F_ref`` interpolated linearly in time between ``F_1`` and ``F_2``; under rest-to-rest
+    ``dv ~ N(0, P)`` with ``P = s_a^2 sum dt^2 + (s_a^2/n_1 + s_a^2/n_2) (T_gap/2)^2 + (g s_th T_gap)^2``
+    (``s_th`` = ``attitude_sigma``); a rest with ``dv^T P^-1 dv > chi2.isf(p_velocity, 3)`` was
+    a pause of the acceleration at speed (mid-move of a slow move), not a rest.
+    """
+    seg = _segments(mask)
+    if len(seg) < 2:
+        return mask
+    dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
+    cF = _csum(F * dt[:, None])
+    ct = _csum(t * dt)
+    cdt = _csum(dt)
+    cdt2 = _csum(dt**2)
+    cth = _csum(np.linalg.norm(wb, axis=1) * dt)
+    thr = stats.chi2.isf(cfg.p_velocity, 3)
+    keep = np.ones(len(seg), bool)
+    last = 0
+    for c in range(1, len(seg)):
+        a0, a1 = seg[last]
+        b0, b1 = seg[c]
+        na, nb = min(a1 - a0, cfg.ref_samples), min(b1 - b0, cfg.ref_samples)
+        ga = F[a1 - na:a1].mean(axis=0)
+        gb = F[b0:b0 + nb].mean(axis=0)
+        ta, tb = t[a1 - 1], t[b0]
+        Tg = cdt[b0] - cdt[a1]
+        # integral of the linear reference over the gap samples
+        slope = (gb - ga) / (tb - ta)
+        ref_int = ga * Tg + slope * ((ct[b0] - ct[a1]) - ta * Tg)
+        dv = (cF[b0] - cF[a1]) - ref_int
+        P = sa**2 * (cdt2[b0] - cdt2[a1]) + sa**2 * (1 / na + 1 / nb) * (Tg / 2) ** 2 \
+            + (g * cfg.attitude_sigma * Tg) ** 2
+        dF = gb - ga
+        th = cth[b0] - cth[a1]
+        Pj = sa**2 * (1 / na + 1 / nb) + (cfg.accel_bias_max * th) ** 2
+        if (dv @ dv) / P > thr or (dF @ dF) / Pj > thr:
+            keep[c] = False
+        else:
+            last = c
+    return _mask_from(seg[keep], len(mask))
+
+
+def _confirm_gaps(mask, ratio):
+    """Turn back to rest the gaps of ``mask`` whose largest ``ratio`` (statistic / confirm level) is < 1."""
+    labels, k = ndimage.label(~mask)
+    if k == 0:
+        return mask
+    peak = ndimage.maximum(ratio, labels, np.arange(1, k + 1))
+    weak = np.concatenate([[False], peak < 1.0])
+    return mask | weak[labels]
+
+
+def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None) -> RestStatistic:
+    """Per-sample window statistic ``T_k``, reference statistic ``D_k``, thresholds and the rest mask."""
+    cfg = config or RestConfig()
+    fs = imu.rate_hz
+    t = imu.t
+    noise = estimate_noise(imu, cfg, profile)
+    sa = noise.sigma_accel
+    wb = imu.gyro - noise.gyro_bias
+    F = gyro_compensated_accel(imu, noise.gyro_bias)
+    w = _samples(cfg.window_s, fs, 2)
+    T, dof, _ = _window_statistic(F, wb, sa, noise.sigma_gyro, w)
+    thr = _chi2_isf(cfg.p_false, dof)
+    ratio_T = T / _chi2_isf(cfg.p_confirm, dof)
+    cand = T <= thr
+    labels, k = ndimage.label(cand)
+    if k:
+        seeded = ndimage.minimum(T - _chi2_isf(cfg.p_seed, dof), labels, np.arange(1, k + 1)) <= 0
+        cand = np.concatenate([[False], seeded])[labels]
+    cand = _confirm_gaps(cand, ratio_T)
+    cand = _drop_short(cand, t, cfg.min_rest_s)
+    D = np.full(len(t), np.nan)
+    dthr = float(stats.chi2.isf(cfg.p_ref, 3))
+    mask = cand
+    if cfg.ref_window_s > 0 and cand.any():
+        m = _samples(cfg.ref_window_s, fs, 2)
+        M = max(_samples(cfg.ref_span_s, fs, 2), 3 * m)
+        dconf = float(stats.chi2.isf(cfg.p_confirm, 3))
+        for _ in range(max(1, cfg.ref_passes)):
+            D = _reference_statistic(F, sa, cand, mask, m, M)
+            D[~cand] = np.nan
+            new = cand & (D <= dthr)
+            ratio = np.maximum(ratio_T, np.nan_to_num(D, nan=0.0) / dconf)
+            new = _confirm_gaps(new, ratio) & cand
+            new = _drop_short(new, t, cfg.min_rest_s)
+            if np.array_equal(new, mask):
+                break
+            mask = new
+    if cfg.p_velocity > 0:
+        g = float(np.median(np.linalg.norm(imu.accel, axis=1)))
+        mask = _velocity_check(F, wb, t, mask, sa, cfg, g)
+    return RestStatistic(t, T, dof, thr, D, dthr, mask, noise)
+
+
+def _confidence(F, wb, sa, sg, seg, p_false):
+    """``Phi(z_thr - z)`` per segment (see :class:`Rest`)."""
+    out = np.empty(len(seg))
+    z_thr = stats.norm.isf(p_false)
+    for i, (a, b) in enumerate(seg):
+        Fs = F[a:b]
+        S = ((Fs - Fs.mean(axis=0)) ** 2).sum() / sa**2 + (wb[a:b] ** 2).sum() / sg**2
+        nu = 6 * (b - a) - 3
+        z = ((S / nu) ** (1 / 3) - (1 - 2 / (9 * nu))) / np.sqrt(2 / (9 * nu))
+        out[i] = special.ndtr(z_thr - z)
+    return out
+
+
+def detect_rests(imu: ImuData, config: RestConfig | None = None, profile=None) -> list[Rest]:
+    """Rest intervals of ``imu`` (see the module docstring for the tests), in time order.
+
+    ``profile`` (a :class:`~phonenav.imu.SensorProfile`) gives the noise levels; without it they
+    are estimated from the quietest windows of the data. ``Rest.t_end`` is the time of the last
+    rest sample (``imu.t[i_end - 1]``).
+    """
+    cfg = config or RestConfig()
+    st = rest_statistic(imu, cfg, profile)
+    seg = _segments(st.rest_mask)
+    if len(seg) == 0:
+        return []
+    wb = imu.gyro - st.noise.gyro_bias
+    F = gyro_compensated_accel(imu, st.noise.gyro_bias)
+    conf = _confidence(F, wb, st.noise.sigma_accel, st.noise.sigma_gyro, seg, cfg.p_false)
+    return [
+        Rest(float(imu.t[a]), float(imu.t[b - 1]), int(a), int(b), float(c))
+        for (a, b), c in zip(seg, conf)
+    ]
+
+
+# ---------------------------------------------------------------------------------------------
+# reporting
+
+
+@dataclass
+class RestSummary:
+    """Counts for messages: number of rests, total rest time, longest motion, start/end at rest."""
+
+    n_rests: int
+    rest_time_s: float
+    duration_s: float
+    starts_at_rest: bool
+    ends_at_rest: bool
+    longest_motion_s: float
+    min_confidence: float
+
+    @property
+    def rest_fraction(self) -> float:
+        return self.rest_time_s / self.duration_s if self.duration_s > 0 else 0.0
+
+
+def summarize(imu: ImuData, rests: list[Rest], edge_s: float = 0.5) -> RestSummary:
+    """Counts of ``rests`` in ``imu``; a rest within ``edge_s`` of an end counts as starting/ending there."""
+    t0, t1 = float(imu.t[0]), float(imu.t[-1])
+    bounds = [t0] + [x for r in rests for x in (r.t_start, r.t_end)] + [t1]
+    motions = np.diff(bounds)[::2]
+    return RestSummary(
+        n_rests=len(rests),
+        rest_time_s=float(sum(r.duration for r in rests)),
+        duration_s=t1 - t0,
+        starts_at_rest=bool(rests) and rests[0].t_start - t0 <= edge_s,
+        ends_at_rest=bool(rests) and t1 - rests[-1].t_end <= edge_s,
+        longest_motion_s=float(motions.max()) if len(motions) else t1 - t0,
+        min_confidence=float(min((r.confidence for r in rests), default=0.0)),
+    )
+
+
+def rest_problems(imu: ImuData, rests: list[Rest], expected: int | None = None,
+                  require_ends: bool = False) -> list[str]:
+    """Human-readable problems with the rests found (empty list: none). The CLI raises on them.
+
+    ``expected``: number of rests the protocol needs (e.g. 5 for a rectangle, 6 for a box).
+    """
+    s = summarize(imu, rests)
+    out = []
+    if s.n_rests == 0:
+        out.append(f"the phone never rests ({s.duration_s:.1f} s of data, 0 rests found)")
+        return out
+    if expected is not None and s.n_rests != expected:
+        out.append(f"found {s.n_rests} rests, the protocol needs {expected}"
+                   f" (rest time {s.rest_time_s:.1f} s of {s.duration_s:.1f} s)")
+    if require_ends and not s.starts_at_rest:
+        out.append(f"the recording does not start at rest (first rest at {rests[0].t_start - imu.t[0]:.1f} s)")
+    if require_ends and not s.ends_at_rest:
+        out.append(f"the recording does not end at rest (last rest ends {imu.t[-1] - rests[-1].t_end:.1f} s before the end)")
+    return out
