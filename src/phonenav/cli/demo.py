@@ -1,0 +1,42 @@
+"""``phonenav demo``: simulate a box measured with a smartphone, measure it, compare with the truth.
+
+Writes the simulated recording (phyphox zip), its truth, the measurement JSON and the HTML
+report into ``--out``.
+"""
+
+from __future__ import annotations
+
+import os
+
+
+def register(sub) -> None:
+    p = sub.add_parser("demo", help="simulate a box, measure it, show truth vs measurement and a report")
+    p.add_argument("--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--size", nargs=3, type=float, default=[0.40, 0.30, 0.20], metavar=("L", "W", "H"))
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..imu import preset
+    from ..recording import write_json
+    from ..report import write_report
+    from .measure import measure_file, summary_lines
+    from .simulate import simulate_run, truth_dict, write_run
+
+    os.makedirs(args.out, exist_ok=True)
+    profile = preset("smartphone")
+    motion, imu = simulate_run("box", args.size, profile, args.seed)
+    rec = os.path.join(args.out, "box.zip")
+    truth_path = write_run(rec, "phyphox", motion, imu, "box", profile, args.seed,
+                           os.path.join(args.out, "truth.json"))
+    L, W, H = args.size
+    print(f"simulated a {L * 100:g} x {W * 100:g} x {H * 100:g} cm box, smartphone IMU, seed {args.seed}: "
+          f"{imu.duration:.1f} s -> {rec}")
+    m = measure_file(rec, "box", profile)
+    truth = truth_dict(motion, "box")
+    print("\n".join(summary_lines(m, rec, truth)))
+    write_json(os.path.join(args.out, "measurement.json"), m.to_json_dict())
+    index = write_report(os.path.join(args.out, "report"), m, title="phonenav demo: a simulated box", truth=truth)
+    print(f"wrote {truth_path}, {os.path.join(args.out, 'measurement.json')} and {index}")
+    return 0

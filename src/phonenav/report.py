@@ -1,0 +1,141 @@
+"""A measurement report: PNG figures and an ``index.html`` that shows them with the numbers.
+
+The page is self-contained (inline CSS, images by relative path), so the folder can be zipped,
+moved or opened from disk.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+
+import numpy as np
+
+from .geometry import Measurement
+
+
+def _get(obj, *names):
+    for n in names:
+        v = getattr(obj, n, None)
+        if v is not None:
+            return v
+    return None
+
+
+def _rows(m: Measurement, truth: dict | None) -> list[tuple[str, str, str, str]]:
+    d = m.to_json_dict()
+    out = []
+    for key, skey, label, scale, unit, dec in (
+            ("length_m", "length_sigma_m", "length", 1e3, "mm", 1), ("width_m", "width_sigma_m", "width", 1e3, "mm", 1),
+            ("height_m", "height_sigma_m", "height", 1e3, "mm", 1),
+            ("area_m2", "area_sigma_m2", "area", 1e4, "cm²", 1), ("volume_m3", "volume_sigma_m3", "volume", 1e3, "litres", 3)):
+        if d[key] is None:
+            continue
+        val = f"{d[key] * scale:.{dec}f} ± {d[skey] * scale:.{dec}f} {unit}"
+        tv = err = ""
+        if truth and truth.get(key) is not None:
+            t = truth[key]
+            tv = f"{t * scale:.{dec}f} {unit}"
+            err = f"{(d[key] - t) * scale:+.{dec}f} {unit} ({100 * (d[key] - t) / t:+.2f} %)"
+        out.append((label, val, tv, err))
+    return out
+
+
+def write_figures(out_dir: str, m: Measurement) -> list[tuple[str, str]]:
+    """Save the measurement's figures as PNGs in ``out_dir``; returns ``[(file name, caption)]``."""
+    import matplotlib.pyplot as plt
+
+    from .plots import measure as pm
+
+    os.makedirs(out_dir, exist_ok=True)
+    sol = m.details.get("solution")
+    imu = m.details.get("imu")
+    rests = m.rests
+    figs = []
+
+    def save(fig, name, caption):
+        fig.savefig(os.path.join(out_dir, name), dpi=90)
+        plt.close(fig)
+        figs.append((name, caption))
+
+    t0 = float(imu.t[0]) if imu is not None else 0.0
+    if sol is not None:
+        t = np.asarray(sol.t, float) - t0
+        p = _get(sol, "p")
+        save(pm.plot_path(p, m.corners, m.sides, m.sides_sigma, m.shape, m.fitted_corners),
+             "path.png", "Smoothed path seen from above and in 3-D, with the corners (rests) and each side ± 1σ.")
+        save(pm.plot_velocity(t, _get(sol, "v"), rests, _get(sol, "v_std", "std_v")),
+             "velocity.png", "Smoothed velocity with ± 1σ; rests shaded.")
+        ba, bg = _get(sol, "ba", "b_a"), _get(sol, "bg", "b_g")
+        if ba is not None and bg is not None:
+            save(pm.plot_biases(t, ba, bg, _get(sol, "ba_std", "std_ba"), _get(sol, "bg_std", "std_bg")),
+                 "biases.png", "Accelerometer and gyro bias estimates (smoothed) with ± 1σ.")
+        zi = _get(sol, "zupt_innovations", "innovations")
+        if zi is not None and np.size(zi):
+            zt = _get(sol, "zupt_t", "zupt_times", "innovation_t")
+            zt = np.asarray(zt, float) - t0 if zt is not None else np.arange(len(zi), dtype=float)
+            save(pm.plot_zupt(zt, zi, _get(sol, "zupt_innovation_std", "zupt_std", "innovation_std")),
+                 "zupt.png", "Zero-velocity innovations and their predicted ± 2σ: most points inside means a consistent filter.")
+    elif m.corners is not None:
+        save(pm.plot_path(m.corners, m.corners, m.sides, m.sides_sigma, m.shape, m.fitted_corners),
+             "path.png", "Corners and sides ± 1σ.")
+    if imu is not None:
+        save(pm.plot_raw(imu.t - t0, imu.accel, imu.gyro, rests), "raw.png",
+             "Raw accelerometer and gyroscope readings (body axes); rests shaded.")
+    return figs
+
+
+def render_html(m: Measurement, figures: list[tuple[str, str]], title: str = "phonenav measurement",
+                truth: dict | None = None) -> str:
+    """The index page: numbers (and truth, if given), sides, rests, warnings, figures."""
+    from .plots.measure import corner_names
+
+    e = html.escape
+    rows = _rows(m, truth)
+    head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
+    body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
+    names = corner_names(m.n_rests, m.shape)
+    sides = "".join(f"<tr><td>{e(names[k])} → {e(names[k + 1])}</td><td>{s * 1e3:.1f} ± {sg * 1e3:.1f} mm</td></tr>"
+                    for k, (s, sg) in enumerate(zip(m.sides, m.sides_sigma)))
+    rests = ""
+    if m.rests is not None:
+        rests = "".join(f"<tr><td>{e(names[k])}</td><td>{a:.2f} – {b:.2f} s</td>"
+                        f"<td>{', '.join(f'{c * 100:.1f}' for c in m.corners[k])}</td></tr>"
+                        for k, (a, b) in enumerate(m.rests))
+    warn = "".join(f"<li>{e(w)}</li>" for w in m.warnings) or "<li>none</li>"
+    figs = "".join(f'<figure><img src="{e(name)}" alt="{e(cap)}"><figcaption>{e(cap)}</figcaption></figure>'
+                   for name, cap in figures)
+    fit = ""
+    if m.chi2 is not None:
+        fit = f"<p>Shape fit: χ² = {m.chi2:.1f} for {m.dof} degrees of freedom.</p>"
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{e(title)}</title>
+<style>
+body {{ font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1150px; color: #222; }}
+table {{ border-collapse: collapse; margin: 0.5em 0 1.5em; }}
+td, th {{ border: 1px solid #ccc; padding: 0.3em 0.8em; text-align: left; }}
+th {{ background: #eef3f8; }}
+.big td:nth-child(2) {{ font-weight: bold; font-size: 1.15em; }}
+figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; border: 1px solid #ddd; }}
+figcaption {{ color: #555; font-size: 0.9em; }}
+.warn li {{ color: #8a5300; }}
+</style></head><body>
+<h1>{e(title)}</h1>
+<p>Shape <b>{e(m.shape)}</b>, {m.n_rests} rests. Uncertainties are 1σ from the joint covariance of the corners.</p>
+<table class="big">{head}{body}</table>
+{fit}
+<h2>Sides</h2><table><tr><th>side</th><th>length ± 1σ</th></tr>{sides}</table>
+<h2>Rests</h2><table><tr><th>corner</th><th>time</th><th>position E, N, U [cm]</th></tr>{rests}</table>
+<h2>Warnings</h2><ul class="warn">{warn}</ul>
+<h2>Figures</h2>{figs}
+</body></html>
+"""
+
+
+def write_report(out_dir: str, m: Measurement, title: str = "phonenav measurement", truth: dict | None = None) -> str:
+    """Write the figures and ``index.html`` into ``out_dir``; returns the index path."""
+    figures = write_figures(out_dir, m)
+    index = os.path.join(out_dir, "index.html")
+    with open(index, "w", encoding="utf-8") as fh:
+        fh.write(render_html(m, figures, title, truth))
+    return index
