@@ -88,7 +88,7 @@ class RestConfig:
     p_confirm: float = 1e-9
     p_velocity: float = 1e-6
     attitude_sigma: float = 3e-4
-    accel_bias_max: float = 0.1
+    accel_bias_max: float = 0.3
     ref_samples: int = 50
     min_rest_s: float = 0.4
     noise_scale: float = 1.0
@@ -113,10 +113,10 @@ class RestConfig:
 class Rest:
     """One detected rest: samples ``imu.t[i_start:i_end]`` (``i_end`` exclusive).
 
-    ``confidence`` in [0, 1] is ``Phi(z_thr - z)``: ``z`` is the Wilson-Hilferty normal score of the
-    whole-rest statistic ``S = sum |F_j - Fbar|^2/s_a^2 + sum |w_j - b_w|^2/s_w^2`` (chi2(6n-3)
-    under rest, ``n`` samples in the rest) and ``z_thr`` the normal score of ``p_false``. A clean rest
-    scores ~1 (``z ~ N(0,1)`` vs ``z_thr ~ 3.7``), a rest just at the detection threshold 0.5.
+    ``confidence`` in [0, 1] is ``Phi(z_thr - zbar)``: ``zbar`` is the mean over the rest of the
+    Wilson-Hilferty normal scores ``z_k`` of the window statistic ``T_k`` (``z_k ~ N(0, 1)`` under
+    rest) and ``z_thr`` the normal score of ``p_false``. A clean rest scores ~1 (``zbar ~ 0`` vs
+    ``z_thr = 3.7``), a rest whose windows sit at the detection threshold 0.5.
     """
 
     t_start: float
@@ -432,11 +432,23 @@ def _confirm_gaps(mask, ratio):
 
 
 def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None) -> RestStatistic:
-    """Per-sample window statistic ``T_k``, reference statistic ``D_k``, thresholds and the rest mask."""
+    """Per-sample window statistic ``T_k``, reference statistic ``D_k``, thresholds and the rest mask.
+
+    Two passes: the second uses the gyro bias re-estimated as the mean gyro over the first pass's
+    rests (the quiet-window median is biased towards a quantisation level).
+    """
     cfg = config or RestConfig()
+    noise = estimate_noise(imu, cfg, profile)
+    st = _run(imu, cfg, noise)
+    if st.rest_mask.sum() >= 2:
+        noise = replace(noise, gyro_bias=imu.gyro[st.rest_mask].mean(axis=0))
+        st = _run(imu, cfg, noise)
+    return st
+
+
+def _run(imu: ImuData, cfg: RestConfig, noise: NoiseLevels) -> RestStatistic:
     fs = imu.rate_hz
     t = imu.t
-    noise = estimate_noise(imu, cfg, profile)
     sa = noise.sigma_accel
     wb = imu.gyro - noise.gyro_bias
     F = gyro_compensated_accel(imu, noise.gyro_bias)
@@ -474,17 +486,13 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None)
     return RestStatistic(t, T, dof, thr, D, dthr, mask, noise)
 
 
-def _confidence(F, wb, sa, sg, seg, p_false):
-    """``Phi(z_thr - z)`` per segment (see :class:`Rest`)."""
-    out = np.empty(len(seg))
-    z_thr = stats.norm.isf(p_false)
-    for i, (a, b) in enumerate(seg):
-        Fs = F[a:b]
-        S = ((Fs - Fs.mean(axis=0)) ** 2).sum() / sa**2 + (wb[a:b] ** 2).sum() / sg**2
-        nu = 6 * (b - a) - 3
-        z = ((S / nu) ** (1 / 3) - (1 - 2 / (9 * nu))) / np.sqrt(2 / (9 * nu))
-        out[i] = special.ndtr(z_thr - z)
-    return out
+def _confidence(st: RestStatistic, seg, p_false):
+    """``Phi(z_thr - mean z_k)`` per segment (see :class:`Rest`)."""
+    nu = st.dof
+    z = ((st.T / nu) ** (1 / 3) - (1 - 2 / (9 * nu))) / np.sqrt(2 / (9 * nu))
+    cz = _csum(z)
+    zbar = (cz[seg[:, 1]] - cz[seg[:, 0]]) / (seg[:, 1] - seg[:, 0])
+    return special.ndtr(stats.norm.isf(p_false) - zbar)
 
 
 def detect_rests(imu: ImuData, config: RestConfig | None = None, profile=None) -> list[Rest]:
@@ -499,9 +507,7 @@ def detect_rests(imu: ImuData, config: RestConfig | None = None, profile=None) -
     seg = _segments(st.rest_mask)
     if len(seg) == 0:
         return []
-    wb = imu.gyro - st.noise.gyro_bias
-    F = gyro_compensated_accel(imu, st.noise.gyro_bias)
-    conf = _confidence(F, wb, st.noise.sigma_accel, st.noise.sigma_gyro, seg, cfg.p_false)
+    conf = _confidence(st, seg, cfg.p_false)
     return [
         Rest(float(imu.t[a]), float(imu.t[b - 1]), int(a), int(b), float(c))
         for (a, b), c in zip(seg, conf)
