@@ -1,0 +1,180 @@
+"""``phonenav accuracy``: how well does the chain measure a box? Monte Carlo, real logs, error budget.
+
+- Simulation: ``phonenav accuracy [--runs N] [--shape box] [--size L W H | --size-range LO HI]``
+  N seeded hand-held runs through the whole chain (rests -> filter + smoother -> geometry) in
+  parallel processes; prints the accuracy table (``--json``: the table and every run; ``--report``:
+  figures).
+- Known geometry: ``phonenav accuracy --truth L W H RECORDING...`` measures real logs of an object
+  of known size and prints the same table.
+- ``--budget``: the Monte Carlo again with one error source at a time; which source dominates
+  each dimension, and what the zero-velocity updates can and cannot observe.
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "accuracy", help="accuracy of measuring a box: Monte Carlo, known-geometry logs, error budget",
+        description="Monte Carlo accuracy of the measuring chain (simulated hand-held runs), or the "
+                    "errors of real recordings of an object of known size (--truth), or the error budget.")
+    p.add_argument("recordings", nargs="*", metavar="RECORDING",
+                   help="with --truth: recordings (folder, .zip or CSV) of the object of known size")
+    p.add_argument("--truth", nargs="+", type=float, metavar="M",
+                   help="true L W [H] of the recorded object, m (known-geometry mode)")
+    p.add_argument("--runs", type=int, default=100, help="simulated runs (default 100)")
+    p.add_argument("--shape", choices=("box", "rectangle"), default=None,
+                   help="box (default) or rectangle; with --truth taken from the number of lengths")
+    p.add_argument("--size", nargs="+", type=float, metavar="M", default=None,
+                   help="L W [H] of the simulated object, m (default 0.4 0.3 0.2)")
+    p.add_argument("--size-range", nargs=2, type=float, metavar=("LO", "HI"),
+                   help="draw each side U(LO, HI) m per run instead of --size")
+    p.add_argument("--profile", metavar="SENSOR", default="smartphone",
+                   help="sensor profile: preset name or JSON file (default smartphone)")
+    p.add_argument("--filter-profile", metavar="SENSOR",
+                   help="profile the filter is told (default: --profile)")
+    p.add_argument("--move-time", nargs=2, type=float, metavar=("LO", "HI"), default=(1.2, 2.8),
+                   help="duration of each move, s, drawn U(LO, HI) (default 1.2 2.8)")
+    p.add_argument("--rest-time", nargs=2, type=float, metavar=("LO", "HI"), default=(1.6, 3.0),
+                   help="duration of each rest, s, drawn U(LO, HI) (default 1.6 3.0)")
+    p.add_argument("--wobble", nargs=2, type=float, metavar=("LO", "HI"), default=(1.0, 5.0),
+                   help="hand wobble amplitude per axis, deg (default 1 5)")
+    p.add_argument("--tilt", type=float, default=0.0, metavar="DEG",
+                   help="table tilt: roll and pitch U(-DEG, DEG) (default 0)")
+    p.add_argument("--true-rests", action="store_true",
+                   help="give the filter the true rests (isolate navigation from rest detection)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--budget", action="store_true", help="error budget: one error source at a time")
+    p.add_argument("--json", metavar="OUT", help="write the table (and every run) as JSON")
+    p.add_argument("--report", metavar="DIR", help="write figures (PNG) to DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _profile(spec):
+    from .measure import load_profile
+
+    return None if spec is None else load_profile(spec)
+
+
+def _range(name, v, lo_ok=0.0):
+    from .main import UsageError
+
+    lo, hi = float(v[0]), float(v[1])
+    if not (lo_ok <= lo <= hi):
+        raise UsageError(f"{name}: expected {lo_ok:g} <= LO <= HI, got {lo:g} {hi:g}")
+    return (lo, hi)
+
+
+def build_config(args):
+    """The :class:`~phonenav.accuracy.StudyConfig` the arguments ask for (UsageError if inconsistent)."""
+    from ..accuracy import StudyConfig
+    from .main import UsageError
+
+    shape = args.shape or "box"
+    need = 3 if shape == "box" else 2
+    if args.size is not None and args.size_range is not None:
+        raise UsageError("give --size or --size-range, not both")
+    size = (0.40, 0.30, 0.20)[:need] if args.size is None else tuple(args.size)
+    if len(size) != need or any(s <= 0 for s in size):
+        raise UsageError(f"--size: the {shape} needs {need} positive lengths in m, got {' '.join(map(str, size))}")
+    size_range = None
+    if args.size_range is not None:
+        size_range = _range("--size-range", args.size_range)
+        if size_range[0] <= 0:
+            raise UsageError("--size-range: LO must be > 0 m")
+    if args.runs < 1:
+        raise UsageError(f"--runs must be >= 1, got {args.runs}")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    move = _range("--move-time", args.move_time)
+    if move[0] <= 0:
+        raise UsageError("--move-time: moves must last > 0 s")
+    rest = _range("--rest-time", args.rest_time)
+    wob = _range("--wobble", args.wobble)
+    if args.tilt < 0 or args.tilt >= 45:
+        raise UsageError(f"--tilt must be in [0, 45) deg, got {args.tilt:g}")
+    motion = {"move_range": move, "rest_range": rest, "wobble_deg": wob, "tilt_deg": float(args.tilt)}
+    try:
+        return StudyConfig(shape=shape, size=size, size_range=size_range, profile=_profile(args.profile),
+                           filter_profile=_profile(args.filter_profile), motion=motion, n_runs=args.runs,
+                           seed=args.seed, true_rests=args.true_rests)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _progress(args) -> bool:
+    return not args.no_progress and sys.stderr.isatty()
+
+
+def _write(args, result, budget=None, extra=None):
+    from ..recording import write_json
+
+    if args.json:
+        d = {"accuracy": result.to_json_dict() if result is not None else None}
+        if budget is not None:
+            d["budget"] = budget.to_json_dict()
+        if extra:
+            d.update(extra)
+        write_json(args.json, d)
+        print(f"wrote {args.json}")
+    if args.report:
+        from ..plots.accuracy import save_report
+
+        for path in save_report(result, args.report, budget=budget):
+            print(f"wrote {path}")
+
+
+def _title(cfg) -> str:
+    size = (f"sides U({cfg.size_range[0]:g}, {cfg.size_range[1]:g}) m" if cfg.size_range
+            else "size " + " x ".join(f"{s:g}" for s in cfg.size) + " m")
+    return (f"phonenav accuracy: {cfg.n_runs} simulated {cfg.shape} runs, {size}, profile '{cfg.profile.name}', "
+            f"seed {cfg.seed}" + (", true rests" if cfg.true_rests else ""))
+
+
+def run(args) -> int:
+    from .. import accuracy
+    from .main import UsageError
+
+    if args.truth is not None:
+        if args.budget:
+            raise UsageError("--budget is a simulation; it does not combine with --truth")
+        if not args.recordings:
+            raise UsageError("--truth L W [H] needs one or more RECORDINGs of the object")
+        if len(args.truth) not in (2, 3) or any(s <= 0 for s in args.truth):
+            raise UsageError("--truth: give 2 (rectangle) or 3 (box) positive lengths in m")
+        shape = args.shape or ("box" if len(args.truth) == 3 else "rectangle")
+        if (shape == "box") != (len(args.truth) == 3):
+            raise UsageError(f"--truth: the {shape} needs {3 if shape == 'box' else 2} lengths")
+        from ..recording import read_recording
+
+        imus = [read_recording(p) for p in args.recordings]
+        prof = _profile(args.filter_profile or args.profile)
+        res = accuracy.measure_known(imus, args.truth, shape, prof, names=args.recordings)
+        print(res.format_table(f"phonenav accuracy: {len(imus)} recording(s) of a {shape} "
+                               + " x ".join(f"{s:g}" for s in args.truth) + f" m, profile '{prof.name}'"))
+        _write(args, res)
+        return 0
+    if args.recordings:
+        raise UsageError("recordings given without --truth L W [H]; add --truth, or drop them to simulate")
+    cfg = build_config(args)
+    if args.budget:
+        b = accuracy.run_budget(cfg, args.workers, _progress(args))
+        print(f"{_title(cfg)}\n")
+        print(b.format())
+        _write(args, b.results["all"], budget=b)
+        return 0
+    res = accuracy.run_study(cfg, args.workers, _progress(args))
+    print(res.format_table(_title(cfg)))
+    _write(args, res)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    from .main import main
+
+    sys.exit(main(["accuracy", *sys.argv[1:]]))
