@@ -270,9 +270,13 @@ class _Table:
 
     where: str
     header: list
-    data: np.ndarray
+    data: np.ndarray | None  # strings (slow path), or None when ``floats`` holds the numbers
     lines: np.ndarray  # 1-based line number of each data row
     warnings: list
+    floats: np.ndarray | None = None
+    text: str = ""
+    delim: str = ","
+    comma: bool = False
 
 
 def _sniff(lines: list[str]) -> str:
@@ -295,59 +299,84 @@ def _is_num(s: str) -> bool:
         return False
 
 
+def _split_rows(lines: list[str], d: str) -> list[list[str]]:
+    rows = [ln.split() for ln in lines] if d == " " else csv.reader(lines, delimiter=d, quotechar='"')
+    return [[c.strip().strip('"').strip() for c in r] for r in rows]
+
+
+_DECIMAL_COMMA = re.compile(r"^-?\d*,\d")
+
+
 def _parse_table(text: str, where: str, header: bool = True) -> _Table:
     """Parse delimited text: sniff the delimiter and decimal mark, skip a preamble and comment lines,
-    drop a truncated final row (with a warning)."""
+    drop a truncated final row (with a warning). All-numeric bodies take a fast path (np.loadtxt)."""
     all_lines = text.splitlines()
     keep = [(i + 1, ln) for i, ln in enumerate(all_lines) if ln.strip() and not ln.lstrip().startswith("#")]
     if not keep:
         raise RecordingError(where, "file is empty")
     nums, lines = [k for k, _ in keep], [ln for _, ln in keep]
     d = _sniff(lines)
-    split = (lambda s: s.split()) if d == " " else None
-    rows = [split(ln) for ln in lines] if split else list(csv.reader(lines, delimiter=d, quotechar='"'))
-    rows = [[c.strip().strip('"').strip() for c in r] for r in rows]
+    first = _split_rows(lines[:3], d)
     warnings: list[str] = []
     h: list[str] = []
     start = 0
     if header:
         # the header is the line (of the first three) with the most text fields: AndroSensor writes
         # one preamble line before it
-        words = [sum(1 for c in r if c and not _is_num(c)) for r in rows[:3]]
+        words = [sum(1 for c in r if c and not _is_num(c)) for r in first]
         start = int(np.argmax(words))
-        h = rows[start]
+        h = first[start]
         start += 1
         while h and not h[-1]:
             h = h[:-1]
         ncol = len(h)
     else:
-        ncol = max(len(r) for r in rows[:5])
-    body, bnums = rows[start:], nums[start:]
+        ncol = max(len(r) for r in first)
+    body, bnums = lines[start:], nums[start:]
     if not body:
         raise RecordingError(where, "no data rows (header only)")
-    for k, r in enumerate(body):
-        if len(r) > ncol and not any(r[ncol:]):
-            body[k] = r[:ncol]
-    last = body[-1]
-    if len(last) < ncol or (len(body) > 1 and "" in last and "" not in body[-2]):
+    tail = _split_rows(body[-2:], d)
+    last = tail[-1][:ncol] if len(tail[-1]) > ncol and not any(tail[-1][ncol:]) else tail[-1]
+    if len(last) < ncol or (len(tail) > 1 and "" in last and "" not in tail[0]):
         warnings.append(f"{where}: dropped a truncated final row (line {bnums[-1]})")
         body, bnums = body[:-1], bnums[:-1]
         if not body:
             raise RecordingError(where, "no complete data rows")
-    lens = np.fromiter((len(r) for r in body), int, len(body))
+    comma = d != "," and any(_DECIMAL_COMMA.match(c) for r in _split_rows(body[:5], d) for c in r)
+    tab = _Table(where, h, None, np.asarray(bnums), warnings)
+    if d != " ":
+        src = "\n".join(body)
+        try:
+            f = np.loadtxt(io.StringIO(src.replace(",", ".") if comma else src), delimiter=d, dtype=float,
+                           ndmin=2, quotechar='"', comments=None)
+        except ValueError:
+            f = None
+        if f is not None and f.shape[1] == ncol:
+            tab.floats, tab.text, tab.delim, tab.comma = f, src, d, comma
+            if not header:
+                tab.header = [str(j) for j in range(ncol)]
+            return tab
+    rows = _split_rows(body, d)
+    for k, r in enumerate(rows):
+        if len(r) > ncol and not any(r[ncol:]):
+            rows[k] = r[:ncol]
+    lens = np.fromiter((len(r) for r in rows), int, len(rows))
     if (lens != ncol).any():
         k = int(np.argmax(lens != ncol))
         raise RecordingError(where, f"line {bnums[k]} has {lens[k]} fields, expected {ncol}")
-    data = np.array(body, dtype=str)
-    if d != "," and np.char.count(data, ",").any():
-        data = np.char.replace(data, ",", ".")  # decimal comma
+    data = np.array(rows, dtype=str)
+    if comma:
+        data = np.char.replace(data, ",", ".")
+    tab.data = data
     if not header:
-        h = [str(j) for j in range(ncol)]
-    return _Table(where, h, data, np.asarray(bnums), warnings)
+        tab.header = [str(j) for j in range(ncol)]
+    return tab
 
 
 def _num(tab: _Table, j: int) -> np.ndarray:
     """Column ``j`` as float (empty cells -> NaN); a clear error on non-numeric junk."""
+    if tab.floats is not None:
+        return tab.floats[:, j]
     col = tab.data[:, j]
     col = np.where(col == "", "nan", col)
     try:
@@ -361,6 +390,29 @@ def _num(tab: _Table, j: int) -> np.ndarray:
                     tab.where, f"non-numeric value {v!r} in column {tab.header[j]!r} at line {tab.lines[k]}"
                 ) from None
         raise
+
+
+def _strings(tab: _Table) -> np.ndarray:
+    """The cells as strings (also after the fast numeric path)."""
+    if tab.data is None:
+        tab.data = np.array(_split_rows(tab.text.split("\n"), tab.delim), dtype=str)
+    return tab.data
+
+
+def _ints(tab: _Table, j: int) -> np.ndarray | None:
+    """Column ``j`` as exact int64 when it holds integers (ns epoch time does not fit a float), else None."""
+    if tab.floats is not None:
+        f = tab.floats[:, j]
+        if not (np.isfinite(f).all() and (f == np.round(f)).all()):
+            return None
+        if np.abs(f).max() < 2.0**53:
+            return f.astype(np.int64)
+        return np.loadtxt(io.StringIO(tab.text), delimiter=tab.delim, usecols=j, dtype=np.int64, quotechar='"',
+                          comments=None, ndmin=1)
+    col = tab.data[:, j]
+    if np.char.isdigit(np.char.lstrip(col, "-")).all():
+        return col.astype(np.int64)
+    return None
 
 
 # --- column names -----------------------------------------------------------------------------
@@ -515,14 +567,13 @@ def _parse_dates(col: np.ndarray, where: str, name: str) -> np.ndarray:
 
 def _time(tab: _Table, j: int, unit: str | None, notes: list) -> tuple[np.ndarray, tuple, str]:
     """Column ``j`` -> (seconds relative to its first sample, origin as (integer ns, remainder s), unit)."""
-    col = tab.data[:, j]
     name = tab.header[j]
-    if not _is_num(col[0]):
-        us = _parse_dates(col, tab.where, name)
+    if tab.floats is None and not _is_num(tab.data[0, j]):
+        us = _parse_dates(tab.data[:, j], tab.where, name)
         return (us - us[0]) * 1e-6, (int(us[0]) * 1000, 0.0), "date text"
     exact = False
-    if unit in ("ns", "us", "ms", None) and np.char.isdigit(np.char.lstrip(col, "-")).all():
-        raw = col.astype(np.int64)  # exact integer ticks (ns epoch does not fit a float)
+    raw = _ints(tab, j) if unit in ("ns", "us", "ms", None) else None
+    if raw is not None:  # exact integer ticks
         rel, o, exact = (raw - raw[0]).astype(float), int(raw[0]), True
     else:
         v = _num(tab, j)
@@ -751,7 +802,7 @@ def _read_phyphox(files: _Files, opts: dict) -> ImuData:
     dev = files.find("meta/device.csv")
     if dev:
         tab = _parse_table(files.text(dev), files.where(dev))
-        props = {r[0]: r[1] for r in tab.data if len(r) >= 2}
+        props = {r[0]: r[1] for r in _strings(tab) if len(r) >= 2}
         meta["device"] = " ".join(p for p in (props.get("deviceBrand"), props.get("deviceModel")) if p) or None
         meta["phyphox"] = props
         brand = (props.get("deviceBrand") or "").lower()
@@ -759,7 +810,7 @@ def _read_phyphox(files: _Files, opts: dict) -> ImuData:
     tm = files.find("meta/time.csv")
     if tm:
         tab = _parse_table(files.text(tm), files.where(tm))
-        for r in tab.data:
+        for r in _strings(tab):
             if r[0].upper() == "START":
                 try:
                     meta["start_time_unix"] = float(r[2]) - float(r[1])
@@ -851,8 +902,8 @@ def _read_sensorlogger(files: _Files, opts: dict) -> ImuData:
 
     md = table("metadata")
     platform, std = None, False
-    if md is not None and md.data.size:
-        row = dict(zip([h.strip().lower() for h in md.header], md.data[0]))
+    if md is not None:
+        row = dict(zip([h.strip().lower() for h in md.header], _strings(md)[0]))
         platform = (row.get("platform") or "").strip().lower() or None
         std = (row.get("standardisation") or row.get("standardization") or "").strip().lower() == "true"
         meta["device"] = row.get("device name")
@@ -1233,14 +1284,15 @@ class _Out:
 
 
 def _fmt_rows(cols: list[np.ndarray], fmt: str, delim: str = ",") -> str:
-    buf = io.StringIO()
-    np.savetxt(buf, np.column_stack(cols), fmt=fmt, delimiter=delim)
-    return buf.getvalue()
+    """Rows of ``fmt``-formatted numbers (one C-level % over the whole array)."""
+    arr = np.column_stack(cols)
+    row = delim.join([fmt] * arr.shape[1]) + "\n"
+    return (row * arr.shape[0]) % tuple(arr.ravel().tolist())
 
 
 def _java_sci(text: str) -> str:
     """'1.531604165E-02' -> '1.531604165E-2' (Java DecimalFormat 0.000000000E0)."""
-    return re.sub(r"E([+-])0*(\d)", lambda m: "E" + ("-" if m.group(1) == "-" else "") + m.group(2), text)
+    return text.replace("E+0", "E").replace("E-0", "E-").replace("E+", "E")
 
 
 def write_recording(path, imu: ImuData, fmt: str = "phonenav", *, streams: dict | None = None,
@@ -1293,10 +1345,9 @@ def write_recording(path, imu: ImuData, fmt: str = "phonenav", *, streams: dict 
         epoch_ns = int(round(start_time_unix * 1e9))
         for name, t, xyz in (("TotalAcceleration", ta, a), ("Gyroscope", tg, w)):
             ns = epoch_ns + np.round((t - t0) * 1e9).astype(np.int64)
-            rows = np.char.add(np.char.mod("%d", ns), ",")
-            rest = _fmt_rows([(ns - epoch_ns) * 1e-9 + 0.011, xyz[:, ::-1]], "%.17g").splitlines()
-            out.write(f"{name}.csv", "time,seconds_elapsed,z,y,x\n" + "".join(
-                f"{p}{r}\n" for p, r in zip(rows.tolist(), rest)))
+            vals = np.column_stack([(ns - epoch_ns) * 1e-9 + 0.011, xyz[:, ::-1]]).tolist()
+            body = ("%d,%r,%r,%r,%r\n" * len(ns)) % tuple(v for k, r in zip(ns.tolist(), vals) for v in (k, *r))
+            out.write(f"{name}.csv", "time,seconds_elapsed,z,y,x\n" + body)
         rate_ms = 1000.0 / _rate(ta)
         out.write("Metadata.csv", "version,device name,recording epoch time,recording time,recording timezone,"
                   "platform,appVersion,device id,sensors,sampleRateMs,standardisation\n"
