@@ -343,3 +343,21 @@ def test_calibration_axis_never_vertical_is_unobservable():
     imu = multipose(rng, Rs, np.eye(3), np.zeros(3), np.zeros(3))
     with pytest.raises(RecordingError, match="not observable"):
         C.calibrate_multiposition(imu)
+
+
+def test_integrated_spread_with_bias_instability_matches_model():
+    rng = np.random.default_rng(17)
+    n = int(2400 * FS)
+    imu = static_imu(white(rng, n, NA) + gauss_markov(rng, n, 2e-3, 100.0), white(rng, n, NG))
+    s = C.integrated_spread(imu, window_s=10.0)
+    sel = s["t"] > 0.5
+    pred = C.predicted_spread(s["t"][sel], NA, 2e-3, 100.0)[:, None]
+    assert np.all(np.abs(s["vel_spread"][sel] / pred - 1) < 0.3)
+    assert np.all(s["vel_spread"][-1] > 3 * NA * np.sqrt(s["t"][-1]))  # far above the white-only law
+
+
+def test_predicted_spread_limits():
+    t = np.array([1e-3, 1e-2])
+    assert np.allclose(C.predicted_spread(t, 0.0, 2.0, 1e3), 2.0 * t, rtol=1e-3)  # bias held: s t
+    t = np.array([1e5, 1e6])
+    assert np.allclose(C.predicted_spread(t, 0.0, 2.0, 1.0), np.sqrt(2 * 4.0 * 1.0 * t), rtol=1e-3)  # white, N^2 = 2 s^2 T

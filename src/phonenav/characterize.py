@@ -139,7 +139,8 @@ class NoiseFit:
     ``bias_instability``: ``B = min adev / 0.664``, [y], at ``bi_tau`` s; ``bi_upper_bound`` is
     True when the curve still falls at the longest tau (then B is only an upper bound);
     ``rrw``: ``K``, [y]/s/sqrt(Hz), or None when no +1/2 slope is seen; ``gm_sigma``, ``gm_tau``:
-    Gauss-Markov fit of the whole curve (None when it fails); ``messages``: plain-language notes.
+    white + Gauss-Markov fit of the whole curve; ``rrw_model``: K of that fit when a rate random
+    walk beyond the Gauss-Markov rise is needed (else None); ``messages``: plain-language notes.
     """
 
     white: float
@@ -152,6 +153,7 @@ class NoiseFit:
     rrw_taus: tuple | None = None
     gm_sigma: float | None = None
     gm_tau: float | None = None
+    rrw_model: float | None = None
     messages: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
@@ -164,8 +166,9 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
     - White: points left of the minimum with local slope within ``-1/2 +- white_slope_tol``;
       ``N = exp(weighted mean of log(adev sqrt(tau)))`` (weights ``edf``), i.e. the -1/2 line read
       at tau = 1 s (extrapolated if 1 s is not in the range).
-    - Bias instability: ``B = min(adev) / 0.664``; an upper bound if the minimum is at the last
-      point (record too short to see the floor).
+    - Bias instability: ``B = adev / 0.664`` at the first local minimum (the floor; a Gauss-Markov
+      bump and its fall beyond are not the floor); an upper bound if the curve is still falling at
+      the last point (record too short to see the floor).
     - Rate random walk: >= 2 points right of the minimum, rising significantly (lower confidence
       limit above the minimum) with local slope within ``+1/2 +- 0.2``; ``K = adev sqrt(3/tau)``.
     """
@@ -177,7 +180,8 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
     if len(tau) < 3:
         raise ValueError(f"{pre}need at least 3 averaging times for an Allan fit, got {len(tau)}")
     slope = _local_slope(tau, adev)
-    i_min = int(np.argmin(adev))
+    rises = np.flatnonzero(np.diff(adev) >= 0)
+    i_min = int(rises[0]) if rises.size else len(tau) - 1  # first local minimum: the floor before any GM bump
     # white noise on the -1/2 slope
     cand = np.flatnonzero((np.abs(slope + 0.5) <= white_slope_tol) & (np.arange(len(tau)) <= max(i_min, 1)))
     if cand.size == 0:
@@ -216,29 +220,49 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
         msgs.append(
             f"{pre}no rate random walk (+1/2 slope) seen up to tau = {tau[-1]:.3g} s: record too short for it, or it is below the floor"
         )
-    # Gauss-Markov + white (+ RRW) fit of the whole curve, in log space
-    gm_sigma = gm_tau = None
-    try:
-        w = np.sqrt(2 * edf)
-        x0 = [math.log(white), math.log(max(adev[i_min] / GM_PEAK, 1e-30)), math.log(max(tau[i_min], tau[0]))]
+    # white + Gauss-Markov (+ RRW) fit of the whole curve, in log space, weights sqrt(2 edf)
+    gm_sigma = gm_tau = rrw_model = None
+    w = np.sqrt(2 * edf)
+    lo_T, hi_T = math.log(tau[0]), math.log(20 * tau[-1])
+
+    def fit_model(with_rrw: bool):
+        x0 = [math.log(white), math.log(max(adev[i_min] / GM_PEAK, 1e-30)), min(max(math.log(tau[i_min]), lo_T), hi_T - 1e-9)]
+        lb, ub = [-np.inf, -np.inf, lo_T], [np.inf, np.inf, hi_T]
+        if with_rrw:
+            x0.append(math.log(rrw if rrw else adev[-1] * math.sqrt(3 / tau[-1])))
+            lb.append(-np.inf)
+            ub.append(np.inf)
 
         def res(p):
-            return w * (np.log(model_adev(tau, math.exp(p[0]), math.exp(p[1]), math.exp(p[2]))) - np.log(adev))
+            k = math.exp(p[3]) if with_rrw else 0.0
+            return w * (np.log(model_adev(tau, math.exp(p[0]), math.exp(p[1]), math.exp(p[2]), k)) - np.log(adev))
 
-        sol = optimize.least_squares(
-            res, x0, bounds=([-np.inf, -np.inf, math.log(tau[0])], [np.inf, np.inf, math.log(20 * tau[-1])])
-        )
-        if sol.success:
-            s, T = math.exp(sol.x[1]), math.exp(sol.x[2])
-            chi2 = float(sol.fun @ sol.fun) / max(len(tau) - 3, 1)
-            if T < 10 * tau[-1] and chi2 < 4.0 and np.max(gm_adev(tau, s, T)) > 0.3 * adev[i_min]:
-                gm_sigma, gm_tau = float(s), float(T)
+        sol = optimize.least_squares(res, x0, bounds=(lb, ub))
+        return sol, float(sol.fun @ sol.fun) / max(len(tau) - len(x0), 1)
+
+    try:
+        sol, chi2 = fit_model(False)
+        if rrw is not None and len(tau) > 5:
+            sol4, chi4 = fit_model(True)
+            K4 = math.exp(sol4.x[3])
+            if sol4.success and chi4 < 0.5 * chi2 and K4 * math.sqrt(tau[-1] / 3) > 0.3 * adev[-1]:
+                sol, chi2, rrw_model = sol4, chi4, K4
+        s_, T_ = math.exp(sol.x[1]), math.exp(sol.x[2])
+        if sol.success and T_ < 10 * tau[-1] and chi2 < 4.0 and np.max(gm_adev(tau, s_, T_)) > 0.3 * adev[i_min]:
+            gm_sigma, gm_tau = float(s_), float(T_)
+        else:
+            rrw_model = None
     except (ValueError, FloatingPointError):
-        pass
+        rrw_model = None
     if gm_sigma is None:
         gm_sigma, gm_tau = B * BI_FACTOR / GM_PEAK, float(tau[i_min]) / GM_PEAK_X
         msgs.append(f"{pre}Gauss-Markov fit did not converge; used sigma = 0.664 B / 0.617, T = tau_min / 1.89")
-    return NoiseFit(white, white_sigma, white_taus, B, float(tau[i_min]), upper, rrw, rrw_taus, gm_sigma, gm_tau, msgs)
+    elif rrw is not None and rrw_model is None:
+        msgs.append(
+            f"{pre}the +1/2 rise is explained by a Gauss-Markov bias (sigma {gm_sigma:.3g}, T {gm_tau:.3g} s), "
+            "not a separate rate random walk; the profile uses the Gauss-Markov model"
+        )
+    return NoiseFit(white, white_sigma, white_taus, B, float(tau[i_min]), upper, rrw, rrw_taus, gm_sigma, gm_tau, rrw_model, msgs)
 
 
 # ------------------------------------------------------------------------- means and stillness
@@ -420,7 +444,7 @@ def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50) 
         raise RecordingError(imu.source, f"record too short for integrated spread ({K} windows of {window_s} s, need 3)")
     dt = np.diff(imu.t[: K * L]).reshape(-1)
     out = {"n_windows": K, "window_s": window_s}
-    idx = np.unique(np.linspace(1, L - 1, n_points).astype(int))
+    idx = np.unique(np.geomspace(1, L - 1, n_points).astype(int))
     for key, y in (("vel_spread", imu.accel), ("ang_spread", imu.gyro)):
         z = (y[: K * L] - y.mean(axis=0)).reshape(K, L, 3)
         d = np.diff(imu.t[: K * L]).reshape(-1)
@@ -431,6 +455,16 @@ def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50) 
     out["t"] = imu.t[idx] - imu.t[0]
     del dt
     return out
+
+
+def predicted_spread(t, white: float, gm_sigma: float = 0.0, gm_tau: float = 1.0, rrw: float = 0.0) -> np.ndarray:
+    """Std of ``int_0^t y dt`` for the noise model: white ``N^2 t`` (random-walk law), Gauss-Markov
+    ``2 s^2 T^2 (t/T - 1 + e^{-t/T})`` (-> ``s^2 t^2`` for t << T: a bias held over the window),
+    rate random walk ``K^2 t^3 / 3``."""
+    t = np.asarray(t, float)
+    x = t / gm_tau
+    gm = 2 * gm_sigma**2 * gm_tau**2 * np.where(x < 1e-4, x**2 / 2, x - 1 + np.exp(-x))
+    return np.sqrt(white**2 * t + gm + rrw**2 * t**3 / 3)
 
 
 # ---------------------------------------------------------------------------- characterisation
@@ -549,9 +583,9 @@ class Characterization:
                 k = int(np.argmax(s.arr("gm_sigma")))
                 put(f"{pre}_bias_instability", s.fits[k].gm_sigma, "measured (Gauss-Markov fit to Allan deviation)")
                 put(f"{pre}_bias_tau", s.fits[k].gm_tau, "measured (Gauss-Markov fit to Allan deviation)")
-            r = self._rrw(s)
-            if r is not None:
-                put(f"{pre}_rate_random_walk", max(r))
+            r = [f.rrw_model for f in s.fits if f.rrw_model is not None]
+            if r:
+                put(f"{pre}_rate_random_walk", max(r), "measured (fit to Allan deviation)")
         put("accel_rate_hz", self.rate_hz)
         put("gyro_rate_hz", self.rate_hz)
         if self.temperature is not None and np.isfinite(self.temperature.accel_coeff).all():
@@ -605,9 +639,18 @@ def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = Non
         warnings += check_static(imu, g)
     if imu.duration < 600:
         warnings.append(f"short record ({imu.duration:.0f} s): bias instability needs >= 10 min, rate random walk >= 1 h")
+    temp = temperature_regression(imu)
+    comp = {"accel": np.zeros(3), "gyro": np.zeros(3)}
+    if temp is not None and np.isfinite(temp.accel_coeff).all():
+        comp["accel"] = np.where(temp.accel_significant, temp.accel_coeff, 0.0)
+        comp["gyro"] = np.where(temp.gyro_significant, temp.gyro_coeff, 0.0)
+        if temp.accel_significant.any() or temp.gyro_significant.any():
+            notes.append("the significant temperature terms were removed before the Allan analysis (noise terms are temperature-compensated)")
     sensors = {}
     for name, y in (("accel", imu.accel), ("gyro", imu.gyro)):
         mean = y.mean(axis=0)
+        if comp[name].any():
+            y = y - np.outer(imu.temperature - imu.temperature.mean(), comp[name])
         se = np.array([standard_error_of_mean(y[:, k], rate)[0] for k in range(3)])
         al = [allan_deviation(y[:, k], rate, taus) for k in range(3)]
         fits = [allan_fit(r.tau, r.adev, r.edf, name=f"{name} {AXES[k]}") for k, r in enumerate(al)]
@@ -626,7 +669,6 @@ def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = Non
     gyro = SensorStats(wm, wm.copy(), wse, wstd, wal, wfit)
     if np.min(wse) < EARTH_RATE:
         notes.append("the gyro bias includes the earth-rate component (up to 7.3e-5 rad/s = 15 deg/h), which is above its standard error here")
-    temp = temperature_regression(imu)
     if temp is None:
         notes.append("no temperature channel: temperature dependence not analysed")
     else:
@@ -715,7 +757,7 @@ class Calibration:
         """Corrected copy of ``imu``."""
         f = (imu.accel - self.accel_bias) @ self.accel_T.T
         w = imu.gyro - self.gyro_bias
-        meta = dict(imu.meta)
+        meta = {k: v for k, v in imu.meta.items() if k not in ("streams", "true_errors")}
         meta["notes"] = list(meta.get("notes", [])) + [f"calibrated ({self.model} accelerometer model, {self.n_poses} poses)"]
         return ImuData(imu.t, f, w, imu.temperature, meta)
 

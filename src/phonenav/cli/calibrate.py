@@ -1,0 +1,82 @@
+"""``phonenav calibrate RECORDING [--json OUT] [--profile OUT] [--corrected OUT]``: multi-position calibration.
+
+The phone rests (>= 2 s each) in 6 or more orientations, e.g. on each face. Estimates the
+accelerometer bias, scale factors (and misalignment when the poses allow) against |g|, and the
+gyro bias; writes the correction (JSON, applicable to any recording of this phone), a calibrated
+sensor profile and optionally the corrected recording.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..characterize import AXES, DEG, G0, calibrate_multiposition
+from ..frames import GRAVITY
+from ..recording import read_recording, write_json, write_profile, write_recording
+from .characterize import load_base
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "calibrate",
+        help="multi-position calibration: accelerometer bias/scale/misalignment and gyro bias",
+        description="Calibrate from a recording with the phone resting (>= 2 s each) in 6 or more orientations, "
+        "e.g. on each face; add tilted poses (on edges) to observe the misalignment too.",
+    )
+    p.add_argument("recording", help="phone export: folder, .zip or CSV (format detected)")
+    p.add_argument("--json", metavar="OUT", help="write the calibration (correction + sigmas) as JSON")
+    p.add_argument("--profile", metavar="OUT", help="write the calibrated sensor profile (JSON)")
+    p.add_argument("--corrected", metavar="OUT", help="write the corrected recording (phonenav format)")
+    p.add_argument("--base", default="smartphone", help="preset or profile JSON to start the profile from (default: smartphone)")
+    p.add_argument("--model", choices=("auto", "diag", "full"), default="auto", help="accelerometer model (default: auto)")
+    p.add_argument("--min-rest", type=float, default=2.0, help="shortest rest counted as a pose, s (default 2)")
+    p.add_argument("--format", dest="fmt", help="force the recording format (default: detect)")
+    p.add_argument("--units", help="units of a plain CSV, e.g. accel=g,gyro=deg/s")
+    p.add_argument("--g", type=float, default=GRAVITY, help=f"local gravity, m/s^2 (default {GRAVITY})")
+    p.set_defaults(func=run)
+
+
+def summary(cal, source: str) -> str:
+    lines = [
+        f"phonenav calibrate: {source}",
+        f"  {cal.n_poses} poses, model '{cal.model}', residual |f| - g: {cal.residual_rms * 1e3 / G0:.3g} mg rms",
+        "",
+        f"  {'':28s}{'x':>18s}{'y':>18s}{'z':>18s}",
+    ]
+
+    def row(label, v, s, scale):
+        lines.append(f"  {label:28s}" + "".join(f"{a * scale:>10.4g} +-{b * scale:<6.2g}" for a, b in zip(v, s)))
+
+    row("accel bias (mg)", cal.accel_bias, cal.accel_bias_sigma, 1e3 / G0)
+    row("accel scale error (ppm)", 1 / np.diag(cal.accel_T) - 1, np.diag(cal.accel_T_sigma), 1e6)
+    if cal.model == "full":
+        iu = [(0, 1), (0, 2), (1, 2)]
+        lines.append(
+            "  accel misalignment (mrad)   "
+            + "".join(f"{AXES[i]}{AXES[j]}: {cal.accel_T[i, j] * 1e3:.3g} +- {cal.accel_T_sigma[i, j] * 1e3:.2g}   " for i, j in iu)
+        )
+    row("gyro bias (deg/h)", cal.gyro_bias, cal.gyro_bias_sigma, DEG * 3600)
+    lines.append("")
+    lines += [f"  note: {n}" for n in cal.notes]
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    opts = {}
+    if args.fmt:
+        opts["fmt"] = args.fmt
+    if args.units:
+        opts["units"] = args.units
+    imu = read_recording(args.recording, **opts)
+    cal = calibrate_multiposition(imu, g=args.g, min_rest_s=args.min_rest, model=args.model)
+    print(summary(cal, args.recording))
+    if args.json:
+        write_json(args.json, cal.to_dict())
+        print(f"\n  wrote {args.json}")
+    if args.profile:
+        write_profile(args.profile, cal.to_profile(load_base(args.base)))
+        print(f"  wrote calibrated sensor profile {args.profile}")
+    if args.corrected:
+        write_recording(args.corrected, cal.apply(imu), fmt="phonenav")
+        print(f"  wrote corrected recording {args.corrected}")
+    return 0

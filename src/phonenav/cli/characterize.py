@@ -1,0 +1,142 @@
+"""``phonenav characterize RECORDING [--json OUT] [--report DIR] [--profile OUT]``: a phone lying still.
+
+Reads the recording, checks that the phone did not move, measures bias, noise density, bias
+instability, rate random walk (and temperature dependence when there is a temperature channel),
+prints a summary table in datasheet units, and writes the JSON result, a sensor profile for
+``simulate``/``measure --profile`` and figures.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..characterize import AXES, DEG, G0, characterize, integrated_spread
+from ..frames import GRAVITY
+from ..recording import RecordingError, read_profile, read_recording, write_json, write_profile
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "characterize",
+        help="characterise the sensors of a phone lying still (bias, noise, Allan deviation, temperature)",
+        description="Characterise a phone's accelerometer and gyro from a recording of the phone lying still "
+        "(ideally 1-2 hours; at least 10 minutes). Writes JSON, a sensor profile and figures.",
+    )
+    p.add_argument("recording", help="phone export: folder, .zip or CSV (format detected)")
+    p.add_argument("--json", metavar="OUT", help="write the result as JSON")
+    p.add_argument("--report", metavar="DIR", help="write figures, the detailed JSON and the profile into DIR")
+    p.add_argument("--profile", metavar="OUT", help="write the measured sensor profile (JSON) here (default: DIR/profile.json with --report)")
+    p.add_argument("--base", default="smartphone", help="preset name or profile JSON whose values fill the fields not measured (default: smartphone)")
+    p.add_argument("--name", help="name of the written profile")
+    p.add_argument("--format", dest="fmt", help="force the recording format (default: detect)")
+    p.add_argument("--units", help="units of a plain CSV, e.g. accel=g,gyro=deg/s")
+    p.add_argument("--g", type=float, default=GRAVITY, help=f"local gravity, m/s^2 (default {GRAVITY})")
+    p.add_argument("--window", type=float, default=10.0, help="window of the integrated-spread experiment, s (default 10)")
+    p.set_defaults(func=run)
+
+
+def load_base(spec: str):
+    """A base profile: a preset name or a profile JSON file."""
+    if os.path.exists(spec) or spec.endswith(".json"):
+        return read_profile(spec)
+    from ..imu import preset
+
+    try:
+        return preset(spec)
+    except (KeyError, ValueError) as exc:
+        from .main import UsageError
+
+        raise UsageError(f"--base: {exc}") from None
+
+
+def _fmt3(v, scale=1.0, f="{:10.4g}") -> str:
+    return "".join(f.format(x * scale) for x in v)
+
+
+def summary(char, source: str) -> str:
+    """The human summary table (datasheet units)."""
+    a, w = char.accel, char.gyro
+    lines = [
+        f"phonenav characterize: {source}",
+        f"  {char.duration_s:.0f} s at {char.rate_hz:.1f} Hz, {char.n_samples} samples, gravity on {char.gravity_axis}",
+        "",
+        f"  {'':34s}{'x':>10s}{'y':>10s}{'z':>10s}",
+    ]
+
+    def row(label, vals, scale=1.0):
+        lines.append(f"  {label:34s}" + ("      n/a" * 3 if vals is None else _fmt3(vals, scale)))
+
+    row("accel bias (mg)", a.bias, 1e3 / G0)
+    row("  standard error (mg)", a.bias_se, 1e3 / G0)
+    row("accel std (mg)", a.std, 1e3 / G0)
+    row("accel noise density (ug/rtHz)", a.arr("white"), 1e6 / G0)
+    row("  VRW (m/s/rt h)", a.arr("white"), 60.0)
+    row("accel bias instability (ug)", a.arr("bias_instability"), 1e6 / G0)
+    rr = char._rrw(a)
+    row("accel rate random walk (m/s^2/rt h)", rr, 60.0)
+    row("gyro bias (deg/h)", w.bias, DEG * 3600)
+    row("  standard error (deg/h)", w.bias_se, DEG * 3600)
+    row("gyro std (deg/s)", w.std, DEG)
+    row("gyro noise density (deg/s/rtHz)", w.arr("white"), DEG)
+    row("  ARW (deg/rt h)", w.arr("white"), DEG * 60)
+    row("gyro bias instability (deg/h)", w.arr("bias_instability"), DEG * 3600)
+    rr = char._rrw(w)
+    row("gyro rate random walk (deg/h/rt h)", rr, DEG * 3600 * 60)
+    tf = char.temperature
+    if tf is not None:
+        lines.append("")
+        lines.append(f"  temperature {tf.t_range_c[0]:.1f} .. {tf.t_range_c[1]:.1f} degC, bias regressed on {tf.window_s:.0f} s means:")
+        for key, scale, unit in (("accel", 1e6 / G0, "ug/K"), ("gyro", DEG * 3600, "deg/h/K")):
+            c, s, sig = getattr(tf, f"{key}_coeff"), getattr(tf, f"{key}_sigma"), getattr(tf, f"{key}_significant")
+            cells = "".join(
+                f"  {AXES[k]}: {c[k] * scale:.3g} +- {s[k] * scale:.2g}{' *' if sig[k] else ''}" for k in range(3)
+            )
+            lines.append(f"    {key} ({unit}):{cells}")
+        lines.append("    (* significant: |coefficient| > 3 sigma)")
+    else:
+        lines.append("")
+        lines.append("  no temperature channel: temperature dependence not analysed")
+    if char.warnings:
+        lines.append("")
+        lines += [f"  warning: {m}" for m in char.warnings]
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    opts = {}
+    if args.fmt:
+        opts["fmt"] = args.fmt
+    if args.units:
+        opts["units"] = args.units
+    imu = read_recording(args.recording, **opts)
+    char = characterize(imu, g=args.g)
+    print(summary(char, args.recording))
+    base = load_base(args.base)
+    profile = char.to_profile(base, name=args.name)
+    if args.json:
+        write_json(args.json, char.to_json_dict())
+        print(f"\n  wrote {args.json}")
+    prof_path = args.profile or (os.path.join(args.report, "profile.json") if args.report else None)
+    if prof_path:
+        write_profile(prof_path, profile)
+        print(f"  wrote sensor profile {prof_path} (use with --profile)")
+    if args.report:
+        from ..plots.characterize import save_all
+
+        os.makedirs(args.report, exist_ok=True)
+        try:
+            spread = integrated_spread(imu, window_s=args.window)
+        except RecordingError as exc:
+            print(f"  integrated spread skipped: {exc.problem}")
+            spread = None
+        detail = char.to_detail_dict()
+        if spread is not None:
+            detail["integrated_spread"] = {k: np.asarray(v).tolist() for k, v in spread.items()}
+        write_json(os.path.join(args.report, "characterization.json"), detail)
+        paths = save_all(imu, char, spread, args.report)
+        print(f"  wrote {len(paths) + 1} files into {args.report}")
+    if not prof_path:
+        print("  (add --profile OUT.json to save the measured sensor profile)")
+    return 0

@@ -1,0 +1,163 @@
+"""Figures for sensor characterisation: Allan deviation with fitted asymptotes and confidence
+bands, spectral density, histograms, integrated spread against the random-walk law, bias vs
+temperature. Each function takes data (and a :class:`~phonenav.characterize.Characterization`),
+returns the figure and saves it when ``path`` is given."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy import signal  # noqa: E402
+
+from ..characterize import AXES, BI_FACTOR, Characterization, model_adev, predicted_spread  # noqa: E402
+
+COLORS = ("tab:red", "tab:green", "tab:blue")
+_SENSORS = (("accel", "accelerometer", "m/s$^2$"), ("gyro", "gyroscope", "rad/s"))
+
+
+def _save(fig, path):
+    if path is not None:
+        os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    return fig
+
+
+def plot_allan(char: Characterization, path=None):
+    """Overlapping Allan deviation per axis with 68 % bands, the -1/2 white line (N at 1 s),
+    the bias-instability floor 0.664 B, the +1/2 rate-random-walk line and the white + GM fit."""
+    fig, axs = plt.subplots(1, 2, figsize=(13, 5))
+    for ax, (key, title, unit) in zip(axs, _SENSORS):
+        s = getattr(char, key)
+        for k, (al, f) in enumerate(zip(s.allan, s.fits)):
+            c = COLORS[k]
+            ax.loglog(al.tau, al.adev, "o-", color=c, ms=3, label=f"{AXES[k]}")
+            ax.fill_between(al.tau, al.lo, al.hi, color=c, alpha=0.15)
+            tt = np.geomspace(al.tau[0], al.tau[-1], 200)
+            ax.loglog(tt, f.white / np.sqrt(tt), ":", color=c, lw=1)
+            ax.axhline(BI_FACTOR * f.bias_instability, color=c, ls="--", lw=0.8)
+            if f.rrw is not None:
+                ax.loglog(tt, f.rrw * np.sqrt(tt / 3), "-.", color=c, lw=1)
+            if f.gm_sigma is not None:
+                ax.loglog(tt, model_adev(tt, f.white, f.gm_sigma, f.gm_tau), "-", color=c, lw=0.6, alpha=0.6)
+        ax.set_xlabel(r"averaging time $\tau$ (s)")
+        ax.set_ylabel(f"Allan deviation ({unit})")
+        ax.set_title(f"{title}: Allan deviation\n(dotted N/$\\sqrt{{\\tau}}$, dashed 0.664 B, dash-dot K$\\sqrt{{\\tau/3}}$, thin: white+GM fit)", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.suptitle(f"Static record, {char.duration_s:.0f} s at {char.rate_hz:.0f} Hz")
+    return _save(fig, path)
+
+
+def plot_psd(imu, char: Characterization, path=None):
+    """Amplitude spectral density per axis (Welch, two-sided level so white noise reads N),
+    with the fitted white-noise density as a horizontal line."""
+    fs = imu.rate_hz
+    nper = int(min(len(imu), max(256, 2 ** int(np.log2(fs * 100)))))
+    fig, axs = plt.subplots(1, 2, figsize=(13, 5))
+    for ax, (key, title, unit) in zip(axs, _SENSORS):
+        y = getattr(imu, key)
+        fits = getattr(char, key).fits
+        f, P = signal.welch(y - y.mean(axis=0), fs=fs, nperseg=nper, axis=0)
+        for k in range(3):
+            ax.loglog(f[1:], np.sqrt(P[1:, k] / 2), color=COLORS[k], lw=0.7, label=AXES[k])
+            ax.axhline(fits[k].white, color=COLORS[k], ls="--", lw=0.8)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(f"amplitude spectral density ({unit}/$\\sqrt{{Hz}}$)")
+        ax.set_title(f"{title}: spectral density (dashed: fitted white noise N)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    return _save(fig, path)
+
+
+def plot_histograms(imu, char: Characterization, path=None):
+    """Histograms of each axis about its mean, with the Gaussian of the same std."""
+    fig, axs = plt.subplots(2, 3, figsize=(13, 6.5))
+    for row, (key, title, unit) in enumerate(_SENSORS):
+        y = getattr(imu, key)
+        s = getattr(char, key)
+        for k in range(3):
+            ax = axs[row, k]
+            d = y[:, k] - s.mean[k]
+            ax.hist(d, bins=80, density=True, color=COLORS[k], alpha=0.6)
+            xx = np.linspace(d.min(), d.max(), 200)
+            sd = s.std[k]
+            ax.plot(xx, np.exp(-0.5 * (xx / sd) ** 2) / (sd * np.sqrt(2 * np.pi)), "k-", lw=1)
+            ax.set_title(f"{title} {AXES[k]}: std {sd:.3g} {unit.replace('$', '')}", fontsize=9)
+            ax.set_xlabel(f"deviation from mean ({unit})")
+            ax.set_ylabel("density (1/unit)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_integrated_spread(spread: dict, char: Characterization, path=None):
+    """The seed's experiment: spread (std over windows) of the integrated resting signal, velocity
+    from the accelerometer and angle from the gyro, against the random-walk law N sqrt(t) (dotted)
+    and the full fitted model with the bias instability (solid)."""
+    t = spread["t"]
+    fig, axs = plt.subplots(1, 2, figsize=(13, 5))
+    for ax, key, s, lab, unit in (
+        (axs[0], "vel_spread", char.accel, "velocity", "m/s"),
+        (axs[1], "ang_spread", char.gyro, "angle", "rad"),
+    ):
+        for k in range(3):
+            ax.loglog(t, spread[key][:, k], "o", ms=3, color=COLORS[k], label=f"{AXES[k]} measured")
+            f = s.fits[k]
+            ax.loglog(t, f.white * np.sqrt(t), ":", color=COLORS[k], lw=1, label=f"{AXES[k]} N$\\sqrt{{t}}$ (white)")
+            if f.gm_sigma is not None:
+                full = predicted_spread(t, f.white, f.gm_sigma, f.gm_tau, f.rrw_model or 0.0)
+                ax.loglog(t, full, "-", color=COLORS[k], lw=1, label=f"{AXES[k]} white + bias model")
+        ax.set_xlabel("integration time t (s)")
+        ax.set_ylabel(f"spread of integrated {lab} ({unit})")
+        ax.set_title(f"{lab} from the resting signal: {spread['n_windows']} windows of {spread['window_s']:g} s")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    return _save(fig, path)
+
+
+def plot_temperature(imu, char: Characterization, path=None):
+    """Window-mean bias against temperature per axis with the fitted line (None without a
+    temperature channel)."""
+    tf = char.temperature
+    if tf is None or imu.temperature is None:
+        return None
+    L = max(2, int(round(tf.window_s * imu.rate_hz)))
+    W = len(imu) // L
+    temp = imu.temperature[: W * L].reshape(W, L).mean(axis=1)
+    fig, axs = plt.subplots(2, 3, figsize=(13, 6.5))
+    for row, (key, title, unit) in enumerate(_SENSORS):
+        y = getattr(imu, key)[: W * L].reshape(W, L, 3).mean(axis=1)
+        coef, sig = getattr(tf, f"{key}_coeff"), getattr(tf, f"{key}_sigma")
+        for k in range(3):
+            ax = axs[row, k]
+            ax.plot(temp, y[:, k], ".", color=COLORS[k], ms=3)
+            if np.isfinite(coef[k]):
+                tt = np.linspace(temp.min(), temp.max(), 2)
+                ax.plot(tt, y[:, k].mean() + coef[k] * (tt - temp.mean()), "k-", lw=1)
+            ax.set_title(f"{title} {AXES[k]}: {coef[k]:.3g} $\\pm$ {sig[k]:.2g} ({unit})/K", fontsize=9)
+            ax.set_xlabel("temperature (deg C)")
+            ax.set_ylabel(f"mean over {tf.window_s:.0f} s ({unit})")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def save_all(imu, char: Characterization, spread: dict | None, outdir) -> list[str]:
+    """Write every figure into ``outdir``; returns the paths written."""
+    out = []
+    for name, fn in (
+        ("allan.png", lambda p: plot_allan(char, p)),
+        ("psd.png", lambda p: plot_psd(imu, char, p)),
+        ("histograms.png", lambda p: plot_histograms(imu, char, p)),
+        ("integrated_spread.png", lambda p: plot_integrated_spread(spread, char, p) if spread else None),
+        ("temperature.png", lambda p: plot_temperature(imu, char, p)),
+    ):
+        p = os.path.join(os.fspath(outdir), name)
+        fig = fn(p)
+        if fig is not None:
+            plt.close(fig)
+            out.append(p)
+    return out

@@ -1,0 +1,135 @@
+"""CLI tests for ``phonenav characterize`` and ``phonenav calibrate`` through our own file format."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from phonenav.characterize import Calibration
+from phonenav.cli.main import main
+from phonenav.recording import ImuData, read_profile, write_recording
+
+FS = 100.0
+G = 9.81
+NA, NG = 1.5e-3, 1e-4
+KEYS = [
+    "duration_s", "rate_hz", "accel_bias_mps2", "gyro_bias_radps", "accel_noise_density_mps2_rthz",
+    "gyro_noise_density_radps_rthz", "accel_bias_instability_mps2", "gyro_bias_instability_radps",
+    "accel_rate_random_walk", "gyro_rate_random_walk", "temperature", "warnings",
+]
+
+
+def _static(seed, seconds, temperature=False, bias=(0.03, -0.02, 0.01)):
+    rng = np.random.default_rng(seed)
+    n = int(seconds * FS)
+    t = np.arange(n) / FS
+    temp = 25 + 5 * np.sin(2 * np.pi * t / t[-1]) if temperature else None
+    a = np.array([0, 0, G]) + np.array(bias) + NA * math.sqrt(FS) * rng.standard_normal((n, 3))
+    if temperature:
+        a[:, 0] += 2e-3 * (temp - 25)
+    w = 1e-3 + NG * math.sqrt(FS) * rng.standard_normal((n, 3))
+    return ImuData(t, a, w, temp, {"source": "sim"})
+
+
+@pytest.fixture(scope="module")
+def static_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("rec") / "still.csv"
+    write_recording(str(p), _static(1, 900, temperature=True))
+    return str(p)
+
+
+def test_characterize_cli_writes_json_profile_and_figures(static_file, tmp_path, capsys):
+    out = tmp_path / "c.json"
+    rep = tmp_path / "report"
+    rc = main(["characterize", static_file, "--json", str(out), "--report", str(rep)])
+    assert rc == 0
+    d = json.loads(out.read_text())
+    assert list(d) == KEYS
+    assert np.allclose(d["accel_noise_density_mps2_rthz"], NA, rtol=0.1)
+    assert np.allclose(d["gyro_noise_density_radps_rthz"], NG, rtol=0.1)
+    assert np.allclose(d["accel_bias_mps2"], [0.03, -0.02, 0.01], atol=5e-4)
+    assert d["temperature"]["accel_significant"] == [True, False, False]
+    assert abs(d["temperature"]["accel_coeff_mps2_per_k"][0] - 2e-3) < 3 * d["temperature"]["accel_coeff_sigma_mps2_per_k"][0]
+    prof = read_profile(str(rep / "profile.json"))
+    assert prof.sources["accel_noise_density"] == "measured"
+    assert abs(prof.accel_noise_density / NA - 1) < 0.1
+    for f in ("allan.png", "psd.png", "histograms.png", "integrated_spread.png", "temperature.png", "characterization.json"):
+        assert (rep / f).stat().st_size > 1000, f
+    text = capsys.readouterr().out
+    assert "noise density (ug/rtHz)" in text and "temperature" in text
+
+
+def test_characterize_cli_moving_record_fails_cleanly(tmp_path, capsys):
+    imu = _static(2, 120)
+    a = imu.accel.copy()
+    a[6000:, :] = a[6000:, [0, 2, 1]]  # turned on its side half-way
+    p = tmp_path / "moved.csv"
+    write_recording(str(p), ImuData(imu.t, a, imu.gyro, None, {}))
+    rc = main(["characterize", str(p)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "moved" in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_characterize_cli_too_short(tmp_path, capsys):
+    p = tmp_path / "short.csv"
+    write_recording(str(p), _static(3, 4))
+    assert main(["characterize", str(p)]) == 2
+    assert "too short" in capsys.readouterr().err
+
+
+def test_characterize_cli_without_temperature_is_fine(tmp_path, capsys):
+    p = tmp_path / "notemp.csv"
+    write_recording(str(p), _static(4, 120))
+    out = tmp_path / "o.json"
+    assert main(["characterize", str(p), "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["temperature"] is None and d["accel_rate_random_walk"] is None
+    assert any("short record" in w for w in d["warnings"])
+    assert "no temperature channel" in capsys.readouterr().out
+
+
+def _poses(seed, Rs, s, b, bg):
+    rng = np.random.default_rng(seed)
+    A, W = [], []
+    for R in Rs:
+        f = R.T @ np.array([0, 0, G])
+        A += [f * (1 + s) + b + NA * 10 * rng.standard_normal((400, 3)), f + 1.5 * rng.standard_normal((100, 3))]
+        W += [bg + NG * 10 * rng.standard_normal((400, 3)), rng.standard_normal((100, 3))]
+    a, w = np.vstack(A), np.vstack(W)
+    return ImuData(np.arange(len(a)) / FS, a, w, None, {})
+
+
+FACES = [Rotation.from_euler("x", a, degrees=True).as_matrix() for a in (0, 90, 180, 270)] + [
+    Rotation.from_euler("y", a, degrees=True).as_matrix() for a in (90, -90)
+]
+
+
+def test_calibrate_cli(tmp_path, capsys):
+    s, b, bg = np.array([0.01, -0.02, 0.005]), np.array([0.05, -0.03, 0.08]), np.array([0.002, 0.0, -0.001])
+    rec = tmp_path / "six.csv"
+    write_recording(str(rec), _poses(5, FACES, s, b, bg))
+    cj, pj, cor = tmp_path / "cal.json", tmp_path / "prof.json", tmp_path / "fixed.csv"
+    rc = main(["calibrate", str(rec), "--json", str(cj), "--profile", str(pj), "--corrected", str(cor)])
+    assert rc == 0
+    cal = Calibration.from_dict(json.loads(cj.read_text()))
+    assert np.allclose(cal.accel_bias, b, atol=2e-3)
+    assert np.allclose(np.diag(cal.accel_T), 1 / (1 + s), atol=3e-4)
+    assert np.allclose(cal.gyro_bias, bg, atol=2e-4)
+    assert read_profile(str(pj)).sources["accel_scale_sigma"] == "measured (calibration)"
+    from phonenav.recording import read_recording
+
+    fixed = read_recording(str(cor))
+    assert abs(np.linalg.norm(fixed.accel[50:350].mean(axis=0)) - G) < 3e-3
+    assert "misalignment not observable" in capsys.readouterr().out
+
+
+def test_calibrate_cli_too_few_poses(tmp_path, capsys):
+    rec = tmp_path / "four.csv"
+    write_recording(str(rec), _poses(6, FACES[:4], np.zeros(3), np.zeros(3), np.zeros(3)))
+    assert main(["calibrate", str(rec)]) == 2
+    assert "need at least 6" in capsys.readouterr().err
