@@ -190,7 +190,18 @@ def _csum(x: np.ndarray) -> np.ndarray:
 
 
 def _moving_sum(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    return c[hi] - c[lo]
+    """``c[hi] - c[lo]`` for centred windows: slices inside, index arrays only at the two ends."""
+    n = lo.shape[0]
+    w = int(hi[n // 2] - lo[n // 2])
+    h = int(n // 2 - lo[n // 2])
+    k0, k1 = h, n - w + h + 1  # samples whose window is whole
+    if k1 <= k0 or w <= 0:
+        return c[hi] - c[lo]
+    out = np.empty((n,) + c.shape[1:])
+    out[k0:k1] = c[w:w + k1 - k0] - c[: k1 - k0]
+    out[:k0] = c[hi[:k0]] - c[lo[:k0]]
+    out[k1:] = c[hi[k1:]] - c[lo[k1:]]
+    return out
 
 
 def _samples(seconds: float, rate: float, minimum: int = 1) -> int:
