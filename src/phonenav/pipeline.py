@@ -31,13 +31,14 @@ def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
 
     out = []
     n = len(t)
+    ns = int(round(margin_s / np.median(np.diff(t)))) if n > 1 else 0
     for k, r in enumerate(rests):
         a, b = int(r.i_start), int(r.i_end)
         keep = max((b - a) // 4, 1)
         if k > 0:
-            a = min(int(np.searchsorted(t, t[a] + margin_s)), a + keep)
+            a += min(ns, keep)
         if k < len(rests) - 1:
-            b = max(int(np.searchsorted(t, t[b - 1] - margin_s)) + 1, b - keep)
+            b -= min(ns, keep)
         a, b = min(a, n - 1), max(b, a + 1)
         out.append(replace(r, i_start=a, i_end=b, t_start=float(t[a]), t_end=float(t[b - 1])))
     return out

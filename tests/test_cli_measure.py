@@ -1,0 +1,257 @@
+"""``phonenav measure / simulate / demo`` through ``phonenav.cli.main.main``: results against the
+simulated truth, the JSON contract, one-line errors (exit 2, file and problem named, no traceback)
+for every kind of bad input, and a small seeded Monte Carlo of the whole chain."""
+
+import json
+import os
+import zipfile
+
+import numpy as np
+import pytest
+
+from phonenav.cli.main import main
+from phonenav.geometry import ShapeError
+from phonenav.imu import preset, simulate_imu
+from phonenav.motion import realistic
+from phonenav.pipeline import measure_imu, trim_rests
+from phonenav.recording import ImuData, write_recording
+
+JSON_KEYS = {"shape", "n_rests", "corners_m", "sides_m", "sides_sigma_m", "length_m", "length_sigma_m",
+             "width_m", "width_sigma_m", "height_m", "height_sigma_m", "area_m2", "area_sigma_m2",
+             "volume_m3", "volume_sigma_m3", "warnings"}
+
+
+@pytest.fixture(scope="module")
+def box_run(tmp_path_factory):
+    """One simulated box (phyphox zip) written by ``phonenav simulate``, with its truth."""
+    d = tmp_path_factory.mktemp("box")
+    rec = str(d / "box.zip")
+    assert main(["simulate", "--shape", "box", "--size", "0.35", "0.25", "0.15", "--seed", "4", rec]) == 0
+    truth = json.load(open(d / "box.truth.json"))
+    return rec, truth
+
+
+def expect_fail(capsys, argv, *needles):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2, (code, out, err)
+    assert err.startswith("phonenav: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err + out
+    for n in needles:
+        assert n.lower() in err.lower(), (n, err)
+    return err
+
+
+# ---------------------------------------------------------------------------------------------
+
+def test_simulate_writes_recording_and_truth(box_run):
+    rec, truth = box_run
+    assert zipfile.is_zipfile(rec)
+    names = zipfile.ZipFile(rec).namelist()
+    assert "Accelerometer.csv" in names and "Gyroscope.csv" in names
+    assert truth["length_m"] == pytest.approx(0.35) and truth["height_m"] == pytest.approx(0.15)
+    assert truth["volume_m3"] == pytest.approx(0.35 * 0.25 * 0.15)
+    assert len(truth["rests_s"]) == 6 and truth["seed"] == 4 and truth["profile"] == "smartphone"
+    np.testing.assert_allclose(truth["sides_m"], [0.35, 0.25, 0.35, 0.25, 0.15], atol=1e-12)
+
+
+def test_measure_box_json_and_summary(box_run, tmp_path, capsys):
+    rec, truth = box_run
+    out = tmp_path / "m.json"
+    assert main(["measure", rec, "--shape", "box", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    for word in ("length", "width", "height", "area", "volume", "+-", "mm", "cm^2", " L ", "rests:"):
+        assert word in text, word
+    d = json.load(open(out))
+    assert set(d) == JSON_KEYS
+    assert d["shape"] == "box" and d["n_rests"] == 6 and len(d["corners_m"]) == 6
+    for k in ("length_m", "width_m", "height_m"):
+        err = d[k] - truth[k]
+        assert abs(err) < 4 * d[k.replace("_m", "_sigma_m")] and abs(err) < 0.006, (k, err)
+        assert 0.2e-3 < d[k.replace("_m", "_sigma_m")] < 5e-3
+    assert abs(d["volume_m3"] / truth["volume_m3"] - 1) < 0.03
+    assert abs(d["volume_m3"] - truth["volume_m3"]) < 4 * d["volume_sigma_m3"]
+    np.testing.assert_allclose(d["corners_m"][0], 0.0, atol=1e-3)  # n frame starts at corner A
+
+
+def test_measure_rectangle_from_sensorlogger(tmp_path, capsys):
+    rec = str(tmp_path / "rect.zip")
+    assert main(["simulate", "--shape", "rectangle", "--size", "0.3", "0.2", "--seed", "2",
+                 "--format", "sensorlogger", rec]) == 0
+    capsys.readouterr()
+    out = tmp_path / "r.json"
+    assert main(["measure", rec, "--json", str(out)]) == 0
+    d = json.load(open(out))
+    assert d["shape"] == "rectangle" and d["n_rests"] == 5
+    assert d["height_m"] is None and d["volume_m3"] is None
+    assert abs(d["area_m2"] - 0.06) < 4 * d["area_sigma_m2"]
+
+
+# ---------------------------------------------------------------------------- bad input
+
+def test_empty_file(tmp_path, capsys):
+    p = tmp_path / "empty.csv"
+    p.write_text("")
+    expect_fail(capsys, ["measure", str(p)], str(p), "empty")
+
+
+def test_truncated_zip(box_run, tmp_path, capsys):
+    rec, _ = box_run
+    p = tmp_path / "cut.zip"
+    p.write_bytes(open(rec, "rb").read()[: os.path.getsize(rec) // 2])
+    expect_fail(capsys, ["measure", str(p), "--shape", "box"], str(p))
+
+
+def test_missing_gyro(box_run, tmp_path, capsys):
+    rec, _ = box_run
+    d = tmp_path / "acc_only"
+    zipfile.ZipFile(rec).extractall(d)
+    os.remove(d / "Gyroscope.csv")
+    expect_fail(capsys, ["measure", str(d), "--shape", "box"], "Accelerometer.csv", "missing gyroscope")
+
+
+def test_linear_acceleration_only(tmp_path, capsys):
+    fx = os.path.join(os.path.dirname(__file__), "fixtures", "phyphox_linear")
+    expect_fail(capsys, ["measure", fx], "phyphox_linear", "linear acceleration")
+
+
+def _csv(path, t, a, w):
+    np.savetxt(path, np.column_stack([t, a, w]), fmt="%.9g", delimiter=",",
+               header="time (s),ax (m/s^2),ay (m/s^2),az (m/s^2),gx (rad/s),gy (rad/s),gz (rad/s)", comments="")
+
+
+def test_magnetometer_as_accelerometer(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    t = np.arange(300) / 100
+    p = tmp_path / "mag.csv"
+    _csv(p, t, [21.5, -4.2, -40.1] + 0.3 * rng.standard_normal((300, 3)), 0.001 * rng.standard_normal((300, 3)))
+    expect_fail(capsys, ["measure", str(p)], str(p), "magnetometer")
+
+
+def test_nans(tmp_path, capsys):
+    rng = np.random.default_rng(1)
+    t = np.arange(300) / 100
+    a = [0, 0, 9.81] + 0.01 * rng.standard_normal((300, 3))
+    a[120, 1] = np.nan
+    p = tmp_path / "nan.csv"
+    _csv(p, t, a, 0.001 * rng.standard_normal((300, 3)))
+    expect_fail(capsys, ["measure", str(p)], str(p), "nan")
+
+
+def test_time_going_backwards(tmp_path, capsys):
+    rng = np.random.default_rng(2)
+    t = np.arange(300) / 100
+    t[[100, 101]] = t[[101, 100]]
+    p = tmp_path / "back.csv"
+    _csv(p, t, [0, 0, 9.81] + 0.01 * rng.standard_normal((300, 3)), 0.001 * rng.standard_normal((300, 3)))
+    expect_fail(capsys, ["measure", str(p)], str(p), "backwards")
+
+
+def _phonenav_csv(path, imu, i1=None):
+    meta = {k: v for k, v in imu.meta.items() if k not in ("streams", "true_errors")}
+    sl = slice(0, i1)
+    write_recording(str(path), ImuData(imu.t[sl], imu.accel[sl], imu.gyro[sl], None, meta), "phonenav")
+
+
+@pytest.fixture(scope="module")
+def box_imu():
+    rng = np.random.default_rng(11)
+    motion = realistic("box", (0.3, 0.2, 0.1), rng)
+    return motion, simulate_imu(motion, preset("smartphone"), rng)
+
+
+def test_too_few_rests(box_imu, tmp_path, capsys):
+    motion, imu = box_imu
+    cut = int(np.searchsorted(imu.t, motion.rests[3, 0] - 0.3))  # stops in the move to corner D
+    p = tmp_path / "short.csv"
+    _phonenav_csv(p, imu, cut)
+    expect_fail(capsys, ["measure", str(p), "--shape", "box"], str(p), "found 3 rest(s)", "needs 6")
+
+
+def test_too_many_rests_for_rectangle(box_imu, tmp_path, capsys):
+    _, imu = box_imu
+    p = tmp_path / "box.csv"
+    _phonenav_csv(p, imu)
+    expect_fail(capsys, ["measure", str(p), "--shape", "rectangle"], str(p), "found 6 rests", "exactly 5")
+
+
+def test_phone_never_rests(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    t = np.arange(1500) / 100
+    a = np.column_stack([np.sin(3 * t), np.cos(2.3 * t), 9.81 + 0.5 * np.sin(5 * t)]) + 0.05 * rng.standard_normal((1500, 3))
+    w = np.column_stack([0.4 * np.sin(1.7 * t), 0.3 * np.cos(2.1 * t), 0.5 * np.sin(0.9 * t)])
+    p = tmp_path / "shaky.csv"
+    _csv(p, t, a, w)
+    expect_fail(capsys, ["measure", str(p), "--shape", "box"], str(p), "never rests")
+
+
+def test_unknown_profile_and_missing_file(box_run, tmp_path, capsys):
+    rec, _ = box_run
+    expect_fail(capsys, ["measure", rec, "--profile", "nosuchphone"], "nosuchphone", "preset")
+    expect_fail(capsys, ["measure", str(tmp_path / "nothere.zip")], "nothere.zip")
+
+
+# ---------------------------------------------------------------------------- report, demo
+
+def test_report_written(box_run, tmp_path, capsys):
+    rec, _ = box_run
+    rep = tmp_path / "rep"
+    assert main(["measure", rec, "--shape", "box", "--report", str(rep)]) == 0
+    html = (rep / "index.html").read_text()
+    imgs = [s.split('"')[0] for s in html.split('<img src="')[1:]]
+    assert {"path.png", "velocity.png", "raw.png", "biases.png", "zupt.png"} <= set(imgs)
+    for name in imgs:
+        assert (rep / name).stat().st_size > 5000
+        assert not os.path.isabs(name)
+    assert "± " in html and "volume" in html
+
+
+def test_demo(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--seed", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "true" in text and "error" in text and "%" in text
+    assert (out / "report" / "index.html").exists() and (out / "truth.json").exists()
+    d = json.load(open(out / "measurement.json"))
+    t = json.load(open(out / "truth.json"))
+    assert abs(d["volume_m3"] / t["volume_m3"] - 1) < 0.03
+
+
+# ---------------------------------------------------------------------------- the chain
+
+def test_trim_rests_keeps_ends_and_core():
+    from phonenav.rests import Rest
+
+    t = np.arange(1000) / 100.0
+    rests = [Rest(0.0, 1.99, 0, 200, 1.0), Rest(3.0, 4.99, 300, 500, 1.0), Rest(6.0, 6.19, 600, 620, 1.0)]
+    out = trim_rests(rests, t, 0.1)
+    assert (out[0].i_start, out[0].i_end) == (0, 190)  # recording start untouched
+    assert (out[1].i_start, out[1].i_end) == (310, 490)
+    assert out[2].i_start == 605 and out[2].i_end == 620  # short rest keeps its middle; end untouched
+
+
+def test_pipeline_seeded_monte_carlo():
+    """6 seeded realistic boxes: every rest found; all 30 normalised errors |z| < 3.5 and at least
+    80 % within 2 sigma (a consistent chain gives 95 %; the full check is benchmarks/bench_accuracy.py)."""
+    prof = preset("smartphone")
+    z = []
+    for seed in range(6):
+        size = np.random.default_rng([seed, 99]).uniform(0.1, 0.6, 3)
+        rng = np.random.default_rng(100 + seed)
+        motion = realistic("box", size, rng)
+        m = measure_imu(simulate_imu(motion, prof, rng), "box", prof)
+        L, W, H = size
+        for q, v in (("length", L), ("width", W), ("height", H), ("area", L * W), ("volume", L * W * H)):
+            z.append((getattr(m, q) - v) / getattr(m, q + "_sigma"))
+        assert np.all(np.abs(np.diff(motion.corners, axis=0)).sum(1) > 0)
+    z = np.array(z)
+    assert np.all(np.abs(z) < 3.5), z
+    assert np.mean(np.abs(z) <= 2) >= 0.8, z
+
+
+def test_pipeline_shape_errors_before_filtering(box_imu):
+    _, imu = box_imu
+    with pytest.raises(ShapeError, match="found 6 rests, the rectangle needs exactly 5"):
+        measure_imu(imu, "rectangle", preset("smartphone"))
+    with pytest.raises(ShapeError, match="unknown shape"):
+        measure_imu(imu, "sphere", preset("smartphone"))
