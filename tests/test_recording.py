@@ -555,3 +555,84 @@ def test_json_profile_and_truth_helpers(tmp_path):
     r = read_truth(tmp_path / "truth.npz")
     np.testing.assert_array_equal(r["R"], truth["R"])
     assert r["meta"] == {"shape": "box"}
+
+
+# ------------------------------------------------------------------------ more layouts (tmp_path)
+
+
+def test_research_logger_headerless_txt_per_sensor(tmp_path):
+    rng = np.random.default_rng(11)
+    t = -0.757 + np.arange(100) / 100.0  # seconds since StartTime, may start below zero
+    a = np.array([-0.021, 0.163, 9.6135]) + 0.01 * rng.standard_normal((100, 3))
+    np.savetxt(tmp_path / "accelerometer.txt", np.column_stack([t, a]), fmt="%.9g")
+    np.savetxt(tmp_path / "gyroscope.txt", np.column_stack([t, rng.standard_normal((100, 6))]), fmt="%.9g")
+    np.savetxt(tmp_path / "gyroscope-calibrated.txt", np.column_stack([t + 0.002, np.full((100, 3), 1e-3)]), fmt="%.9g")
+    np.savetxt(tmp_path / "linear-acceleration.txt", np.column_stack([t, np.zeros((100, 3))]), fmt="%.9g")
+    d = read_recording(tmp_path)
+    np.testing.assert_allclose(d.gyro, 1e-3)  # the calibrated gyro, not the uncalibrated 7-column file
+    np.testing.assert_allclose(d.accel, np.array([np.interp(d.t, t - t[0], a[:, k]) for k in range(3)]).T, atol=1e-9)
+    assert d.t[0] == pytest.approx(0.002, abs=1e-9)
+
+
+def test_physics_toolbox_clock_text_times(tmp_path):
+    p = tmp_path / "ptb.csv"
+    p.write_text("time,gFx,gFy,gFz,TgF,wx,wy,wz\n" + "".join(
+        f"48:{1 + k // 10:02d}.{k % 10},0.0,0.07,0.997,1.0,0.01,0.02,0.03\n" for k in range(50)))
+    d = read_recording(p)
+    np.testing.assert_allclose(np.diff(d.t), 0.1, atol=1e-9)
+    np.testing.assert_allclose(d.accel[0], np.array([0.0, 0.07, 0.997]) * G0)
+    q = tmp_path / "gforce.csv"
+    q.write_text("time,gFx,gFy,gFz,TgF\n" + "".join(f"{k / 100:.3f},0.0,0.07,0.997,1.0\n" for k in range(50)))
+    expect_error(q, r"missing gyroscope")
+
+
+def test_phyphox_custom_single_set_two_time_columns_nan_padded(tmp_path):
+    ta, tg = np.arange(60) / 100.0, np.arange(40) / 66.0
+    rows = [f"{ta[k]:.9E},0.0E0,6.7E-1,9.9E0," + (f"{tg[k]:.9E},1.0E-2,2.0E-2,3.0E-2" if k < 40 else "NaN,NaN,NaN,NaN")
+            for k in range(60)]
+    head = ",".join(f'"{h}"' for h in ["Time (s)", "Acceleration x (m/s^2)", "Acceleration y (m/s^2)",
+                                       "Acceleration z (m/s^2)", "Time (s)", "Gyroscope x (rad/s)",
+                                       "Gyroscope y (rad/s)", "Gyroscope z (rad/s)"])
+    (tmp_path / "Raw Data.csv").write_text(head + "\n" + "\n".join(rows) + "\n")
+    d = read_recording(tmp_path / "Raw Data.csv")
+    assert d.meta["rates_hz"]["gyro"] == pytest.approx(66.0) and d.t[-1] <= tg[-1] + 1e-12
+    np.testing.assert_allclose(d.gyro, [[0.01, 0.02, 0.03]] * len(d))
+
+
+def test_header_time_unit_words_and_comma_space(tmp_path):
+    rng = np.random.default_rng(12)
+    tu = 1234567890 + 10000 * np.arange(100)  # us since boot, 100 Hz
+    p = tmp_path / "ox.csv"
+    np.savetxt(p, np.column_stack([tu, [0, 0, 9.8] + 0.01 * rng.standard_normal((100, 3)),
+                                   0.01 * rng.standard_normal((100, 3))]), fmt="%.10g", delimiter=", ",
+               header="timestamp (microseconds since boot), accx, accy, accz, gyrx, gyry, gyrz", comments="")
+    d = read_recording(p)
+    assert d.meta["units"]["time"] == "us"
+    np.testing.assert_allclose(d.t, np.arange(100) / 100.0, atol=1e-12)
+
+
+def test_sensorlogger_ios_uncalibrated_accelerometer_in_g(tmp_path):
+    shutil.copy(fx("sensorlogger_ios", "Gyroscope.csv"), tmp_path)
+    shutil.copy(fx("sensorlogger_ios", "Metadata.csv"), tmp_path)
+    (tmp_path / "AccelerometerUncalibrated.csv").write_text("time,seconds_elapsed,z,y,x\n" + "".join(
+        f"{1707663721338000000 + 10000000 * k},{0.05 + 0.01 * k},-1.0123,-0.069,0.0014\n" for k in range(40)))
+    d = read_recording(tmp_path)
+    np.testing.assert_allclose(d.accel, [[-0.0014 * G0, 0.069 * G0, 1.0123 * G0]] * len(d), rtol=1e-12)
+
+
+def test_sensorlogger_sqlite_equals_csv(tmp_path):
+    import sqlite3
+
+    db = tmp_path / "export.sqlite"
+    con = sqlite3.connect(db)
+    for name in ("TotalAcceleration", "Gyroscope", "Metadata"):
+        rows = list(csv.reader(open(fx("sensorlogger_android", f"{name}.csv"))))
+        con.execute(f'CREATE TABLE {name} ({",".join(chr(34) + h + chr(34) for h in rows[0])})')
+        con.executemany(f'INSERT INTO {name} VALUES ({",".join("?" * len(rows[0]))})',
+                        [[int(v) if v.isdigit() and len(v) > 12 else v for v in r] for r in rows[1:]])
+    con.commit()
+    con.close()
+    d, c = read_recording(db), read_recording(fx("sensorlogger_android"))
+    np.testing.assert_array_equal(d.t, c.t)
+    np.testing.assert_array_equal(d.accel, c.accel)
+    assert d.meta["device"] == "SM-S926U1"

@@ -250,8 +250,14 @@ class _Files:
                     return n
         return None
 
+    def raw(self, name: str) -> bytes:
+        if self._zip is not None:
+            return self._zip.read(self._paths[name])
+        with open(self._paths[name], "rb") as fh:
+            return fh.read()
+
     def text(self, name: str) -> str:
-        data = self._zip.read(self._paths[name]) if self._zip is not None else open(self._paths[name], "rb").read()
+        data = self.raw(name)
         try:
             return data.decode("utf-8-sig")
         except UnicodeDecodeError:
@@ -344,10 +350,11 @@ def _parse_table(text: str, where: str, header: bool = True) -> _Table:
             raise RecordingError(where, "no complete data rows")
     comma = d != "," and any(_DECIMAL_COMMA.match(c) for r in _split_rows(body[:5], d) for c in r)
     tab = _Table(where, h, None, np.asarray(bnums), warnings)
-    if d != " ":
+    if True:
         src = "\n".join(body)
         try:
-            f = np.loadtxt(io.StringIO(src.replace(",", ".") if comma else src), delimiter=d, dtype=float,
+            f = np.loadtxt(io.StringIO(src.replace(",", ".") if comma else src), delimiter=None if d == " " else d,
+                           dtype=float,
                            ndmin=2, quotechar='"', comments=None)
         except ValueError:
             f = None
@@ -396,6 +403,8 @@ def _strings(tab: _Table) -> np.ndarray:
     """The cells as strings (also after the fast numeric path)."""
     if tab.data is None:
         tab.data = np.array(_split_rows(tab.text.split("\n"), tab.delim), dtype=str)
+        if tab.comma:
+            tab.data = np.char.replace(tab.data, ",", ".")
     return tab.data
 
 
@@ -407,7 +416,7 @@ def _ints(tab: _Table, j: int) -> np.ndarray | None:
             return None
         if np.abs(f).max() < 2.0**53:
             return f.astype(np.int64)
-        return np.loadtxt(io.StringIO(tab.text), delimiter=tab.delim, usecols=j, dtype=np.int64, quotechar='"',
+        return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j, dtype=np.int64, quotechar='"',
                           comments=None, ndmin=1)
     col = tab.data[:, j]
     if np.char.isdigit(np.char.lstrip(col, "-")).all():
@@ -424,6 +433,9 @@ def _norm_unit(u: str | None) -> str | None:
     if u is None:
         return None
     u = u.strip().lower().replace("²", "^2").replace("µ", "u").replace("μ", "u").replace("°", "deg")
+    for word, unit in (("nanosec", "ns"), ("microsec", "us"), ("millisec", "ms"), ("second", "s")):
+        if u.startswith(word):
+            return unit
     u = u.replace(" ", "").replace("sec", "s")
     if u.startswith("m/s") or u in ("ms^-2", "ms-2", "m.s^-2", "mps2"):
         return "m/s^2"
@@ -868,6 +880,8 @@ def _sl_tables(files: _Files) -> dict:
         low = os.path.basename(n).lower()
         if low.endswith(".csv"):
             out[low[:-4]] = (n, None)
+        elif low.endswith((".sqlite", ".sqlite3", ".db")):
+            out.update(_sqlite_tables(files, n))
         elif low.endswith(".json"):
             where = files.where(n)
             try:
@@ -884,6 +898,35 @@ def _sl_tables(files: _Files) -> dict:
                 data = np.array([[str(r.get(k, "")) for k in keys] for _, r in rows], dtype=str)
                 out[sensor] = (None, _Table(f"{where} [{rows[0][1].get('sensor')}]", keys, data,
                                             np.array([i for i, _ in rows]), []))
+    return out
+
+
+def _sqlite_tables(files: _Files, name: str) -> dict:
+    """Sensor Logger SQLite export: one table per sensor -> _Table of strings."""
+    import sqlite3
+    import tempfile
+
+    where = files.where(name)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "export.db")
+        with open(path, "wb") as fh:
+            fh.write(files.raw(name))
+        out = {}
+        try:
+            con = sqlite3.connect(path)
+            try:
+                names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+                for tname in names:
+                    cur = con.execute(f'SELECT * FROM "{tname}"')
+                    header = [c[0] for c in cur.description]
+                    rows = [[str(v) for v in r] for r in cur.fetchall()]
+                    if rows:
+                        out[tname.lower()] = (None, _Table(f"{where} [{tname}]", header, np.array(rows, dtype=str),
+                                                           np.arange(1, len(rows) + 1), []))
+            finally:
+                con.close()
+        except sqlite3.DatabaseError as exc:
+            raise RecordingError(where, f"not a readable SQLite file ({exc})") from None
     return out
 
 
@@ -937,6 +980,11 @@ def _read_sensorlogger(files: _Files, opts: dict) -> ImuData:
 
     gyr = stream("gyroscope", "gyro")
     acc = stream("totalacceleration", "accel")
+    if acc is None and "accelerometeruncalibrated" in entries and "gravity" not in entries:
+        acc = stream("accelerometeruncalibrated", "accel")  # with gravity; g on iOS unless standardised
+        if platform == "ios" and not std:
+            acc.unit = "g"
+        meta["notes"].append("acceleration with gravity from AccelerometerUncalibrated.csv")
     if acc is None:
         user = stream("accelerometer", "accel")
         grav = stream("gravity", "accel")
@@ -1062,15 +1110,21 @@ def _read_persensor(files: _Files, names: list[str], opts: dict) -> ImuData:
 
     def stream(role):
         n = kinds[role]
-        tab = _parse_table(files.text(n), files.where(n))
+        text = files.text(n)
+        tab = _parse_table(text, files.where(n))
+        headerless = all(_is_num(c) for c in tab.header)
+        if headerless:  # a research logger's .txt: time (s), then the sensor values
+            tab = _parse_table(text, files.where(n), header=False)
+            tab.header = ["time", "x", "y", "z"] + [f"extra{k}" for k in range(len(tab.header) - 4)]
+            tab.warnings.append(f"{tab.where}: no header: read as time (s), x, y, z")
         meta["warnings"].extend(tab.warnings)
         g = _columns(tab, bare_role=role).get(role)
         if g is None:
             raise RecordingError(tab.where, f"no X, Y, Z columns (header: {','.join(tab.header)})")
         if units.get(role):
             g["unit"] = _norm_unit(units[role])
-        if units.get("time"):
-            g["time_unit"] = _norm_unit(units["time"])
+        if units.get("time") or headerless:
+            g["time_unit"] = _norm_unit(units.get("time") or "s")
         return _stream(tab, g, role, meta["notes"], unit_src="user" if units.get(role) else "header",
                        rate_hz=opts.get("rate_hz"))
 
@@ -1126,6 +1180,8 @@ def _detect(files: _Files) -> tuple[str, str | None]:
     """(format, main file) from file names and header content."""
     names = files.names
     low = {n: os.path.basename(n).lower() for n in names}
+    if any(low[n].endswith((".sqlite", ".sqlite3", ".db")) for n in names):
+        return "sensorlogger", None
     data_files = [n for n in names if low[n].endswith((".csv", ".txt", ".json", ".tsv"))]
     if not data_files:
         raise RecordingError(files.label, "no CSV/JSON files found; " + _supported())
