@@ -23,8 +23,9 @@ def register(sub) -> None:
                     "errors of real recordings of an object of known size (--truth), or the error budget.")
     p.add_argument("recordings", nargs="*", metavar="RECORDING",
                    help="with --truth: recordings (folder, .zip or CSV) of the object of known size")
-    p.add_argument("--truth", nargs="+", type=float, metavar="M",
-                   help="true L W [H] of the recorded object, m (known-geometry mode)")
+    p.add_argument("--truth", nargs="+", metavar="M",
+                   help="true L W [H] of the recorded object, m (known-geometry mode); the "
+                        "recordings may follow: --truth 0.4 0.3 0.2 rec1.zip rec2.zip")
     p.add_argument("--runs", type=int, default=100, help="simulated runs (default 100)")
     p.add_argument("--shape", choices=("box", "rectangle"), default=None,
                    help="box (default) or rectangle; with --truth taken from the number of lengths")
@@ -107,6 +108,17 @@ def build_config(args):
         raise UsageError(str(exc)) from None
 
 
+def _split_truth(values) -> tuple[list, list]:
+    """``--truth`` takes the leading numbers; what follows them are recordings."""
+    nums = []
+    for k, v in enumerate(values):
+        try:
+            nums.append(float(v))
+        except ValueError:
+            return nums, list(values[k:])
+    return nums, []
+
+
 def _progress(args) -> bool:
     return not args.no_progress and sys.stderr.isatty()
 
@@ -141,6 +153,8 @@ def run(args) -> int:
     from .main import UsageError
 
     if args.truth is not None:
+        args.truth, more = _split_truth(args.truth)
+        args.recordings = more + list(args.recordings)
         if args.budget:
             raise UsageError("--budget is a simulation; it does not combine with --truth")
         if not args.recordings:

@@ -1,0 +1,231 @@
+"""Tests of phonenav.accuracy: determinism across worker counts, statistics against numpy, rest
+matching, the error budget's one-source-on configurations, a small seeded Monte Carlo, the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from phonenav import accuracy as acc
+from phonenav.imu import SOURCES, preset, simulate_imu
+
+FAST = dict(move_range=(1.0, 1.5), rest_range=(1.4, 2.0))
+
+
+def _json(result):
+    return json.dumps(result.to_json_dict(), sort_keys=True)
+
+
+# ------------------------------------------------------------------------------ determinism
+
+
+def test_same_seed_same_results_whatever_the_worker_count():
+    cfg = acc.StudyConfig(n_runs=6, seed=11, size_range=(0.1, 0.5), motion=FAST)
+    one = acc.run_study(cfg, workers=1)
+    two = acc.run_study(cfg, workers=2)
+    assert _json(one) == _json(two)
+    # a run depends on (seed, index) only: the first 3 runs of a 3-run study are the same runs
+    three = acc.run_study(acc.dataclasses.replace(cfg, n_runs=3), workers=1)
+    assert json.dumps(three.runs) == json.dumps(one.runs[:3])
+    # and a different seed gives different sizes
+    other = acc.run_study(acc.dataclasses.replace(cfg, n_runs=2, seed=12), workers=1)
+    assert other.runs[0]["size"] != one.runs[0]["size"]
+
+
+def test_run_rngs_are_the_spawned_children():
+    ss = np.random.SeedSequence(5).spawn(4)[3]
+    want = [np.random.default_rng(c).standard_normal(3) for c in ss.spawn(3)]
+    got = acc.run_rngs(5, 3)
+    for k, w in zip(("size", "motion", "sensor"), want):
+        np.testing.assert_array_equal(got[k].standard_normal(3), w)
+
+
+# ------------------------------------------------------------------------------ statistics
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 300))
+def test_error_stats_against_numpy(seed, n):
+    rng = np.random.default_rng(seed)
+    e = rng.standard_t(3, size=n) * 0.01
+    s = rng.uniform(0.002, 0.03, size=n)
+    got = acc.error_stats(e, s)
+    a = np.abs(e)
+    assert got["n"] == n
+    assert got["median_abs"] == pytest.approx(np.median(a), rel=1e-12)
+    assert got["p95_abs"] == pytest.approx(np.percentile(a, 95), rel=1e-12)
+    assert got["rms"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=1e-12)
+    assert got["mean"] == pytest.approx(np.mean(e), rel=1e-12, abs=1e-15)
+    assert got["coverage_1sigma"] == np.count_nonzero(a <= s) / n
+    assert got["coverage_2sigma"] == np.count_nonzero(a <= 2 * s) / n
+
+
+def test_error_stats_drops_nans_and_gaussian_coverage():
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0.5, 2.0, size=20000)
+    e = s * rng.standard_normal(s.size)
+    e[:10] = np.nan
+    got = acc.error_stats(e, s)
+    assert got["n"] == s.size - 10
+    # honest Gaussian sigmas: 0.6827 and 0.9545, binomial sd ~0.003
+    assert abs(got["coverage_1sigma"] - 0.6827) < 0.012
+    assert abs(got["coverage_2sigma"] - 0.9545) < 0.006
+    empty = acc.error_stats([np.nan, np.nan], [1.0, 1.0])
+    assert empty["n"] == 0 and np.isnan(empty["rms"])
+
+
+def test_study_result_errors_and_pooled_sides():
+    truth = acc.true_values("box", (0.4, 0.3, 0.2))
+    runs = []
+    for k, d in enumerate([0.001, -0.002, 0.003]):
+        val = {q: truth[q] + d for q in truth}
+        runs.append({"truth": truth, "value": val, "sigma": {q: 0.0025 for q in truth}, "ok": True,
+                     "error": None, "n_true": 6, "n_detected": 6, "missed": 0, "invented": 0, "index": k})
+    runs.append({"truth": truth, "value": {q: np.nan for q in truth}, "sigma": {q: np.nan for q in truth},
+                 "ok": False, "error": "ShapeError: found 5", "n_true": 6, "n_detected": 5, "missed": 1,
+                 "invented": 0, "index": 3})
+    r = acc.StudyResult(None, runs, shape="box")
+    np.testing.assert_allclose(r.errors("length")[:3], [0.001, -0.002, 0.003], atol=1e-15)
+    assert np.isnan(r.errors("length")[3])
+    assert r.errors("sides").shape == (12,)
+    st_ = r.stats("sides")
+    assert st_["n"] == 9
+    assert st_["rms"] == pytest.approx(np.sqrt(np.mean(np.array([1, 4, 9]) * 1e-6)), rel=1e-9)
+    assert st_["coverage_1sigma"] == pytest.approx(2 / 3)
+    rel = r.stats("volume", relative=True)
+    assert rel["mean"] == pytest.approx(np.mean([0.001, -0.002, 0.003]) / 0.024, rel=1e-9)
+    s = r.summary()
+    assert s["n_failed"] == 1 and s["rests"]["missed"] == 1 and s["rests"]["runs_with_wrong_count"] == 1
+    assert "found 5" in r.format_table()
+
+
+def test_match_rests():
+    true = [[0, 2], [4, 6], [8, 10]]
+    assert acc.match_rests(true, [[0.1, 1.9], [4.2, 5.8], [8.0, 9.9]]) == (3, 0, 0)
+    # one missed, one invented (mid-move), one split in two (the second half is invented)
+    assert acc.match_rests(true, [[0.1, 1.9], [2.9, 3.3], [8.0, 8.9], [9.0, 9.9]]) == (2, 1, 2)
+    # one detected rest spanning two true ones pairs with at most one of them
+    assert acc.match_rests(true, [[0, 6]]) == (1, 2, 0)
+    assert acc.match_rests(true, []) == (0, 3, 0)
+
+
+# ------------------------------------------------------------------------------ budget
+
+
+def test_budget_switches_exactly_one_source_on():
+    cfg = acc.StudyConfig(n_runs=2, seed=3, motion={"wobble_deg": (2.0, 4.0)})
+    full = cfg.profile
+    pairs = acc.budget_studies(cfg)
+    names = [n for n, _ in pairs]
+    sensor = [s for s in acc.BUDGET_SENSOR_SOURCES if s in full.active_sources()]
+    assert names == ["none"] + sensor + ["hand_wobble", "tilt", "all_calm", "all"]
+    assert "scale_misalignment" in sensor and "white_noise" in sensor and "jitter" in sensor
+    base_size, base_motion, _ = acc.build_run(pairs[0][1], 1)
+    for name, c in pairs:
+        assert c.sensor_for_filter is full  # the filter always assumes the full profile
+        assert c.true_rests and c.seed == cfg.seed and c.n_runs == cfg.n_runs
+        wob, tilt = c.motion["wobble_deg"], c.motion["tilt_deg"]
+        if name in sensor:
+            assert c.profile.active_sources() == (name,)
+            for f in SOURCES[name]:  # the switched-on source keeps the full profile's values
+                assert getattr(c.profile, f) == getattr(full, f)
+            assert max(wob) == 0 and tilt == 0
+        elif name == "hand_wobble":
+            assert c.profile.active_sources() == () and tuple(wob) == (2.0, 4.0) and tilt == 0
+        elif name == "tilt":
+            assert c.profile.active_sources() == () and max(wob) == 0 and tilt == acc.BUDGET_TILT_DEG
+        elif name == "none":
+            assert c.profile.active_sources() == () and max(wob) == 0 and tilt == 0
+        elif name == "all_calm":
+            assert c.profile is full and max(wob) == 0 and tilt == 0
+        else:
+            assert c.profile is full and tuple(wob) == (2.0, 4.0) and tilt == acc.BUDGET_TILT_DEG
+        # same seed: same sizes and timings (the motion sources change only wobble / tilt)
+        size, mot, _ = acc.build_run(c, 1)
+        assert size == base_size
+        np.testing.assert_allclose(mot.rests, base_motion.rests, atol=0)
+        np.testing.assert_allclose(mot.duration, base_motion.duration, atol=0)
+        # and the sensor realisation of one source is the full profile's for that source
+    rng_a = acc.build_run(pairs[1][1], 0)[2]
+    rng_b = acc.build_run(pairs[-1][1], 0)[2]
+    assert rng_a.bit_generator.state == rng_b.bit_generator.state
+
+
+def test_budget_of_a_tiny_study_has_sensible_ordering():
+    cfg = acc.StudyConfig(n_runs=4, seed=2, motion=FAST)
+    b = acc.run_budget(cfg, workers=2, sources=["white_noise", "scale_misalignment", "tilt"])
+    rms = b.rms()
+    # noise-free chain floor is far below the white-noise error; a tilted table costs ~nothing
+    for q in ("length", "width", "height"):
+        assert rms["none"][q] < 0.2 * rms["white_noise"][q]
+        assert rms["tilt"][q] < 2 * rms["none"][q] + 1e-5
+    assert set(b.dominant().values()) <= {"white_noise", "scale_misalignment"}
+    text = b.format()
+    assert "scale_misalignment: observed: NO" in text and "calibrate" in text
+
+
+# ------------------------------------------------------------------------------ small Monte Carlo
+
+
+def test_small_monte_carlo_accuracy_and_coverage():
+    cfg = acc.StudyConfig(n_runs=10, seed=7, motion=FAST)
+    r = acc.run_study(cfg, workers=2)
+    s = r.summary()
+    assert s["n_failed"] == 0 and s["rests"]["missed"] == 0 and s["rests"]["invented"] == 0
+    sides = r.stats("sides")
+    # smartphone profile, 0.4 x 0.3 x 0.2 m box: ~1.5 mm RMS per side in longer studies
+    assert 0.2e-3 < sides["rms"] < 5e-3
+    assert abs(sides["mean"]) < 2e-3
+    # honest sigmas: 30 side errors, 1-sigma coverage 0.68 +- ~0.09 (binomial); loose bounds
+    assert 0.4 <= sides["coverage_1sigma"] <= 0.95
+    assert sides["coverage_2sigma"] >= 0.75
+    assert r.stats("volume", relative=True)["rms"] < 0.05
+
+
+def test_known_geometry_mode_matches_the_simulation_records():
+    cfg = acc.StudyConfig(n_runs=2, seed=4, motion=FAST)
+    imus, recs = [], []
+    for i in range(2):
+        size, mot, rng = acc.build_run(cfg, i)
+        imus.append(simulate_imu(mot, cfg.profile, rng))
+        recs.append(acc.simulate_run(cfg, i))
+    known = acc.measure_known(imus, cfg.size, profile=cfg.profile, names=["a", "b"])
+    assert known.shape == "box" and known.mode == "known_geometry"
+    for k in range(2):
+        assert known.runs[k]["value"] == recs[k]["value"]
+    np.testing.assert_array_equal(known.errors("volume"), acc.run_study(cfg, workers=1).errors("volume"))
+    assert "from the rest count" in known.format_table()
+    rect = acc.measure_known(imus[:1], (0.4, 0.3, 0.2), shape="box")
+    assert rect.quantities == acc.QUANTITIES["box"]
+
+
+# ------------------------------------------------------------------------------ CLI
+
+
+def test_cli_simulation_json_and_usage_errors(tmp_path, capsys):
+    from phonenav.cli.main import main
+
+    out = tmp_path / "acc.json"
+    code = main(["accuracy", "--runs", "3", "--workers", "1", "--seed", "5", "--move-time", "1.0", "1.5",
+                 "--rest-time", "1.4", "2.0", "--json", str(out), "--no-progress"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "all sides" in text and "|e|<=1s" in text
+    d = json.loads(out.read_text())["accuracy"]
+    assert d["n_runs"] == 3 and len(d["runs"]) == 3 and d["config"]["seed"] == 5
+    cfg = acc.StudyConfig(n_runs=3, seed=5, motion={"move_range": (1.0, 1.5), "rest_range": (1.4, 2.0),
+                                                   "wobble_deg": (1.0, 5.0), "tilt_deg": 0.0})
+    direct = acc.run_study(cfg, workers=1)
+    assert d["stats"]["sides"]["rms"] == pytest.approx(direct.stats("sides")["rms"], rel=1e-12)
+
+    assert main(["accuracy", "--truth", "0.4", "0.3", "0.2"]) == 2
+    assert main(["accuracy", "--size", "0.4", "0.3"]) == 2
+    assert main(["accuracy", "--size", "0.4", "0.3", "0.2", "--size-range", "0.1", "0.5"]) == 2
+    assert main(["accuracy", "--runs", "0"]) == 2
+    assert main(["accuracy", "--truth", "0.4", "0.3", "0.2", str(tmp_path / "missing.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("phonenav: error:") == 5 and "Traceback" not in err
