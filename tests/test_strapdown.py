@@ -170,19 +170,23 @@ def test_nav_step_constant_inputs_match_closed_form(w, f, rv, dt):
     q, v, p = Rotation.from_matrix(R0).as_quat(), v0.copy(), p0.copy()
     nav_step(q, v, p, w, w, f, f, dt, G_N)
     th, S = np.linalg.norm(w), skew(w)
-    if th * dt < 1e-6:
-        J, K = dt * np.eye(3), dt**2 / 2 * np.eye(3)
+    h = th * dt
+    if h < 0.2:  # series of the coefficients below (no cancellation)
+        ca = dt**2 * (1 / 2 - h**2 / 24 + h**4 / 720 - h**6 / 40320)
+        cb = dt**3 * (1 / 6 - h**2 / 120 + h**4 / 5040 - h**6 / 362880)
+        cc = dt**4 * (1 / 24 - h**2 / 720 + h**4 / 40320 - h**6 / 3628800)
     else:
-        J = dt * np.eye(3) + (1 - np.cos(th * dt)) / th**2 * S + (th * dt - np.sin(th * dt)) / th**3 * S @ S
-        # K = int_0^dt J(s) ds
-        K = dt**2 / 2 * np.eye(3) + (dt / th**2 - np.sin(th * dt) / th**3) * S \
-            + (th * dt**2 / 2 + np.cos(th * dt) / th - 1 / th) / th**3 * S @ S
-    h = th * dt  # RK4's local error is O(h^5) in attitude, O(h^4 |f| dt) in velocity
+        ca = (1 - np.cos(h)) / th**2
+        cb = (h - np.sin(h)) / th**3
+        cc = (h * dt / 2 + (np.cos(h) - 1) / th) / th**3
+    J = dt * np.eye(3) + ca * S + cb * S @ S
+    K = dt**2 / 2 * np.eye(3) + cb * S + cc * S @ S  # K = int_0^dt J(s) ds
+    # RK4's local error is O(h^5) in attitude, O(h^4 |f| dt) in velocity
     assert abs(np.linalg.norm(q) - 1) < 1e-14
-    np.testing.assert_allclose(quat_to_dcm(q), R0 @ so3_exp(w * dt), rtol=0, atol=h**5 + 1e-12)
-    np.testing.assert_allclose(v, v0 + R0 @ J @ f + G_N * dt, rtol=0, atol=h**4 * np.linalg.norm(f) * dt + 1e-12)
+    np.testing.assert_allclose(quat_to_dcm(q), R0 @ so3_exp(w * dt), rtol=0, atol=10 * h**5 + 1e-14)
+    np.testing.assert_allclose(v, v0 + R0 @ J @ f + G_N * dt, rtol=0, atol=10 * h**4 * np.linalg.norm(f) * dt + 1e-14)
     np.testing.assert_allclose(p, p0 + v0 * dt + R0 @ K @ f + G_N * dt**2 / 2, rtol=0,
-                               atol=h**4 * np.linalg.norm(f) * dt**2 + 1e-12)  # floor: cancellation in K
+                               atol=10 * h**4 * np.linalg.norm(f) * dt**2 + 1e-14)
 
 
 # ---- coning -----------------------------------------------------------------------------
@@ -301,3 +305,16 @@ def test_api_errors_and_quaternion_initial_attitude():
     assert sol.R.shape == (10, 3, 3) and sol.q.shape == (10, 4) and len(sol) == 10
     np.testing.assert_allclose(sol.euler()[:, 2], np.radians(30))
     np.testing.assert_allclose(sol.v[-1], [0, 0, (9.81 - 9.80665) * 0.09], atol=1e-14)
+
+
+def test_high_order_weights_white_noise_like_the_trapezoid_rule():
+    # Gyro white noise (the seed's 0.0187 deg/s per sample) on a still phone: the attitude is
+    # the trapezoidal sum of the samples up to the commutation terms; the kink-guarding stencil
+    # switch must not re-weight the noise (ARW over the run is ~1.3e-4 rad).
+    rng = np.random.default_rng(5)
+    n, Ts = 1601, 0.01
+    t = np.arange(n) * Ts
+    w = rng.normal(size=(n, 3)) * 3.3e-4
+    sol = mechanise(ImuData(t, np.tile(-G_N, (n, 1)), w))
+    trap = Ts * (w[1:-1].sum(0) + (w[0] + w[-1]) / 2)
+    assert np.linalg.norm(so3_log(sol.R[-1]) - trap) < 4e-6

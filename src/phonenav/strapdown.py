@@ -23,9 +23,9 @@ Integrators:
   ``p_{k+1} = p_k + Ts v_k``, ``v_{k+1} = v_k + Ts (R_k f_k + g)``,
   ``R_{k+1} = R_k + Ts R_k S(w_k)`` (optionally re-orthonormalised each step). Order 1.
 - ``high``: classical RK4 on the quaternion/velocity/position ODE over each sample interval,
-  with the inputs at the interval midpoint from a 4-point (cubic Lagrange) interpolation of the
-  samples ``k-1 .. k+2`` (shifted at the ends). Global order 4 in the sample interval for smooth
-  motion (attitude, coning and sculling included: the rotation within the interval is
+  with the inputs at the interval midpoint from a 4-point (cubic) interpolation of the samples
+  ``k-1 .. k+2`` (shifted at the ends, and next to a kink in the input: see ``ENO_RATIO``).
+  Global order 4 in the sample interval for smooth motion (attitude, coning and sculling included: the rotation within the interval is
   integrated, not frozen). The quaternion is renormalised after each step.
 
 The single-step kernels :func:`nav_step` (RK4 with *linear* interpolation between two
@@ -47,6 +47,10 @@ EARTH_RATE = 7.292115e-5
 """Earth's rotation rate w.r.t. inertial space, rad/s (WGS-84)."""
 
 METHODS = ("high", "euler")
+
+ENO_RATIO = 300.0
+"""``high``: a shifted interpolation stencil replaces the centred one only where the centred
+stencil's third divided difference is this many times larger (a kink in the input, not noise)."""
 
 
 def earth_rate_n(latitude: float) -> np.ndarray:
@@ -95,29 +99,30 @@ class NavSolution:
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _deriv(qx, qy, qz, qw, vx, vy, vz, wx, wy, wz, fx, fy, fz, gx, gy, gz, ex, ey, ez):
-    """Right-hand side: ``dq = q (x) w/2 - e (x) q/2``, ``dv = R(q) f + g - 2 e x v``."""
+def _deriv(qx, qy, qz, qw, vx, vy, vz, wx, wy, wz, fx, fy, fz, gx, gy, gz, ex, ey, ez, earth):
+    """Right-hand side: ``dq = q (x) w/2 - e (x) q/2``, ``dv = R(q) f + g - 2 e x v`` (e terms if ``earth``)."""
     # q (x) (w, 0)
-    ax = qw * wx + qy * wz - qz * wy
-    ay = qw * wy + qz * wx - qx * wz
-    az = qw * wz + qx * wy - qy * wx
-    aw = -(qx * wx + qy * wy + qz * wz)
-    # (e, 0) (x) q
-    bx = qw * ex + ey * qz - ez * qy
-    by = qw * ey + ez * qx - ex * qz
-    bz = qw * ez + ex * qy - ey * qx
-    bw = -(ex * qx + ey * qy + ez * qz)
+    dqx = 0.5 * (qw * wx + qy * wz - qz * wy)
+    dqy = 0.5 * (qw * wy + qz * wx - qx * wz)
+    dqz = 0.5 * (qw * wz + qx * wy - qy * wx)
+    dqw = -0.5 * (qx * wx + qy * wy + qz * wz)
     # R(q) f = f + 2 qw (u x f) + 2 u x (u x f), u = (qx, qy, qz)
     tx = 2.0 * (qy * fz - qz * fy)
     ty = 2.0 * (qz * fx - qx * fz)
     tz = 2.0 * (qx * fy - qy * fx)
-    rx = fx + qw * tx + qy * tz - qz * ty
-    ry = fy + qw * ty + qz * tx - qx * tz
-    rz = fz + qw * tz + qx * ty - qy * tx
-    dvx = rx + gx - 2.0 * (ey * vz - ez * vy)
-    dvy = ry + gy - 2.0 * (ez * vx - ex * vz)
-    dvz = rz + gz - 2.0 * (ex * vy - ey * vx)
-    return (0.5 * (ax - bx), 0.5 * (ay - by), 0.5 * (az - bz), 0.5 * (aw - bw), dvx, dvy, dvz)
+    dvx = fx + qw * tx + qy * tz - qz * ty + gx
+    dvy = fy + qw * ty + qz * tx - qx * tz + gy
+    dvz = fz + qw * tz + qx * ty - qy * tx + gz
+    if earth:
+        # - (e, 0) (x) q / 2 and the Coriolis term
+        dqx -= 0.5 * (qw * ex + ey * qz - ez * qy)
+        dqy -= 0.5 * (qw * ey + ez * qx - ex * qz)
+        dqz -= 0.5 * (qw * ez + ex * qy - ey * qx)
+        dqw += 0.5 * (ex * qx + ey * qy + ez * qz)
+        dvx -= 2.0 * (ey * vz - ez * vy)
+        dvy -= 2.0 * (ez * vx - ex * vz)
+        dvz -= 2.0 * (ex * vy - ey * vx)
+    return (dqx, dqy, dqz, dqw, dvx, dvy, dvz)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -125,24 +130,25 @@ def _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, e):
     """One RK4 step in place, inputs at the start (0), midpoint (m) and end (1) of the interval."""
     gx, gy, gz = g_n[0], g_n[1], g_n[2]
     ex, ey, ez = e[0], e[1], e[2]
+    earth = ex != 0.0 or ey != 0.0 or ez != 0.0
     qx, qy, qz, qw = q[0], q[1], q[2], q[3]
     vx, vy, vz = v[0], v[1], v[2]
     h = 0.5 * dt
 
-    a1 = _deriv(qx, qy, qz, qw, vx, vy, vz, w0[0], w0[1], w0[2], f0[0], f0[1], f0[2], gx, gy, gz, ex, ey, ez)
+    a1 = _deriv(qx, qy, qz, qw, vx, vy, vz, w0[0], w0[1], w0[2], f0[0], f0[1], f0[2], gx, gy, gz, ex, ey, ez, earth)
     p1x, p1y, p1z = vx, vy, vz
 
     v2x, v2y, v2z = vx + h * a1[4], vy + h * a1[5], vz + h * a1[6]
     a2 = _deriv(qx + h * a1[0], qy + h * a1[1], qz + h * a1[2], qw + h * a1[3], v2x, v2y, v2z,
-                wm[0], wm[1], wm[2], fm[0], fm[1], fm[2], gx, gy, gz, ex, ey, ez)
+                wm[0], wm[1], wm[2], fm[0], fm[1], fm[2], gx, gy, gz, ex, ey, ez, earth)
 
     v3x, v3y, v3z = vx + h * a2[4], vy + h * a2[5], vz + h * a2[6]
     a3 = _deriv(qx + h * a2[0], qy + h * a2[1], qz + h * a2[2], qw + h * a2[3], v3x, v3y, v3z,
-                wm[0], wm[1], wm[2], fm[0], fm[1], fm[2], gx, gy, gz, ex, ey, ez)
+                wm[0], wm[1], wm[2], fm[0], fm[1], fm[2], gx, gy, gz, ex, ey, ez, earth)
 
     v4x, v4y, v4z = vx + dt * a3[4], vy + dt * a3[5], vz + dt * a3[6]
     a4 = _deriv(qx + dt * a3[0], qy + dt * a3[1], qz + dt * a3[2], qw + dt * a3[3], v4x, v4y, v4z,
-                w1[0], w1[1], w1[2], f1[0], f1[1], f1[2], gx, gy, gz, ex, ey, ez)
+                w1[0], w1[1], w1[2], f1[0], f1[1], f1[2], gx, gy, gz, ex, ey, ez, earth)
 
     s = dt / 6.0
     nqx = qx + s * (a1[0] + 2.0 * a2[0] + 2.0 * a3[0] + a4[0])
@@ -304,23 +310,25 @@ def _newton_stencil(t, gyro, accel, s, slot, tt, coef):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _eno_midpoint(k, n, tm, tt, coef, wm, fm):
+def _eno_midpoint(k, n, tm, tt, coef, wm, fm, ratio):
     """ENO cubic value of the inputs at ``tm``, the midpoint of ``[t_k, t_k+1]``.
 
-    Of the (up to) three 4-sample stencils containing samples k and k+1, each channel uses the
-    one with the smallest third divided difference (the centred one on ties): 4th-order where
-    the signal is smooth, while a kink (a move starting at a sample) is not smeared into the
-    neighbouring intervals.
+    Each channel uses the centred 4-sample stencil (samples k-1 .. k+2), unless its third
+    divided difference is more than ``ratio`` (:data:`ENO_RATIO`) times that of a shifted stencil that also
+    contains k and k+1: then the smoothest one. 4th order where the signal is smooth; a kink
+    (a move starting at a sample) is not smeared into the neighbouring intervals; white noise
+    almost never moves the stencil (which would change how the noise is weighted).
     """
     s_lo = max(k - 2, 0)
     s_hi = min(k, n - 4)
     centre = min(max(k - 1, s_lo), s_hi)
     for ch in range(6):
         best = centre
-        best_d = abs(coef[centre % 3, 3, ch])
+        d_centre = abs(coef[centre % 3, 3, ch])
+        best_d = d_centre
         for s in range(s_lo, s_hi + 1):
             d = abs(coef[s % 3, 3, ch])
-            if d < best_d:
+            if d < best_d and ratio * d < d_centre:
                 best_d = d
                 best = s
         j = best % 3
@@ -335,7 +343,7 @@ def _eno_midpoint(k, n, tm, tt, coef, wm, fm):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _mechanise_high(t, gyro, accel, q0, v0, p0, g_n, e, q_out, v_out, p_out):
+def _mechanise_high(t, gyro, accel, q0, v0, p0, g_n, e, q_out, v_out, p_out, eno_ratio):
     n = t.shape[0]
     q = q0.copy()
     v = v0.copy()
@@ -351,15 +359,17 @@ def _mechanise_high(t, gyro, accel, q0, v0, p0, g_n, e, q_out, v_out, p_out):
         if n >= 4:
             if k <= n - 4:
                 _newton_stencil(t, gyro, accel, k, k % 3, tt, coef)
-            _eno_midpoint(k, n, 0.5 * (t[k] + t[k + 1]), tt, coef, wm, fm)
+            _eno_midpoint(k, n, 0.5 * (t[k] + t[k + 1]), tt, coef, wm, fm, eno_ratio)
         else:
             for i in range(3):
                 wm[i] = 0.5 * (gyro[k, i] + gyro[k + 1, i])
                 fm[i] = 0.5 * (accel[k, i] + accel[k + 1, i])
         _rk4_step(q, v, p, gyro[k], wm, gyro[k + 1], accel[k], fm, accel[k + 1], t[k + 1] - t[k], g_n, e)
-        q_out[k + 1] = q
-        v_out[k + 1] = v
-        p_out[k + 1] = p
+        for i in range(4):
+            q_out[k + 1, i] = q[i]
+        for i in range(3):
+            v_out[k + 1, i] = v[i]
+            p_out[k + 1, i] = p[i]
 
 
 # --------------------------------------------------------------------------------------------
@@ -423,5 +433,5 @@ def mechanise(
         _dcm_to_quat_rows(R_out, q_out)
         return NavSolution(t, p_out, v_out, q_out, dcm=R_out, meta=meta)
     q_out = np.empty((n, 4))
-    _mechanise_high(t, imu.gyro, imu.accel, q0, v0, p0, g_n, e, q_out, v_out, p_out)
+    _mechanise_high(t, imu.gyro, imu.accel, q0, v0, p0, g_n, e, q_out, v_out, p_out, float(ENO_RATIO))
     return NavSolution(t, p_out, v_out, q_out, meta=meta)
