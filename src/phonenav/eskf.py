@@ -62,6 +62,7 @@ Between epochs the smoothed error is interpolated linearly.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numba
@@ -299,6 +300,26 @@ def _discrete(F, qc, T, order, Phi, Qd):
 
 
 @numba.njit(cache=True)
+def _phi(F, T, order, Phi):
+    """``Phi`` as in :func:`_discrete` without ``Qd`` (the smoother needs only ``Phi``)."""
+    n = F.shape[0]
+    if order == 1:
+        for i in range(n):
+            for j in range(n):
+                Phi[i, j] = F[i, j] * T
+            Phi[i, i] += 1.0
+        return
+    F2 = np.dot(F, F)
+    F3 = np.dot(F2, F)
+    T2 = T * T / 2.0
+    T3 = T * T * T / 6.0
+    for i in range(n):
+        for j in range(n):
+            Phi[i, j] = F[i, j] * T + F2[i, j] * T2 + F3[i, j] * T3
+        Phi[i, i] += 1.0
+
+
+@numba.njit(cache=True)
 def _joseph(P, dx, h, innov, r):
     """Scalar Joseph update ``P <- (I - K h') P (I - K h')' + r K K'``; returns predicted var."""
     n = P.shape[0]
@@ -377,6 +398,8 @@ def _forward(t, acc, gyr, ep_idx, ep_flag, q0, v0, p0, ba0, bg0, P0, g_n, qc, de
     F = np.empty((n, n))
     Phi = np.empty((n, n))
     Qd = np.empty((n, n))
+    W = np.empty((n, n))
+    P2 = np.empty((n, n))
     seg = np.zeros(22)
     h = np.zeros(n)
     f0 = np.empty(3)
@@ -467,10 +490,11 @@ def _forward(t, acc, gyr, ep_idx, ep_flag, q0, v0, p0, ba0, bg0, P0, g_n, qc, de
         for j in range(3):
             qs[3 + j] = qc[3 + j] * trap + k_sf2 * a2
         _discrete(F, qs, T, order, Phi, Qd)
-        P = np.dot(np.dot(Phi, P), Phi.T) + Qd
+        P2 = np.dot(np.dot(Phi, P), Phi.T)
         for i in range(n):
+            P[i, i] = P2[i, i] + Qd[i, i]
             for j in range(i + 1, n):
-                a = 0.5 * (P[i, j] + P[j, i])
+                a = 0.5 * (P2[i, j] + P2[j, i]) + 0.5 * (Qd[i, j] + Qd[j, i])
                 P[i, j] = a
                 P[j, i] = a
         dx = np.dot(Phi, dx)
@@ -593,6 +617,7 @@ def _backward(ep_Ppost, ep_Pprior, ep_seg, ep_dx, ep_fb, att_b, decay_a, decay_g
     F = np.empty((n, n))
     Phi = np.empty((n, n))
     Qd = np.empty((n, n))
+    W = np.empty((n, n))
     A = np.eye(n)
     _unpack(ep_Ppost[E - 1], Ps)
     ds = ep_dx[E - 1].copy()
@@ -608,7 +633,7 @@ def _backward(ep_Ppost, ep_Pprior, ep_seg, ep_dx, ep_fb, att_b, decay_a, decay_g
         _unpack(ep_Ppost[e], Pp)
         _unpack(ep_Pprior[e + 1], Pr)
         _build_F(ep_seg[e + 1], att_b, decay_a, decay_g, F)
-        _discrete(F, qc, ep_seg[e + 1, 21], order, Phi, Qd)
+        _phi(F, ep_seg[e + 1, 21], order, Phi)
         Ct = _chol_solve(Pr, np.dot(Phi, Pp))
         C = np.ascontiguousarray(Ct.T)
         r = ds + ep_fb[e + 1] - np.dot(Phi, ep_dx[e])
@@ -767,7 +792,9 @@ class Solution:
     1-sigma (attitude in the filter's attitude frame, rad); ``p_filter``, ``v_filter`` forward
     only. ``corner_index`` (K,) middle sample of each rest, ``corners`` (K,3) positions there,
     ``corner_cov`` (3K,3K) their joint covariance (None if K > ``max_joint_corners``),
-    ``corner_state_cov`` (K,15,15) the full smoothed covariance at those epochs. ZUPT
+    ``corner_state_cov`` (K,15,15) the full smoothed covariance at those epochs (forward
+    filter's when not smoothed), ``corners_filter`` (K,3) and ``corner_cov_filter`` (K,3,3) the
+    forward filter's corners and their (marginal) covariances. ZUPT
     innovations at each ZUPT epoch: ``zupt_t`` (M,), ``zupt_innovations`` (M,3), ``zupt_std`` (M,3).
     """
 
@@ -790,7 +817,7 @@ class Solution:
     corner_cov: np.ndarray | None
     corner_state_cov: np.ndarray
     corners_filter: np.ndarray
-    corner_cov_filter: np.ndarray
+    corner_cov_filter: np.ndarray  # (K, 3, 3)
     zupt_t: np.ndarray
     zupt_innovations: np.ndarray
     zupt_std: np.ndarray
@@ -1009,6 +1036,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     head_q2 = qg * qg
     if progress:
         progress("filter", 0.0)
+    tic = time.perf_counter()
     _forward(t, acc, gyr, ep_idx, ep_flag, q0, np.zeros(3), np.zeros(3), ba0, bg0, P0, g_n, qc,
              decay_a, decay_g, att_b, mode, order, r_zupt, r_zaru, head_q2,
              cfg.heading_floor_sigma**2, k_sf2, aid_k, aid_h, aid_z, aid_r, False,
@@ -1021,14 +1049,14 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     _apply(ep_idx, ep_dx, ep_dxp, ep_sd_f, ep_b, att_b, q_nom, v_nom, p_nom, np.zeros((0, 4)),
            v_f, p_f, empty, empty, np.zeros((0, NX)))
     corner_ep = np.searchsorted(ep_idx, mids)
+    t_filter = time.perf_counter() - tic
+    tic = time.perf_counter()
     K = mids.size
     Pf = np.empty((K, NX, NX))
     for m in range(K):
         _unpack(ep_Ppost[corner_ep[m]], Pf[m])
     corners_f = p_f[mids] if K else np.zeros((0, 3))
-    cov_f = np.zeros((3 * K, 3 * K))
-    for m in range(K):
-        cov_f[3 * m:3 * m + 3, 3 * m:3 * m + 3] = Pf[m][:3, :3]
+    cov_f = np.ascontiguousarray(Pf[:, :3, :3])
     if progress:
         progress("smoother", 0.0)
 
@@ -1061,9 +1089,12 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         corner_cov = np.zeros((3 * K, 3 * K))
         if K:
             _corner_pos_cov(chain, Pc, corner_cov)
-    elif not smooth:
-        corner_cov = cov_f
+    elif not smooth and K <= cfg.max_joint_corners:
+        corner_cov = np.zeros((3 * K, 3 * K))
+        for m in range(K):
+            corner_cov[3 * m:3 * m + 3, 3 * m:3 * m + 3] = cov_f[m]
     zsel = (ep_flag & 1) > 0
+    t_smooth = time.perf_counter() - tic
     if progress:
         progress("done", 1.0)
     return Solution(
@@ -1078,6 +1109,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
               "q_accel": qa, "q_gyro": qg, "q_bias_accel": qba, "q_bias_gyro": qbg,
               "k_unmodelled": math.sqrt(k_sf2), "P0": P0, "R0": R0,
               "attitude_std_frame": cfg.attitude,
+              "timing": {"filter_s": t_filter, "smoother_s": t_smooth},
               "initialised_at_rest": bool(len(rp) and rp[0, 0] <= 1)},
     )
 
