@@ -6,8 +6,8 @@ Model (flat earth, n = local ENU, conventions of :mod:`phonenav.frames`)::
     dv/dt = R f + g_n                      g_n = [0, 0, -g]
     dR/dt = R S(w)                         R = R_nb, w = w_nb^b (gyro)
 
-With ``latitude`` given, the n frame is taken as fixed to a non-rotating-shape, *flat* earth
-that spins at ``Omega`` about its axis: ``w_ie^n = Omega [0, cos(lat), sin(lat)]``. The gyro
+With ``latitude`` (rad) given, the n frame is fixed to a flat earth that spins at ``Omega``
+about its axis: ``w_ie^n = Omega [0, cos(lat), sin(lat)]``. The gyro
 then reads ``w_ib^b = w_nb^b + R^T w_ie^n`` and the equations become::
 
     dR/dt = R S(w_ib^b) - S(w_ie^n) R
@@ -25,8 +25,9 @@ Integrators:
 - ``high``: classical RK4 on the quaternion/velocity/position ODE over each sample interval,
   with the inputs at the interval midpoint from a 4-point (cubic) interpolation of the samples
   ``k-1 .. k+2`` (shifted at the ends, and next to a kink in the input: see ``ENO_RATIO``).
-  Global order 4 in the sample interval for smooth motion (attitude, coning and sculling included: the rotation within the interval is
-  integrated, not frozen). The quaternion is renormalised after each step.
+  Global order 4 in the sample interval for smooth motion (attitude, coning and sculling
+  included: the rotation within the interval is integrated, not frozen). The quaternion is
+  renormalised after each step.
 
 The single-step kernels :func:`nav_step` (RK4 with *linear* interpolation between two
 samples, order 2 for sampled smooth inputs, exact to RK4 order for piecewise-linear inputs)
