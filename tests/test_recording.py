@@ -636,3 +636,29 @@ def test_sensorlogger_sqlite_equals_csv(tmp_path):
     np.testing.assert_array_equal(d.t, c.t)
     np.testing.assert_array_equal(d.accel, c.accel)
     assert d.meta["device"] == "SM-S926U1"
+
+
+def test_unrelated_json_beside_an_export_is_ignored(tmp_path):
+    out = tmp_path / "exp"
+    shutil.copytree(fx("phyphox_ios"), out)
+    write_json(out / "result.json", {"shape": "box"})
+    d = read_recording(out)
+    assert d.meta["format"] == "phyphox"
+    np.testing.assert_array_equal(d.accel, read_recording(fx("phyphox_ios")).accel)
+    expect_error(out / "result.json", r"not a Sensor Logger JSON")
+
+
+def test_two_files_with_the_same_name(tmp_path):
+    """phyphox built-in experiments both export 'Raw Data.csv' ('Acceleration with g' + 'Gyroscope')."""
+    ta, a = load_phyphox(fx("phyphox_ios", "Accelerometer.csv"))
+    tg, w = load_phyphox(fx("phyphox_ios", "Gyroscope.csv"))
+    for sub, t, x, names in (("acc", ta, a, [f"Acceleration {c} (m/s^2)" for c in "xyz"]),
+                             ("gyr", tg, w, [f"Gyroscope {c} (rad/s)" for c in "xyz"])):
+        (tmp_path / sub).mkdir()
+        head = ",".join(f'"{h}"' for h in ["Time (s)"] + names)
+        np.savetxt(tmp_path / sub / "Raw Data.csv", np.column_stack([t, x]), fmt="%.9E", delimiter=",",
+                   header=head, comments="")
+    d = read_recording([tmp_path / "acc" / "Raw Data.csv", tmp_path / "gyr" / "Raw Data.csv"])
+    ref = read_recording(fx("phyphox_ios"))
+    np.testing.assert_allclose(d.accel, ref.accel, rtol=1e-9)
+    np.testing.assert_allclose(d.gyro, ref.gyro, rtol=1e-9)

@@ -199,7 +199,8 @@ class _Files:
             for p in paths:
                 if not os.path.isfile(p):
                     raise RecordingError(p, "no such file")
-                self._paths[os.path.basename(p)] = p
+                key = os.path.basename(p)
+                self._paths[key if key not in self._paths else os.path.abspath(p).replace(os.sep, "/")] = p
             self.label = " + ".join(paths)
             self.kind = "files"
         else:
@@ -208,9 +209,8 @@ class _Files:
             if os.path.isdir(path):
                 self.kind = "folder"
                 for root, dirs, files in os.walk(path):
-                    dirs[:] = [d for d in dirs if not d.startswith(".") and d != "__MACOSX"]
-                    if os.path.relpath(root, path).count(os.sep) > 2:
-                        continue
+                    depth = 0 if root == path else os.path.relpath(root, path).count(os.sep) + 1
+                    dirs[:] = [d for d in dirs if not d.startswith(".") and d != "__MACOSX"] if depth < 2 else []
                     for f in files:
                         if not f.startswith("."):
                             full = os.path.join(root, f)
@@ -771,6 +771,14 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | 
         ta, a, tg, w = ta[ka], a[ka], tg[kg], w[kg]
     meta["rates_hz"] = {"accel": _rate(ta), "gyro": _rate(tg)}
     meta.setdefault("units", {}).update({"accel": au, "gyro": gu, "time": acc.time_unit})
+    meta["units_source"] = {"accel": acc.unit_src if acc.unit else "guessed",
+                            "gyro": gyr.unit_src if gyr.unit else "guessed"}
+    meta.setdefault("device", None)
+    meta.setdefault("platform", None)
+    for name, tt, other in (("accelerometer", ta, tg), ("gyroscope", tg, ta)):
+        lost = max(other[0] - tt[0], 0.0) + max(tt[-1] - other[-1], 0.0)
+        if lost > 1.0:
+            warnings.append(f"{lost:.2f} s of {name} data outside the common time span dropped")
     temp_pair = None
     if temp is not None:
         temp_pair = (temp.t + _offset(temp.origin, o), temp.xyz[:, 0])
@@ -802,7 +810,8 @@ def _refuse_single(where: str, found: dict, fmt: str) -> None:
                                     "gravity and the gyroscope")
     if "mag" in found:
         raise RecordingError(where, "magnetometer data only: need accelerometer and gyroscope")
-    raise RecordingError(where, "no accelerometer and gyroscope columns found")
+    raise RecordingError(where, "no accelerometer and gyroscope columns found; name them with the columns "
+                                "option (e.g. --columns t,ax,ay,az,gx,gy,gz) or use a " + _supported())
 
 
 _PHYPHOX_HELP = ("phyphox: make a 'simple experiment' with Accelerometer + Gyroscope (or export "
@@ -874,8 +883,9 @@ def _read_phyphox(files: _Files, opts: dict) -> ImuData:
 
 
 def _sl_tables(files: _Files) -> dict:
-    """Sensor Logger: sensor name (lower) -> _Table, from the CSV files or the JSON export."""
-    out = {}
+    """Sensor Logger: sensor name (lower) -> _Table, from the CSV files or the JSON/SQLite export."""
+    out: dict = {}
+    bad: list = []
     for n in files.names:
         low = os.path.basename(n).lower()
         if low.endswith(".csv"):
@@ -887,9 +897,11 @@ def _sl_tables(files: _Files) -> dict:
             try:
                 recs = json.loads(files.text(n))
             except json.JSONDecodeError as exc:
-                raise RecordingError(where, f"not valid JSON ({exc.msg} at line {exc.lineno})") from None
-            if not isinstance(recs, list) or (recs and not isinstance(recs[0], dict)):
-                raise RecordingError(where, "JSON is not an array of objects (Sensor Logger JSON export)")
+                bad.append((where, f"not valid JSON ({exc.msg} at line {exc.lineno})"))
+                continue
+            if not isinstance(recs, list) or not recs or not isinstance(recs[0], dict) or "sensor" not in recs[0]:
+                bad.append((where, "JSON is not an array of sensor objects (Sensor Logger JSON export)"))
+                continue
             groups: dict = {}
             for k, r in enumerate(recs):
                 groups.setdefault(str(r.get("sensor", "")).lower(), []).append((k + 1, r))
@@ -898,6 +910,8 @@ def _sl_tables(files: _Files) -> dict:
                 data = np.array([[str(r.get(k, "")) for k in keys] for _, r in rows], dtype=str)
                 out[sensor] = (None, _Table(f"{where} [{rows[0][1].get('sensor')}]", keys, data,
                                             np.array([i for i, _ in rows]), []))
+    if bad and not out:
+        raise RecordingError(*bad[0])
     return out
 
 
@@ -1194,7 +1208,8 @@ def _detect(files: _Files) -> tuple[str, str | None]:
     for n in data_files:
         if heads[n] and heads[n][0].startswith(_MAGIC):
             return "phonenav", n
-    if any(low[n].endswith(".json") for n in data_files):
+    if any(low[n].endswith(".json") and heads[n] and heads[n][0].lstrip().startswith("[") and
+           '"sensor"' in files.text(n)[:2000] for n in data_files):
         return "sensorlogger", None
     if any(h and h[0].replace(" ", "").lower().startswith("time,seconds_elapsed") for h in heads.values()) or \
             files.find("Metadata.csv") and files.find("Gyroscope.csv", "TotalAcceleration.csv", "Accelerometer.csv"):
@@ -1203,6 +1218,9 @@ def _detect(files: _Files) -> tuple[str, str | None]:
             h and h[0].startswith('"Time (s)"') for h in heads.values()):
         return "phyphox", None
     csvs = [n for n in data_files if not low[n].endswith(".json")]
+    if not csvs:
+        raise RecordingError(files.label, "JSON is not a Sensor Logger JSON export (an array of sensor objects); "
+                             + _supported())
     if len(csvs) > 1:
         sensors = [n for n in csvs if _sensor_of(n)]
         if sensors:
@@ -1288,7 +1306,9 @@ def _jsonable(obj):
     if isinstance(obj, np.ndarray):
         return _jsonable(obj.tolist())
     if isinstance(obj, np.generic):
-        return obj.item()
+        return _jsonable(obj.item())
+    if isinstance(obj, (set, frozenset)):
+        return sorted(_jsonable(v) for v in obj)
     if isinstance(obj, float) and not np.isfinite(obj):
         return None
     if hasattr(obj, "__dataclass_fields__"):
