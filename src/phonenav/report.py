@@ -90,7 +90,10 @@ def render_html(m: Measurement, figures: list[tuple[str, str]], title: str = "ph
     """The index page: numbers (and truth, if given), sides, rests, warnings, figures."""
     from .plots.measure import corner_names
 
-    e = html.escape
+    def e(x):
+        return html.escape(str(x), quote=False)
+
+    ea = html.escape
     rows = _rows(m, truth)
     head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
     body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
@@ -103,7 +106,7 @@ def render_html(m: Measurement, figures: list[tuple[str, str]], title: str = "ph
                         f"<td>{', '.join(f'{c * 100:.1f}' for c in m.corners[k])}</td></tr>"
                         for k, (a, b) in enumerate(m.rests))
     warn = "".join(f"<li>{e(w)}</li>" for w in m.warnings) or "<li>none</li>"
-    figs = "".join(f'<figure><img src="{e(name)}" alt="{e(cap)}"><figcaption>{e(cap)}</figcaption></figure>'
+    figs = "".join(f'<figure><img src="{ea(name)}" alt="{ea(cap)}"><figcaption>{e(cap)}</figcaption></figure>'
                    for name, cap in figures)
     fit = ""
     if m.chi2 is not None:

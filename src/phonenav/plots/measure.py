@@ -146,14 +146,22 @@ def plot_zupt(t, innovations, innovation_std=None):
     if r.shape[0] != t.shape[0]:
         r = r.T
     fig, ax = plt.subplots(figsize=(12, 3.8))
+    s = None
+    if innovation_std is not None:
+        s = np.atleast_2d(np.asarray(innovation_std, float))
+        s = s if s.shape[0] == t.shape[0] else s.T
+        # break the sigma lines between rests (no updates there)
+        dt = np.diff(t)
+        gap = np.flatnonzero(dt > 5 * np.median(dt)) + 1 if len(t) > 2 else np.zeros(0, int)
+        ts = np.insert(t, gap, np.nan)
+        s = np.insert(s, gap, np.nan, axis=0)
     for k in range(r.shape[1]):
         lab = ("east", "north", "up")[k] if r.shape[1] == 3 else f"{k}"
         ax.plot(t, r[:, k] * 1e3, ".", ms=2, color=f"C{k}", label=lab)
-        if innovation_std is not None:
-            s = np.atleast_2d(np.asarray(innovation_std, float))
-            s = s if s.shape[0] == t.shape[0] else s.T
-            ax.plot(t, 2e3 * s[:, min(k, s.shape[1] - 1)], "-", lw=0.6, color=f"C{k}", alpha=0.6)
-            ax.plot(t, -2e3 * s[:, min(k, s.shape[1] - 1)], "-", lw=0.6, color=f"C{k}", alpha=0.6)
+        if s is not None:
+            sk = s[:, min(k, s.shape[1] - 1)]
+            ax.plot(ts, 2e3 * sk, "-", lw=0.6, color=f"C{k}", alpha=0.6)
+            ax.plot(ts, -2e3 * sk, "-", lw=0.6, color=f"C{k}", alpha=0.6)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("innovation [mm/s]")
     ax.set_title("zero-velocity update innovations (lines: predicted +-2 sigma)")
