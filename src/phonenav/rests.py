@@ -44,7 +44,7 @@ from dataclasses import dataclass, field, replace
 
 import numba
 import numpy as np
-from scipy import ndimage, special, stats
+from scipy import special, stats
 
 from .recording import ImuData
 
@@ -317,13 +317,14 @@ def _window_statistic(F, wb, sa, sg, w):
     n = F.shape[0]
     lo, hi = _window_bounds(n, w)
     cnt = (hi - lo).astype(float)
-    Fc = F - np.median(F, axis=0)
+    F0 = F[0].copy()
+    Fc = F - F0
     s1 = _moving_sum(_csum(Fc), lo, hi)
     s2 = _moving_sum(_csum((Fc**2).sum(axis=1)), lo, hi)
     scatter = np.maximum(s2 - (s1**2).sum(axis=1) / cnt, 0.0)
     g2 = _moving_sum(_csum((wb**2).sum(axis=1)), lo, hi)
     T = scatter / sa**2 + g2 / sg**2
-    return T, 6 * cnt - 3, s1 / cnt[:, None] + np.median(F, axis=0)
+    return T, 6 * cnt - 3, s1 / cnt[:, None] + F0
 
 
 def _chi2_isf(p: float, dof: np.ndarray) -> np.ndarray:
@@ -353,31 +354,23 @@ def _drop_short(mask: np.ndarray, t: np.ndarray, min_s: float) -> np.ndarray:
     return _mask_from(seg[keep], len(mask))
 
 
-def _masked_window_sums(F, mask, lo, hi):
-    cm = _csum(mask.astype(float))
-    cF = _csum(F * mask[:, None])
-    return _moving_sum(cF, lo, hi), _moving_sum(cm, lo, hi)
-
-
-def _reference_statistic(F, sa, cand, mask, m, M):
+def _reference_statistic(F, sa, cand_sums, mask, short, long):
     """``D_k = |Fbar_k - F_ref,k|^2 / (s_a^2 (1/m_k + 1/M_k))`` (chi2(3) under rest).
 
-    ``Fbar_k``: mean of ``F`` over the ``m_k`` candidate samples (``cand``) of the centred
-    ``m``-sample window; ``F_ref,k``: mean over the ``M_k`` rest samples (``mask``) of the centred
-    ``M``-sample window outside the short one.
+    ``Fbar_k``: mean of ``F`` over the ``m_k`` candidate samples of the centred short window
+    (``cand_sums`` = their moving sums); ``F_ref,k``: mean over the ``M_k`` rest samples (``mask``)
+    of the centred long window outside the short one.
     """
-    n = F.shape[0]
-    lo, hi = _window_bounds(n, m)
-    Lo, Hi = _window_bounds(n, M)
-    sL, nL = _masked_window_sums(F, mask, Lo, Hi)
-    sS, nS = _masked_window_sums(F, mask, lo, hi)
-    sC, nC = _masked_window_sums(F, cand, lo, hi)
+    sC, nC = cand_sums
+    cF = _csum(F * mask[:, None])
+    cm = _csum(mask.astype(float))
+    sL, nL = _moving_sum(cF, *long), _moving_sum(cm, *long)
+    sS, nS = _moving_sum(cF, *short), _moving_sum(cm, *short)
     nref = nL - nS
     with np.errstate(invalid="ignore", divide="ignore"):
-        Fbar = sC / nC[:, None]
-        ref = (sL - sS) / nref[:, None]
-        D = ((Fbar - ref) ** 2).sum(axis=1) / (sa**2 * (1.0 / nC + 1.0 / nref))
-    D[(nref < 1) | (nC < 1)] = 0.0
+        d = sC / nC[:, None] - (sL - sS) / nref[:, None]
+        D = (d**2).sum(axis=1) / (sa**2 * (1.0 / nC + 1.0 / nref))
+    D[(nref < 0.5) | (nC < 0.5)] = 0.0
     return D
 
 
@@ -432,57 +425,51 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
     return _mask_from(seg[keep], len(mask))
 
 
+def _segment_reduce(ufunc, x, seg):
+    """``ufunc.reduce(x[a:b])`` for each ``[a, b)`` row of ``seg`` (non-empty, ordered, disjoint)."""
+    if len(seg) == 0:
+        return np.zeros(0)
+    xx = np.append(x, x[-1])
+    return ufunc.reduceat(xx, seg.reshape(-1))[::2]
+
+
 def _confirm_gaps(mask, ratio):
     """Turn back to rest the gaps of ``mask`` whose largest ``ratio`` (statistic / confirm level) is < 1."""
-    labels, k = ndimage.label(~mask)
-    if k == 0:
+    gaps = _segments(~mask)
+    if len(gaps) == 0:
         return mask
-    peak = ndimage.maximum(ratio, labels, np.arange(1, k + 1))
-    weak = np.concatenate([[False], peak < 1.0])
-    return mask | weak[labels]
+    weak = _segment_reduce(np.maximum, ratio, gaps) < 1.0
+    return mask | _mask_from(gaps[weak], len(mask)) if weak.any() else mask
 
 
 def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None) -> RestStatistic:
     """Per-sample window statistic ``T_k``, reference statistic ``D_k``, thresholds and the rest mask.
 
-    Two passes: the second uses the gyro bias re-estimated as the mean gyro over the first pass's
-    rests (the quiet-window median is biased towards a quantisation level).
+    The gyro bias is estimated twice: from the quiet windows, then as the mean gyro over the window
+    test's candidates (the quiet-window median is biased towards a quantisation level).
     """
     cfg = config or RestConfig()
     noise = estimate_noise(imu, cfg, profile)
-    st = _run(imu, cfg, noise)
-    if st.rest_mask.sum() >= 2:
-        noise = replace(noise, gyro_bias=imu.gyro[st.rest_mask].mean(axis=0))
-        st = _run(imu, cfg, noise)
-    return st
-
-
-def _run(imu: ImuData, cfg: RestConfig, noise: NoiseLevels) -> RestStatistic:
-    fs = imu.rate_hz
+    cand = _candidates(imu, cfg, noise)[-1]
+    if cand.sum() >= 2:
+        noise = replace(noise, gyro_bias=imu.gyro[cand].mean(axis=0))
+    F, wb, T, dof, thr, ratio_T, cand = _candidates(imu, cfg, noise)
     t = imu.t
+    fs = imu.rate_hz
     sa = noise.sigma_accel
-    wb = imu.gyro - noise.gyro_bias
-    F = gyro_compensated_accel(imu, noise.gyro_bias)
-    w = _samples(cfg.window_s, fs, 2)
-    T, dof, _ = _window_statistic(F, wb, sa, noise.sigma_gyro, w)
-    thr = _chi2_isf(cfg.p_false, dof)
-    ratio_T = T / _chi2_isf(cfg.p_confirm, dof)
-    cand = T <= thr
-    labels, k = ndimage.label(cand)
-    if k:
-        seeded = ndimage.minimum(T - _chi2_isf(cfg.p_seed, dof), labels, np.arange(1, k + 1)) <= 0
-        cand = np.concatenate([[False], seeded])[labels]
-    cand = _confirm_gaps(cand, ratio_T)
-    cand = _drop_short(cand, t, cfg.min_rest_s)
     D = np.full(len(t), np.nan)
     dthr = float(stats.chi2.isf(cfg.p_ref, 3))
     mask = cand
+    n = len(t)
     if cfg.ref_window_s > 0 and cand.any():
         m = _samples(cfg.ref_window_s, fs, 2)
-        M = max(_samples(cfg.ref_span_s, fs, 2), 3 * m)
+        short = _window_bounds(n, m)
+        long = _window_bounds(n, max(_samples(cfg.ref_span_s, fs, 2), 3 * m))
+        cand_sums = (_moving_sum(_csum(F * cand[:, None]), *short),
+                     _moving_sum(_csum(cand.astype(float)), *short))
         dconf = float(stats.chi2.isf(cfg.p_confirm, 3))
         for _ in range(max(1, cfg.ref_passes)):
-            D = _reference_statistic(F, sa, cand, mask, m, M)
+            D = _reference_statistic(F, sa, cand_sums, mask, short, long)
             D[~cand] = np.nan
             new = cand & (D <= dthr)
             ratio = np.maximum(ratio_T, np.nan_to_num(D, nan=0.0) / dconf)
@@ -492,9 +479,28 @@ def _run(imu: ImuData, cfg: RestConfig, noise: NoiseLevels) -> RestStatistic:
                 break
             mask = new
     if cfg.p_velocity > 0:
-        g = float(np.median(np.linalg.norm(imu.accel, axis=1)))
+        g = float(np.median(np.linalg.norm(imu.accel[::max(1, n // 10000)], axis=1)))
         mask = _velocity_check(F, wb, t, mask, sa, cfg, g)
     return RestStatistic(t, T, dof, thr, D, dthr, mask, noise)
+
+
+def _candidates(imu: ImuData, cfg: RestConfig, noise: NoiseLevels):
+    """Window test: ``F``, bias-free gyro, ``T``, dof, threshold, ``T``/confirm level, candidate mask."""
+    t = imu.t
+    wb = imu.gyro - noise.gyro_bias
+    F = gyro_compensated_accel(imu, noise.gyro_bias)
+    w = _samples(cfg.window_s, imu.rate_hz, 2)
+    T, dof, _ = _window_statistic(F, wb, noise.sigma_accel, noise.sigma_gyro, w)
+    thr = _chi2_isf(cfg.p_false, dof)
+    ratio_T = T / _chi2_isf(cfg.p_confirm, dof)
+    cand = T <= thr
+    seg = _segments(cand)
+    if len(seg):
+        seeded = _segment_reduce(np.minimum, T - _chi2_isf(cfg.p_seed, dof), seg) <= 0
+        cand = _mask_from(seg[seeded], len(t))
+    cand = _confirm_gaps(cand, ratio_T)
+    cand = _drop_short(cand, t, cfg.min_rest_s)
+    return F, wb, T, dof, thr, ratio_T, cand
 
 
 def _confidence(st: RestStatistic, seg, p_false):
