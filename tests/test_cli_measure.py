@@ -255,3 +255,32 @@ def test_pipeline_shape_errors_before_filtering(box_imu):
         measure_imu(imu, "rectangle", preset("smartphone"))
     with pytest.raises(ShapeError, match="unknown shape"):
         measure_imu(imu, "sphere", preset("smartphone"))
+
+
+def test_polygon_and_path_through_cli(tmp_path, capsys):
+    rec = str(tmp_path / "poly.zip")
+    assert main(["simulate", "--shape", "polygon", "--points", "0,0;0.5,0;0.6,0.4;0.1,0.35", "--seed", "5", rec]) == 0
+    out = tmp_path / "p.json"
+    assert main(["measure", rec, "--shape", "polygon", "--json", str(out)]) == 0
+    d, t = json.load(open(out)), json.load(open(tmp_path / "poly.truth.json"))
+    assert d["n_rests"] == 5 and d["length_m"] is None
+    assert t["area_m2"] == pytest.approx(0.185, abs=1e-12)  # shoelace of the four points
+    assert abs(d["area_m2"] - t["area_m2"]) < 4 * d["area_sigma_m2"]
+    rec = str(tmp_path / "path.csv")
+    assert main(["simulate", "--shape", "path", "--points", "0,0;0.5,0;0.5,0.3,0.1", "--seed", "5",
+                 "--format", "phonenav", rec]) == 0
+    assert main(["measure", rec, "--shape", "path", "--json", str(out)]) == 0
+    d, t = json.load(open(out)), json.load(open(tmp_path / "path.truth.json"))
+    assert d["area_m2"] is None and len(d["sides_m"]) == 2
+    assert abs(d["length_m"] - t["length_m"]) < 4 * d["length_sigma_m"]
+    assert main(["simulate", "--shape", "polygon", rec]) == 2  # needs --points
+    assert "--points" in capsys.readouterr().err
+
+
+def test_progress_bar_goes_to_stderr(box_run, capsys):
+    from phonenav.cli.measure import measure_file
+
+    rec, _ = box_run
+    m = measure_file(rec, "box", preset("smartphone"), progress=True)
+    err = capsys.readouterr().err
+    assert m.n_rests == 6 and "%|" in err
