@@ -36,6 +36,11 @@ F_TRUE = np.array([-0.0142, 0.6764, 9.9275])  # the fixtures' specific force at 
 W_TRUE = np.array([-0.0287, -0.0076, -0.0083])  # gyro bias, rad/s
 
 
+def rd(path):
+    with open(path, encoding="utf-8") as fh:
+        return fh.read()
+
+
 def fx(*p):
     return os.path.join(FIX, *p)
 
@@ -51,7 +56,7 @@ def zip_dir(src, dst, prefix=""):
 
 def load_phyphox(path, delim=";"):
     """Independent parse of a phyphox CSV: (t, xyz)."""
-    text = open(path).read().replace(",", ".") if delim != "," else open(path).read()
+    text = rd(path).replace(",", ".") if delim != "," else rd(path)
     a = np.genfromtxt(text.splitlines()[1:], delimiter=delim)
     a = a[~np.isnan(a).all(axis=1)]
     return a[:, 0], a[:, 1:4]
@@ -59,7 +64,7 @@ def load_phyphox(path, delim=";"):
 
 def load_sl(path):
     """Independent parse of a Sensor Logger CSV: (time ns as int, xyz in x, y, z order)."""
-    rows = list(csv.DictReader(open(path)))
+    rows = list(csv.DictReader(rd(path).splitlines()))
     t = np.array([int(r["time"]) for r in rows])
     xyz = np.array([[float(r["x"]), float(r["y"]), float(r["z"])] for r in rows])
     return t, xyz
@@ -110,7 +115,7 @@ def test_phyphox_five_csv_variants_read_the_same(tmp_path, delim, comma):
     out = tmp_path / "exp"
     shutil.copytree(fx("phyphox_ios"), out)
     for name in ("Accelerometer.csv", "Gyroscope.csv"):
-        lines = open(fx("phyphox_ios", name)).read().splitlines()
+        lines = rd(fx("phyphox_ios", name)).splitlines()
         conv = [lines[0].replace(";", delim)] + [
             ";".join(c.replace(".", ",") if comma else c for c in ln.split(";")).replace(";", delim)
             for ln in lines[1:]]
@@ -198,7 +203,7 @@ def test_sensorlogger_json_equals_csv(tmp_path):
     out = tmp_path / "csv"
     out.mkdir()
     for name, n in (("TotalAcceleration.csv", 21), ("Gyroscope.csv", 13)):
-        lines = open(fx("sensorlogger_android", name)).read().splitlines()[:n]
+        lines = rd(fx("sensorlogger_android", name)).splitlines()[:n]
         (out / name).write_text("\n".join(lines) + "\n")
     c = read_recording(out)
     np.testing.assert_array_equal(d.t, c.t)
@@ -233,7 +238,7 @@ def test_unit_labelled_csv_g_and_deg_per_s():
 
 
 def test_unit_labelled_csv_without_time_needs_rate(tmp_path):
-    lines = open(fx("generic_units.csv")).read().splitlines()
+    lines = rd(fx("generic_units.csv")).splitlines()
     p = tmp_path / "imu.csv"
     p.write_text("\n".join(",".join(ln.split(",")[1:]) for ln in lines) + "\n")
     msg = expect_error(p, r"no time column.*--rate")
@@ -290,7 +295,7 @@ def test_ms_epoch_pair_offsets_and_start_time():
 def test_androsensor_preamble_semicolon_decimal_comma_mangled_units():
     d = read_recording(fx("androsensor.csv"))
     assert d.meta["format"] == "androsensor"
-    rows = [ln.split(";") for ln in open(fx("androsensor.csv"), encoding="utf-8").read().splitlines()[2:]]
+    rows = [ln.split(";") for ln in rd(fx("androsensor.csv")).splitlines()[2:]]
     num = np.array([[float(c.replace(",", ".")) for c in r[:17]] for r in rows])
     np.testing.assert_array_equal(d.accel, num[:, 0:3])  # ACCELEROMETER, not GRAVITY/LINEAR
     np.testing.assert_array_equal(d.gyro, num[:, 9:12])
@@ -436,10 +441,10 @@ def test_empty_header_only_and_truncated(tmp_path):
     e.write_text("")
     assert str(e) in expect_error(e, r"empty")
     h = tmp_path / "header.csv"
-    h.write_text(open(fx("generic_units.csv")).read().splitlines()[0] + "\n")
+    h.write_text(rd(fx("generic_units.csv")).splitlines()[0] + "\n")
     assert str(h) in expect_error(h, r"header only")
     tr = tmp_path / "trunc.csv"
-    text = open(fx("generic_units.csv")).read()
+    text = rd(fx("generic_units.csv"))
     tr.write_text(text + "1.0000,0.1,0.2")  # a half row at the end
     d = read_recording(tr)
     assert len(d) == 50 and any("truncated final row" in w for w in d.meta["warnings"])
@@ -453,7 +458,7 @@ def test_nan_inside_time_backwards_junk_missing_axis(tmp_path):
     rest_csv(q, extra_rows=lambda r: r[np.r_[0:80, 81, 80, 82:len(r)]])
     assert str(q) in expect_error(q, r"time goes backwards at line 83")
     j = tmp_path / "junk.csv"
-    lines = open(fx("generic_units.csv")).read().splitlines()
+    lines = rd(fx("generic_units.csv")).splitlines()
     lines[7] = lines[7].replace("0.", "abc", 1)
     j.write_text("\n".join(lines) + "\n")
     assert str(j) in expect_error(j, r"non-numeric value .*line 8")
@@ -534,13 +539,13 @@ def test_sensorlogger_writer_read_back(tmp_path):
     ta, a = load_sl(tmp_path / "sl" / "TotalAcceleration.csv")
     np.testing.assert_array_equal(a, imu.accel)  # %.17g: exact, and z,y,x put back in order
     np.testing.assert_allclose((ta - ta[0]) * 1e-9, imu.t - imu.t[0], atol=1e-9)
-    assert open(tmp_path / "sl" / "Gyroscope.csv").readline().strip() == "time,seconds_elapsed,z,y,x"
+    assert rd(tmp_path / "sl" / "Gyroscope.csv").splitlines()[0] == "time,seconds_elapsed,z,y,x"
     assert d.meta["rates_hz"]["gyro"] == pytest.approx(59.4)
 
 
 def test_json_profile_and_truth_helpers(tmp_path):
     write_json(tmp_path / "o" / "x.json", {"a": np.arange(3), "b": np.float64(1.5), "c": float("nan")})
-    assert json.load(open(tmp_path / "o" / "x.json")) == {"a": [0, 1, 2], "b": 1.5, "c": None}
+    assert json.loads(rd(tmp_path / "o" / "x.json")) == {"a": [0, 1, 2], "b": 1.5, "c": None}
     from phonenav.imu import SensorProfile
 
     prof = SensorProfile(name="test", accel_noise_density=1.2e-3, gyro_bias_sigma=3e-4)
@@ -626,7 +631,7 @@ def test_sensorlogger_sqlite_equals_csv(tmp_path):
     db = tmp_path / "export.sqlite"
     con = sqlite3.connect(db)
     for name in ("TotalAcceleration", "Gyroscope", "Metadata"):
-        rows = list(csv.reader(open(fx("sensorlogger_android", f"{name}.csv"))))
+        rows = list(csv.reader(rd(fx("sensorlogger_android", f"{name}.csv")).splitlines()))
         con.execute(f'CREATE TABLE {name} ({",".join(chr(34) + h + chr(34) for h in rows[0])})')
         con.executemany(f'INSERT INTO {name} VALUES ({",".join("?" * len(rows[0]))})',
                         [[int(v) if v.isdigit() and len(v) > 12 else v for v in r] for r in rows[1:]])

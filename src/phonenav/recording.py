@@ -167,9 +167,10 @@ G0 = 9.80665  # m/s^2 per g (the value the apps use)
 FORMATS = {
     "phonenav": "phonenav's own CSV (commented JSON header), file or folder",
     "phyphox": "phyphox export (zip or folder; Accelerometer.csv + Gyroscope.csv, any CSV variant)",
-    "sensorlogger": "Sensor Logger export (zip or folder of CSVs, or the JSON export)",
+    "sensorlogger": "Sensor Logger export (zip or folder of CSVs, the JSON or the SQLite export)",
     "generic": "one CSV with all channels and units in the headers (or columns=/units= options)",
-    "persensor": "one CSV per sensor (Timestamp,X,Y,Z as MATLAB Mobile writes; *accel*/*gyro* names)",
+    "persensor": "one file per sensor, told by its name (*accel*, *gyro*): MATLAB Mobile Timestamp,X,Y,Z "
+                 "CSVs, ms-epoch loggers, headerless research-logger .txt",
     "androsensor": "AndroSensor CSV (semicolon, preamble line)",
     "physicstoolbox": "Physics Toolbox Sensor Suite multi-record CSV (gFx..gFz in g, wx..wz in rad/s)",
 }
@@ -223,6 +224,8 @@ class _Files:
                     if info.is_dir() or n.startswith("__MACOSX/") or os.path.basename(n).startswith("."):
                         continue
                     self._paths[n] = n
+            elif os.path.isfile(path) and path.lower().endswith(".zip"):
+                raise RecordingError(path, "not a valid zip file (truncated download?)")
             elif os.path.isfile(path):
                 self.kind = "file"
                 self._paths[os.path.basename(path)] = path
@@ -264,7 +267,19 @@ class _Files:
             return data.decode("latin-1")
 
     def head(self, name: str, n: int = 4) -> list[str]:
-        return [ln for ln in self.text(name).splitlines()[: n + 8] if ln.strip()][:n]
+        """The first ``n`` non-blank lines (reads only the start of the file)."""
+        if self._zip is not None:
+            with self._zip.open(self._paths[name]) as fh:
+                data = fh.read(8192)
+        else:
+            with open(self._paths[name], "rb") as fh:
+                data = fh.read(8192)
+        text = data.decode("utf-8-sig", errors="replace")
+        return [ln for ln in text.splitlines()[: n + 8] if ln.strip()][:n]
+
+    def close(self) -> None:
+        if self._zip is not None:
+            self._zip.close()
 
 
 # --- tables ------------------------------------------------------------------------------------
@@ -416,8 +431,8 @@ def _ints(tab: _Table, j: int) -> np.ndarray | None:
             return None
         if np.abs(f).max() < 2.0**53:
             return f.astype(np.int64)
-        return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j, dtype=np.int64, quotechar='"',
-                          comments=None, ndmin=1)
+        return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j,
+                          dtype=np.int64, quotechar='"', comments=None, ndmin=1)
     col = tab.data[:, j]
     if np.char.isdigit(np.char.lstrip(col, "-")).all():
         return col.astype(np.int64)
@@ -827,7 +842,8 @@ def _read_phyphox(files: _Files, opts: dict) -> ImuData:
         meta["device"] = " ".join(p for p in (props.get("deviceBrand"), props.get("deviceModel")) if p) or None
         meta["phyphox"] = props
         brand = (props.get("deviceBrand") or "").lower()
-        meta["platform"] = "ios" if brand == "apple" or "iphone" in (props.get("deviceModel") or "").lower() else "android"
+        ios = brand == "apple" or "iphone" in (props.get("deviceModel") or "").lower()
+        meta["platform"] = "ios" if ios else "android"
     tm = files.find("meta/time.csv")
     if tm:
         tab = _parse_table(files.text(tm), files.where(tm))
@@ -1254,29 +1270,41 @@ def read_recording(path, *, fmt: str | None = None, rate_hz: float | None = None
     ``gaps``: 'error' refuses data with gaps > ``max_gap`` (default 5 median intervals); 'longest'
     keeps the longest gap-free piece. Raises :class:`RecordingError` naming the file and the problem.
     """
+    where = " + ".join(map(os.fspath, path)) if isinstance(path, (list, tuple)) else os.fspath(path)
     if isinstance(units, str):
         try:
             units = dict(kv.split("=", 1) for kv in units.replace(" ", "").split(",") if kv)
         except ValueError:
-            raise RecordingError(str(path), f"bad units option {units!r} (want e.g. accel=g,gyro=deg/s,time=ms)") from None
+            raise RecordingError(where, f"bad units option {units!r} (want e.g. accel=g,gyro=deg/s,time=ms)") from None
+    if units and set(units) - {"accel", "gyro", "time"}:
+        raise RecordingError(where, f"unknown units key(s) {sorted(set(units) - {'accel', 'gyro', 'time'})}; "
+                                    "use accel, gyro, time")
     if gaps not in ("error", "longest"):
-        raise RecordingError(str(path), f"gaps must be 'error' or 'longest', not {gaps!r}")
+        raise RecordingError(where, f"gaps must be 'error' or 'longest', not {gaps!r}")
+    if fmt is not None and fmt not in FORMATS:
+        raise RecordingError(where, f"unknown format {fmt!r}; " + _supported())
     opts = {"rate_hz": rate_hz, "columns": columns, "units": units, "platform": platform, "gaps": gaps,
             "max_gap": max_gap}
     files = _Files(path)
+    try:
+        return _dispatch(files, fmt, opts)
+    finally:
+        files.close()
+
+
+def _dispatch(files: _Files, fmt: str | None, opts: dict) -> ImuData:
     if files.kind in ("file", "files"):
         for n in files.names:
             if os.path.getsize(files.where(n)) == 0:
                 raise RecordingError(files.where(n), "file is empty")
-    if fmt is not None and fmt not in FORMATS:
-        raise RecordingError(files.label, f"unknown format {fmt!r}; " + _supported())
+    single = ("phonenav", "generic", "androsensor", "physicstoolbox")
     main = None
-    if columns is not None and fmt in (None, "generic"):
+    if opts["columns"] is not None and fmt in (None, "generic"):
         fmt = "generic"
-    if fmt is None or fmt in ("phonenav", "generic", "androsensor", "physicstoolbox"):
+    if fmt is None or fmt in single:
         dfmt, main = _detect(files)
         fmt = fmt or dfmt
-        if main is None and fmt in ("phonenav", "generic", "androsensor", "physicstoolbox"):
+        if main is None and fmt in single:
             csvs = [n for n in files.names if n.lower().endswith((".csv", ".txt", ".tsv"))]
             if len(csvs) != 1:
                 raise RecordingError(files.label, f"format {fmt} is one CSV file; found {len(csvs)} files")
