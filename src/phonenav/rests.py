@@ -255,20 +255,27 @@ def gyro_compensated_accel(imu: ImuData, gyro_bias: np.ndarray | None = None) ->
     return _rotate_to_first(imu.accel, imu.gyro - b, np.diff(imu.t))
 
 
-def _window_var(x: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-window (non-overlapping, ``w`` samples) pooled variance over the 3 axes, and window means."""
+def _window_var(x: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-window (non-overlapping, ``w`` samples) pooled variance over the 3 axes, window means,
+    and lag-1 autocorrelation."""
     m = x.shape[0] // w
     xb = x[: m * w].reshape(m, w, 3)
     mean = xb.mean(axis=1)
-    var = ((xb - mean[:, None, :]) ** 2).sum(axis=(1, 2)) / (3 * (w - 1))
-    return var, mean
+    d = xb - mean[:, None, :]
+    ss = (d**2).sum(axis=(1, 2))
+    var = ss / (3 * (w - 1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = (d[:, 1:] * d[:, :-1]).sum(axis=(1, 2)) / ss
+    return var, mean, rho
 
 
 def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None) -> NoiseLevels:
     """Per-sample noise sigmas (from ``profile`` if given, else from the quietest data windows) and gyro bias.
 
     From data: ``s^2 = Q_q(var_win) / (chi2.ppf(q, nu)/nu)``, ``nu = 3(w-1)``, over non-overlapping
-    windows of ``quiet_window_s``. The gyro bias is the median of the gyro window means over the
+    windows of ``quiet_window_s``, times ``1 + 2 rho_1`` (lag-1 autocorrelation of the quiet
+    windows: resampled streams are low-passed, their window means vary like white noise of that
+    level). The gyro bias is the median of the gyro window means over the
     windows quiet in both sensors (both variances below their ``2q`` quantile).
     """
     cfg = config or RestConfig()
@@ -276,8 +283,8 @@ def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None)
     w = min(_samples(cfg.quiet_window_s, fs, 3), max(len(imu) // 4, 3))
     if len(imu) < 2 * w:
         w = max(2, len(imu) // 2)
-    va, _ = _window_var(imu.accel, w)
-    vg, mg = _window_var(imu.gyro, w)
+    va, _, ra = _window_var(imu.accel, w)
+    vg, mg, rg = _window_var(imu.gyro, w)
     nu = 3 * (w - 1)
     q = cfg.quiet_quantile
     corr = stats.chi2.ppf(q, nu) / nu
@@ -291,8 +298,12 @@ def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None)
         sg2 = profile.gyro_noise_density**2 * fs + profile.gyro_resolution**2 / 12.0
         src = "profile"
     else:
-        sa2 = np.quantile(va, q) / corr
-        sg2 = np.quantile(vg, q) / corr
+        # resampled (interpolated) streams are low-passed: lower per-sample variance, correlated
+        # neighbours, same low-frequency density; (1 + 2 rho_1) restores the white-equivalent level
+        ka = 1.0 + 2.0 * max(0.0, float(np.nanmedian(ra[quiet])) + 1.0 / w)
+        kg = 1.0 + 2.0 * max(0.0, float(np.nanmedian(rg[quiet])) + 1.0 / w)
+        sa2 = np.quantile(va, q) / corr * ka
+        sg2 = np.quantile(vg, q) / corr * kg
         src = "data"
         cap_a, cap_g = MAX_ACCEL_DENSITY**2 * fs, MAX_GYRO_DENSITY**2 * fs
         if sa2 > cap_a or sg2 > cap_g:
