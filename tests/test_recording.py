@@ -667,3 +667,20 @@ def test_two_files_with_the_same_name(tmp_path):
     ref = read_recording(fx("phyphox_ios"))
     np.testing.assert_allclose(d.accel, ref.accel, rtol=1e-9)
     np.testing.assert_allclose(d.gyro, ref.gyro, rtol=1e-9)
+
+
+def test_interleaved_rows_one_sensor_per_row(tmp_path):
+    n = 100
+    t = np.arange(n) / 200.0
+    acc_rows = np.arange(n) % 2 == 0
+    lines = ["Time (s),Accelerometer X (m/s^2),Accelerometer Y (m/s^2),Accelerometer Z (m/s^2),"
+             "Gyroscope X (rad/s),Gyroscope Y (rad/s),Gyroscope Z (rad/s)"]
+    for k in range(n):
+        vals = f"0.1,0.2,{9.8 + t[k]:.6f},,," if acc_rows[k] else f",,,0.01,{t[k]:.6f},0.03"
+        lines.append(f"{t[k]:.4f},{vals}")
+    p = tmp_path / "interleaved.csv"
+    p.write_text("\n".join(lines) + "\n")
+    d = read_recording(p)
+    np.testing.assert_allclose(d.accel[:, 2], 9.8 + d.t, atol=1e-6)  # linear in t: interpolation is exact
+    np.testing.assert_allclose(d.gyro[:, 1], d.t, atol=1e-6)
+    assert sum("interleaved" in w for w in d.meta["warnings"]) == 2

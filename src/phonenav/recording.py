@@ -662,6 +662,10 @@ def _clean(s: _Stream, name: str, warnings: list) -> _Stream:
         n = good[-1] + 1 if good.size else 0
         if n < t.size:
             t, xyz, lines = t[:n], xyz[:n], lines[:n]
+    empty = np.isnan(xyz).all(axis=1) & np.isfinite(t)
+    if empty.mean() >= 0.2 and (~empty).sum() >= 2:  # interleaved rows: each row holds one sensor's values
+        warnings.append(f"{s.where}: {name} values on {int((~empty).sum())} of {t.size} rows (interleaved rows)")
+        t, xyz, lines = t[~empty], xyz[~empty], lines[~empty]
     bad = ~np.isfinite(t) | ~np.isfinite(xyz).all(axis=1)
     if bad.any():
         k = int(np.argmax(bad))
