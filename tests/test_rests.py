@@ -141,3 +141,50 @@ def test_problems_report_counts():
     s = summarize(d, rests)
     assert s.n_rests == len(m.rests) and s.starts_at_rest and s.ends_at_rest
     assert s.longest_motion_s == pytest.approx(np.diff(m.moves, axis=1).max(), abs=0.3)
+
+
+def test_noise_estimated_from_data_matches_profile():
+    from phonenav.rests import estimate_noise
+    sa = PROFILE.accel_noise_density * 10.0
+    sg = np.hypot(PROFILE.gyro_noise_density * 10.0, PROFILE.gyro_resolution / np.sqrt(12))
+    # white (one clock) and resampled (two jittered clocks, interpolated) static records
+    white = _static(20000, np.random.default_rng(4))
+    m = motion.rectangle(0.1, 0.1, move_durations=1.0, rest_durations=[150.0, 0, 0, 0, 1.0])
+    resampled = imum.simulate_imu(m, PROFILE, np.random.default_rng(4))
+    for d in (white, resampled):
+        nz = estimate_noise(d)
+        assert nz.source == "data" and not nz.warnings
+        assert nz.sigma_accel == pytest.approx(sa, rel=0.12)
+        assert nz.sigma_gyro == pytest.approx(sg, rel=0.12)
+        # the quiet-window median leans to a quantisation level; the refined bias does not
+        st = rest_statistic(d)
+        assert st.rest_mask[d.t < 149].mean() > 0.99
+        true_bias = d.meta["true_errors"].gyro_bias_series[st.rest_mask].mean(axis=0)
+        se = sg / np.sqrt(st.rest_mask.sum())  # white-noise standard error of the mean
+        assert np.all(np.abs(st.noise.gyro_bias - true_bias) < 5 * se + 1e-5)
+
+
+def test_realistic_runs_without_profile():
+    errs = []
+    for seed in range(100, 124):
+        m, d = _case(seed)
+        e = _match(detect_rests(d), m.rests)
+        assert np.abs(e).max() <= TOL, f"seed {seed}: boundary errors {np.round(e, 3)}"
+        errs.append(e)
+    assert np.median(np.abs(np.concatenate(errs))) < 0.06
+
+
+def test_rest_statistic_is_vectorised_and_consistent_with_direct_sums():
+    m, d = _case(3)
+    st = rest_statistic(d, profile=PROFILE)
+    from phonenav.rests import gyro_compensated_accel
+    F = gyro_compensated_accel(d, st.noise.gyro_bias)
+    wb = d.gyro - st.noise.gyro_bias
+    w = 10
+    for k in (0, 3, 500, len(d) // 2, len(d) - 1):
+        lo, hi = max(0, k - w // 2), min(len(d), k - w // 2 + w)
+        Fs = F[lo:hi]
+        T = ((Fs - Fs.mean(0)) ** 2).sum() / st.noise.sigma_accel**2 + (wb[lo:hi] ** 2).sum() / st.noise.sigma_gyro**2
+        assert st.T[k] == pytest.approx(T, rel=1e-9)
+        assert st.dof[k] == 6 * (hi - lo) - 3
+    assert st.rest_mask.dtype == bool and st.rest_mask.shape == d.t.shape
