@@ -1,0 +1,151 @@
+"""``phonenav seed [--out DIR]``: the seed thesis's chapter-5 experiment, redone with its bugs fixed.
+
+The seed (Kyllo 2012) generated one loop of a 0.3 m square (figs. 5.1-5.6), added noise and
+ran the navigation equations by forward Euler (figs. 5.8-5.10), which diverged wildly because
+of bugs in its Matlab (R started as zeros, the whole data set's skew matrix fed into the
+Euler-rate matrix, a 6-long state). Here: the same motion and noise (``seed2012`` preset,
+seeded), the same Euler in DCM form, and a 4th-order integrator beside it.
+
+Each experiment in :data:`EXPERIMENTS` is a function ``(seed) -> (summary dict, figures)``,
+figures being ``(file name, make(path) -> Figure)`` pairs; a later experiment (e.g. the
+Kalman filter on the same runs) is appended to that list.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from ..frames import GRAVITY
+
+DEFAULT_OUT = "phonenav-seed"
+DEFAULT_SEED = 2012
+RUNS = 3
+RATE_HZ = 100.0
+PROFILE = "seed2012"
+
+
+def _errors(sol, truth) -> dict:
+    e = np.linalg.norm(sol.p - truth.p, axis=1)
+    return {
+        "max_position_error_m": float(e.max()),
+        "final_position_error_m": float(e[-1]),
+        "max_velocity_error_m_s": float(np.linalg.norm(sol.v - truth.v, axis=1).max()),
+    }
+
+
+def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float = GRAVITY):
+    """Seed ch. 5: the square, its noise-free and noisy IMU data, Euler vs high-order runs.
+
+    Returns ``(summary, figures)``. ``summary``: ``noise_free`` (per method: max and final
+    position error norm over the 16 s, max velocity error) and ``runs`` (per noisy run: the
+    position error norm after 16 s per method and the Euler - high difference).
+    """
+    from ..imu import preset, simulate_imu
+    from ..motion import seed_square
+    from ..plots import seed as plots
+    from ..strapdown import mechanise
+
+    truth = seed_square().truth(RATE_HZ)
+    x0 = dict(p0=truth.p[0], v0=truth.v[0], R0=truth.R[0], g=g)
+    methods = ("euler", "high")
+
+    clean = simulate_imu(truth, preset("ideal"), np.random.default_rng(seed), g=g)
+    clean_sols = {m: mechanise(clean, method=m, **x0) for m in methods}
+
+    rngs = np.random.default_rng(seed).spawn(runs)
+    noisy, noisy_sols, run_summary = [], [], []
+    for k, rng in enumerate(rngs, start=1):
+        imu = simulate_imu(truth, preset(PROFILE), rng, g=g)
+        sols = {m: mechanise(imu, method=m, **x0) for m in methods}
+        noisy.append(imu)
+        noisy_sols.append(sols)
+        drift = {m: float(np.linalg.norm(sols[m].p[-1] - truth.p[-1])) for m in methods}
+        run_summary.append({
+            "run": k,
+            "euler_drift_m": drift["euler"],
+            "high_drift_m": drift["high"],
+            "euler_minus_high_m": float(np.linalg.norm(sols["euler"].p[-1] - sols["high"].p[-1])),
+        })
+
+    summary = {
+        "seed": int(seed),
+        "profile": PROFILE,
+        "rate_hz": RATE_HZ,
+        "duration_s": float(truth.t[-1] - truth.t[0]),
+        "noise_free": {m: _errors(s, truth) for m, s in clean_sols.items()},
+        "runs": run_summary,
+    }
+
+    figures = [
+        ("fig_5_01_path.png", lambda path: plots.fig_5_1_path(truth, path)),
+        ("fig_5_02_position_x.png", lambda path: plots.fig_5_2_position_x(truth, path)),
+        ("fig_5_03_velocity_x.png", lambda path: plots.fig_5_3_velocity_x(truth, path)),
+        ("fig_5_04_acceleration_x.png", lambda path: plots.fig_5_4_acceleration_x(truth, path)),
+        ("fig_5_05_specific_force_noisy.png", lambda path: plots.fig_5_5_specific_force(truth, noisy[0], g, path)),
+        ("fig_5_06_angular_rate.png", lambda path: plots.fig_5_6_angular_rate(truth, noisy[0], path)),
+        ("fig_5_07_euler_method.png", lambda path: plots.fig_5_7_euler_method(truth, (0.4, 0.2, 0.1), path)),
+    ]
+    for k in range(runs):
+        figures.append((f"fig_5_{8 + k:02d}_navigation_run{k + 1}.png",
+                        lambda path, k=k: plots.fig_nav_run(k + 1, truth, noisy_sols[k], clean_sols, path, PROFILE)))
+    return summary, figures
+
+
+#: (name, experiment) pairs run in order by ``phonenav seed``; append new ones here.
+EXPERIMENTS = [("navigation", navigation_experiment)]
+
+
+def format_summary(summary: dict) -> str:
+    """Human-readable lines for the navigation experiment's summary."""
+    nav = summary["navigation"]
+    lines = [f"seed square, {nav['duration_s']:g} s at {nav['rate_hz']:g} Hz; "
+             f"noise: {nav['profile']} (seed {nav['seed']})",
+             "noise-free integration error (max |p - p_true| over the run, final):"]
+    for m, e in nav["noise_free"].items():
+        lines.append(f"  {m:>5}: {e['max_position_error_m']:.3e} m max, {e['final_position_error_m']:.3e} m final, "
+                     f"velocity {e['max_velocity_error_m_s']:.3e} m/s max")
+    lines.append("noisy runs, position error after 16 s:")
+    for r in nav["runs"]:
+        lines.append(f"  run {r['run']}: euler {r['euler_drift_m']:.4f} m, high {r['high_drift_m']:.4f} m "
+                     f"(euler - high {r['euler_minus_high_m']:.2e} m)")
+    lines.append("the drift is the sensors' bias and noise, not the integrator: Euler and high order agree "
+                 "to millimetres while both drift by metres.")
+    return "\n".join(lines)
+
+
+def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
+    """Run every experiment, save its figures in ``out`` and return the merged summary."""
+    import matplotlib.pyplot as plt
+
+    os.makedirs(out, exist_ok=True)
+    summary, files = {}, []
+    for name, experiment in EXPERIMENTS:
+        summary[name], figures = experiment(seed)
+        for fname, make in figures:
+            path = os.path.join(out, fname)
+            plt.close(make(path))
+            files.append(fname)
+    summary["figures"] = files
+    with open(os.path.join(out, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    return summary
+
+
+def register(sub) -> None:
+    p = sub.add_parser("seed", help="reproduce the seed thesis's figures 5.1-5.10 (fixed)",
+                       description="Reproduce the 2012 thesis's trajectory generator and navigation "
+                                   "simulation (figs. 5.1-5.10) with its bugs fixed: Euler vs a "
+                                   "4th-order integrator, noise-free and with the seed's noise.")
+    p.add_argument("--out", metavar="DIR", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT}/)")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"random seed of the noisy runs (default {DEFAULT_SEED})")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    summary = run_experiments(args.out, args.seed)
+    print(format_summary(summary))
+    print(f"wrote {len(summary['figures'])} figures and summary.json to {args.out}/")
+    return 0

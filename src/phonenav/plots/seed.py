@@ -1,0 +1,192 @@
+"""Figures 5.1-5.10 of the seed thesis (Kyllo 2012, ch. 5), redrawn with its bugs fixed.
+
+Each function takes data (:class:`~phonenav.motion.Truth`, :class:`~phonenav.recording.ImuData`,
+:class:`~phonenav.strapdown.NavSolution`), returns the figure and saves it when ``path`` is given.
+"""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+AXES = ("x (east)", "y (north)", "z (up)")
+COLORS = ("tab:red", "tab:green", "tab:blue")
+METHOD_STYLE = {"euler": ("tab:orange", "--", "forward Euler (seed)"),
+                "high": ("tab:purple", "-", "RK4, cubic inputs (order 4)")}
+
+
+def _save(fig, path):
+    if path is not None:
+        os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+    return fig
+
+
+def _shade_rests(ax, rests):
+    for k, (a, b) in enumerate(np.asarray(rests).reshape(-1, 2)):
+        ax.axvspan(a, b, color="0.9", zorder=0, label="rest" if k == 0 else None)
+
+
+def fig_5_1_path(truth, path=None):
+    """Fig. 5.1: the square in the x-y plane of n, corners marked in the order visited."""
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.plot(truth.p[:, 0], truth.p[:, 1], "-", color="tab:blue", lw=2, label="path")
+    ax.plot(truth.p[0, 0], truth.p[0, 1], "ko", label="start t = 0 s")
+    for k, c in enumerate(truth.corners):
+        ax.annotate(f"rest {k + 1}", c[:2], textcoords="offset points", xytext=(6, 6 - 14 * (k % 2)), fontsize=8)
+        ax.plot(c[0], c[1], "s", color="tab:red", ms=6, label="corners (rests)" if k == 0 else None)
+    for i in np.linspace(0, len(truth.t) - 1, 9)[:-1].astype(int) + len(truth.t) // 16:
+        i = min(i, len(truth.t) - 2)
+        d = truth.v[i, :2]
+        if np.linalg.norm(d) > 1e-3:
+            ax.annotate("", truth.p[i, :2] + 0.02 * d / np.linalg.norm(d), truth.p[i, :2],
+                        arrowprops=dict(arrowstyle="->", color="tab:blue"))
+    ax.set_xlabel("$p_x$ east (m)")
+    ax.set_ylabel("$p_y$ north (m)")
+    ax.set_title("Fig. 5.1  Trajectory generator: one loop of the 0.3 m square")
+    ax.set_aspect("equal")
+    ax.margins(0.15)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="center")
+    return _save(fig, path)
+
+
+def _x_axis(truth, y, ylabel, title, path):
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    _shade_rests(ax, truth.rests)
+    ax.plot(truth.t, y, color="tab:red", lw=1.5, label="x (east)")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.set_xlim(truth.t[0], truth.t[-1])
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_5_2_position_x(truth, path=None):
+    """Fig. 5.2: x position, ``p = (f/w)(t - sin(w t)/w)`` along the sides."""
+    return _x_axis(truth, truth.p[:, 0], "$p_x$ (m)", "Fig. 5.2  Simulated x position", path)
+
+
+def fig_5_3_velocity_x(truth, path=None):
+    """Fig. 5.3: x velocity, ``v = (f/w)(1 - cos w t)``: bell-shaped, zero at the corners."""
+    return _x_axis(truth, truth.v[:, 0], "$v_x$ (m/s)", "Fig. 5.3  Simulated x velocity", path)
+
+
+def fig_5_4_acceleration_x(truth, path=None):
+    """Fig. 5.4: x acceleration, ``a = f sin(w t)``, ``f = 0.3 pi / 2 m/s^2``, ``w = pi rad/s``."""
+    return _x_axis(truth, truth.a[:, 0], "$a_x$ (m/s$^2$)", "Fig. 5.4  Simulated x acceleration (kinematic)", path)
+
+
+def fig_5_5_specific_force(truth, imu, g, path=None, zoom=(4.0, 5.0)):
+    """Fig. 5.5: noisy accelerometer output ``f = a - g`` (z reads +g), full run and a zoom."""
+    fig, axs = plt.subplots(2, 2, figsize=(11, 6), gridspec_kw={"width_ratios": [2.2, 1]}, sharex="col")
+    f_true = truth.specific_force(g)
+    sel = (imu.t >= zoom[0]) & (imu.t <= zoom[1])
+    for row, idx, lab in ((0, [0, 1], "horizontal x, y"), (1, [2], "vertical z")):
+        for col, mask in ((0, slice(None)), (1, sel)):
+            ax = axs[row, col]
+            for i in idx:
+                ax.plot(imu.t[mask], imu.accel[mask, i], color=COLORS[i], lw=0.6, alpha=0.8, label=f"{AXES[i]} measured")
+                ax.plot(truth.t[mask if col else slice(None)], f_true[mask if col else slice(None), i],
+                        color="k", lw=0.8, ls=":", label="true" if i == idx[-1] else None)
+            ax.grid(True, alpha=0.3)
+            ax.set_ylabel(f"$\\tilde f$ {lab} (m/s$^2$)")
+        axs[row, 0].legend(fontsize=7, ncol=3, loc="upper right")
+    axs[1, 0].set_xlabel("time t (s)")
+    axs[1, 1].set_xlabel(f"time t (s), zoom {zoom[0]:g}-{zoom[1]:g} s")
+    fig.suptitle(f"Fig. 5.5  Simulated specific force with noise ({imu.meta.get('profile', 'noisy')}), f = a - g")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_5_6_angular_rate(truth, imu, path=None):
+    """Fig. 5.6: angular rate (a) without noise (identically 0) and (b) with noise and bias, deg/s."""
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8), sharey=False)
+    for i in range(3):
+        axs[0].plot(truth.t, np.degrees(truth.w_b[:, i]), color=COLORS[i], lw=1, label=AXES[i])
+        axs[1].plot(imu.t, np.degrees(imu.gyro[:, i]), color=COLORS[i], lw=0.5, alpha=0.8, label=AXES[i])
+    axs[0].set_title("(a) without noise")
+    axs[1].set_title(f"(b) with noise and bias ({imu.meta.get('profile', 'noisy')})")
+    for ax in axs:
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel(r"$\tilde\omega$ (deg/s)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Fig. 5.6  Angular rate without and with noise")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_5_7_euler_method(truth, coarse_step, path=None):
+    """Fig. 5.7: forward Euler ``x_{k+1} = x_k + Ts f(x_k)`` on ``dv/dt = a`` at coarse steps:
+    the rate is frozen over each step, and the error shrinks with the step."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    t, a, v = truth.t, truth.a[:, 0], truth.v[:, 0]
+    span = t <= 2.0 + 1e-9
+    ax.plot(t[span], v[span], "k-", lw=1.5, label="exact $v_x(t)$")
+    for Ts, c in zip(coarse_step, ("tab:orange", "tab:green", "tab:purple")):
+        tk = np.arange(0.0, 2.0 + 1e-9, Ts)
+        ak = np.interp(tk, t, a)
+        vk = np.concatenate([[0.0], Ts * np.cumsum(ak[:-1])])
+        ax.plot(tk, vk, "o--", color=c, ms=4, lw=0.8, label=f"Euler, Ts = {Ts:g} s")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("$v_x$ (m/s)")
+    ax.set_title("Fig. 5.7  Forward Euler: constant rate over each step, first-order error")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
+    """Figs. 5.8-5.10: one noisy run of the navigation equations, Euler vs high order.
+
+    ``sols`` maps method -> NavSolution of the noisy data; ``noise_free`` (optional) maps
+    method -> NavSolution of the noise-free data (their error is the integrator's own).
+    """
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.6))
+    ax = axs[0]
+    ax.plot(truth.p[:, 0], truth.p[:, 1], "k-", lw=2, label="truth")
+    for m, s in sols.items():
+        c, ls, lab = METHOD_STYLE[m]
+        ax.plot(s.p[:, 0], s.p[:, 1], color=c, ls=ls, lw=1.2, label=lab)
+    ax.set_xlabel("$p_x$ east (m)")
+    ax.set_ylabel("$p_y$ north (m)")
+    ax.set_title("(a) horizontal path")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    ax = axs[1]
+    for i in range(3):
+        ax.plot(truth.t, truth.p[:, i], color=COLORS[i], lw=2, alpha=0.35)
+        for m, s in sols.items():
+            c, ls, _ = METHOD_STYLE[m]
+            ax.plot(s.t, s.p[:, i], color=COLORS[i], ls=ls, lw=1, label=f"{AXES[i][0]} {m}")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("position (m)")
+    ax.set_title("(b) position per axis (thick: truth)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=6, ncol=3)
+    ax = axs[2]
+    for m, s in sols.items():
+        c, ls, lab = METHOD_STYLE[m]
+        ax.semilogy(s.t[1:], np.linalg.norm(s.p - truth.p, axis=1)[1:], color=c, ls=ls, label=f"{lab}, noisy")
+    if noise_free:
+        for m, s in noise_free.items():
+            c, ls, lab = METHOD_STYLE[m]
+            err = np.linalg.norm(s.p - truth.p, axis=1)[1:]
+            ax.semilogy(s.t[1:], np.maximum(err, 1e-12), color=c, ls=":", lw=1, label=f"{lab}, noise-free")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("position error |p - p_true| (m)")
+    ax.set_title("(c) position error")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.suptitle(f"Fig. 5.{7 + k}  Navigation equations, simulation example {k} ({profile} noise), fixed")
+    fig.tight_layout()
+    return _save(fig, path)
