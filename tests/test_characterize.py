@@ -361,3 +361,68 @@ def test_predicted_spread_limits():
     assert np.allclose(C.predicted_spread(t, 0.0, 2.0, 1e3), 2.0 * t, rtol=1e-3)  # bias held: s t
     t = np.array([1e5, 1e6])
     assert np.allclose(C.predicted_spread(t, 0.0, 2.0, 1.0), np.sqrt(2 * 4.0 * 1.0 * t), rtol=1e-3)  # white, N^2 = 2 s^2 T
+
+
+def test_profile_round_trip_through_simulate_imu():
+    """simulate_imu(profile P) -> characterize -> to_profile recovers P's noise model."""
+    imu_mod = pytest.importorskip("phonenav.imu")
+    if not hasattr(imu_mod, "simulate_imu"):
+        pytest.skip("simulate_imu not available")
+    from phonenav.motion import Truth
+
+    n = int(3600 * FS)
+    t = np.arange(n) / FS
+    z = np.zeros((n, 3))
+    truth = Truth(t, z, z, z, np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z)
+    P = imu_mod.SensorProfile(
+        accel_noise_density=NA, gyro_noise_density=NG, accel_bias_instability=2e-3, gyro_bias_instability=1e-4,
+        accel_bias_tau=60.0, gyro_bias_tau=60.0, accel_bias_sigma=0.05, gyro_bias_sigma=5e-3,
+    )
+    imu = imu_mod.simulate_imu(truth, P, np.random.default_rng(18))
+    c = C.characterize(imu)
+    q = c.to_profile(base=P)
+    assert abs(q.accel_noise_density / NA - 1) < 0.1 and abs(q.gyro_noise_density / NG - 1) < 0.1
+    assert abs(q.accel_bias_instability / 2e-3 - 1) < 0.3 and abs(q.gyro_bias_instability / 1e-4 - 1) < 0.3
+    assert 30 < q.accel_bias_tau < 120 and 30 < q.gyro_bias_tau < 120
+    assert q.accel_rate_random_walk == 0.0 and q.sources["accel_bias_tau"].startswith("measured")
+    e = imu.meta["true_errors"]
+    assert np.all(np.abs(c.gyro.bias - e.gyro_bias) < 3 * c.gyro.bias_se)
+    assert np.all(np.abs(c.accel.bias - e.accel_bias) < 3 * c.accel.bias_se)
+
+
+def test_handling_at_the_ends_is_trimmed():
+    rng = np.random.default_rng(19)
+    n = int(600 * FS)
+    imu = static_imu(white(rng, n, NA), white(rng, n, NG))
+    a, w = imu.accel.copy(), imu.gyro.copy()
+    a[: int(20 * FS)] += 2.0 * rng.standard_normal((int(20 * FS), 3))  # putting it down
+    w[-int(15 * FS):] += 1.0 * rng.standard_normal((int(15 * FS), 3))  # picking it up
+    c = C.characterize(ImuData(imu.t, a, w, None, {"source": "x"}))
+    assert any(m.startswith("trimmed handling") for m in c.warnings)
+    assert 555 <= c.duration_s <= 565
+    assert np.allclose(c.to_json_dict()["accel_noise_density_mps2_rthz"], NA, rtol=0.1)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    b=st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
+    s=st.lists(st.floats(-0.05, 0.05), min_size=3, max_size=3),
+    seed=st.integers(0, 2**31),
+)
+def test_calibration_is_exact_on_noise_free_rests(b, s, seed):
+    rng = np.random.default_rng(seed)
+    Rs = FACES + [Rotation.from_rotvec(v).as_matrix() for v in rng.normal(0, 1.0, (2, 3))]
+    chunks = []
+    for R in Rs:
+        f = (R.T @ np.array([0, 0, G])) * (1 + np.array(s)) + np.array(b)
+        chunks += [np.tile(f, (300, 1)), f + 1.5 * rng.standard_normal((100, 3))]
+    a = np.vstack(chunks)
+    w = np.zeros_like(a)
+    moving = np.concatenate([np.r_[np.zeros(300), np.ones(100)] for _ in Rs]).astype(bool)
+    w[moving] = rng.standard_normal((moving.sum(), 3))
+    cal = C.calibrate_multiposition(ImuData(np.arange(len(a)) / FS, a, w, None, {}), model="diag")
+    assert np.allclose(cal.accel_bias, b, atol=1e-7)
+    assert np.allclose(np.diag(cal.accel_T), 1 / (1 + np.array(s)), atol=1e-8)

@@ -343,6 +343,42 @@ def check_static(imu: ImuData, g: float = GRAVITY, window_s: float = 1.0, max_ti
     return warnings
 
 
+def _disturbed(imu: ImuData, window_s: float, max_tilt_deg: float):
+    i0, am, asd, wm, wsd = window_stats(imu, window_s)
+    bad = (asd > 5 * np.percentile(asd, 10) + 0.02) | (wsd > 5 * np.percentile(wsd, 10) + 0.005)
+    u = am / np.linalg.norm(am, axis=1, keepdims=True)
+    u0 = np.median(u, axis=0)
+    u0 /= np.linalg.norm(u0)
+    tilt = np.degrees(np.arccos(np.clip(u @ u0, -1, 1)))
+    return i0, bad | (tilt > max_tilt_deg)
+
+
+def trim_handling(imu: ImuData, window_s: float = 1.0, max_trim_fraction: float = 0.2, max_tilt_deg: float = 2.0) -> tuple[ImuData, list[str]]:
+    """Cut the handling at the start and end of a static record (putting the phone down, picking
+    it up): keep the longest run of undisturbed 1-s windows (criteria of :func:`check_static`)
+    less 2 s margins, if it holds >= ``1 - max_trim_fraction`` of the record; else return ``imu``
+    unchanged (then :func:`check_static` decides)."""
+    if imu.duration < 20 * window_s:
+        return imu, []
+    i0, bad = _disturbed(imu, window_s, max_tilt_deg)
+    if not bad.any():
+        return imu, []
+    good = np.concatenate([[0], (~bad).astype(int), [0]])
+    d = np.diff(good)
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    if starts.size == 0:
+        return imu, []
+    k = int(np.argmax(ends - starts))
+    a, b = starts[k] + 2, ends[k] - 2
+    if b <= a or (b - a) < (1 - max_trim_fraction) * len(bad) - 4 or bad[starts[k]:ends[k]].any():
+        return imu, []
+    L = int(i0[1] - i0[0]) if len(i0) > 1 else len(imu)
+    j0, j1 = int(i0[a]), int(min(len(imu), i0[b - 1] + L))
+    out = imu.slice(j0, j1)
+    msg = f"trimmed handling: {imu.t[j0] - imu.t[0]:.0f} s at the start and {imu.t[-1] - imu.t[j1 - 1]:.0f} s at the end"
+    return out, [msg]
+
+
 # ------------------------------------------------------------------------------ temperature
 
 
@@ -429,14 +465,15 @@ def temperature_regression(imu: ImuData, window_s: float | None = None) -> Tempe
 # --------------------------------------------------------------------------- integrated spread
 
 
-def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50) -> dict:
+def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50, compensation: dict | None = None) -> dict:
     """The seed's experiment: integrate the resting signal over K non-overlapping windows.
 
     Velocity ``v_k(t) = int_0^t (f - mean f) dt`` (gravity and bias removed by the record mean)
     and angle ``theta_k(t) = int_0^t (w - mean w) dt``, trapezoidal, each window from zero. The
     spread across windows (std over k) grows as ``N sqrt(t)`` for white noise (random-walk law)
     and faster once bias instability shows. Returns ``t`` (M,), ``vel_spread``, ``ang_spread``
-    (M, 3), ``n_windows``.
+    (M, 3), ``n_windows``. ``compensation``: ``{"accel": (3,), "gyro": (3,)}`` temperature
+    coefficients to remove first (as :func:`characterize` did, ``Characterization.temperature_compensation``).
     """
     L = max(2, int(round(window_s * imu.rate_hz)))
     K = len(imu) // L
@@ -445,7 +482,9 @@ def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50) 
     dt = np.diff(imu.t[: K * L]).reshape(-1)
     out = {"n_windows": K, "window_s": window_s}
     idx = np.unique(np.geomspace(1, L - 1, n_points).astype(int))
-    for key, y in (("vel_spread", imu.accel), ("ang_spread", imu.gyro)):
+    for key, name, y in (("vel_spread", "accel", imu.accel), ("ang_spread", "gyro", imu.gyro)):
+        if compensation is not None and imu.temperature is not None and np.any(compensation.get(name, 0)):
+            y = y - np.outer(imu.temperature - imu.temperature.mean(), np.asarray(compensation[name], float))
         z = (y[: K * L] - y.mean(axis=0)).reshape(K, L, 3)
         d = np.diff(imu.t[: K * L]).reshape(-1)
         d = np.concatenate([d, [d[-1]]]).reshape(K, L)[:, :-1, None]
@@ -499,6 +538,7 @@ class Characterization:
     temperature: TemperatureFit | None
     warnings: list
     notes: list
+    temperature_compensation: dict | None = None  # {"accel": (3,), "gyro": (3,)} removed before the Allan analysis
 
     def _rrw(self, s: SensorStats):
         k = s.arr("rrw")
@@ -620,14 +660,18 @@ def _nominal_gravity(mean_f: np.ndarray, g: float) -> tuple[np.ndarray, str]:
 def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = None, check: bool = True) -> Characterization:
     """Static characterisation of ``imu`` (the phone lying still). See the module docstring.
 
-    Raises :class:`RecordingError` if the phone moved (``check``) or the record is too short for
-    any Allan analysis (< 8 s or < 64 samples... at least 3 octaves are needed).
+    With ``check``, handling at the ends is trimmed (:func:`trim_handling`) and the rest must be
+    still (:func:`check_static`). Raises :class:`RecordingError` if the phone moved or the record
+    is too short for any Allan analysis (< 8 s or fewer than 4 octaves of tau).
     """
     src = imu.source
-    rate = imu.rate_hz
-    N = len(imu)
     warnings: list[str] = []
     notes: list[str] = []
+    if check:
+        imu, msg = trim_handling(imu)
+        warnings += msg
+    rate = imu.rate_hz
+    N = len(imu)
     dts = np.diff(imu.t)
     if np.std(dts) > 0.05 * np.median(dts):
         warnings.append(f"uneven sampling (interval std {100 * np.std(dts) / np.median(dts):.0f} % of median); Allan deviation assumes a uniform rate")
@@ -673,7 +717,8 @@ def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = Non
         notes.append("no temperature channel: temperature dependence not analysed")
     else:
         warnings += temp.messages
-    return Characterization(imu.duration, rate, N, gax, accel, gyro, temp, warnings, notes)
+    tc = {k: v.copy() for k, v in comp.items()} if any(v.any() for v in comp.values()) else None
+    return Characterization(imu.duration, rate, N, gax, accel, gyro, temp, warnings, notes, tc)
 
 
 # ----------------------------------------------------------------------------- calibration
@@ -807,8 +852,8 @@ def _unpack(p: np.ndarray, full: bool) -> tuple[np.ndarray, np.ndarray]:
 def calibrate_multiposition(imu: ImuData, g: float = GRAVITY, min_rest_s: float = 2.0, model: str = "auto") -> Calibration:
     """Multi-position calibration from a recording with rests in >= 6 orientations.
 
-    Least squares ``|T (f_k - b)| = g`` over the pose means ``f_k`` (weighted by their standard
-    errors), ``T`` upper triangular (rotation about gravity is unobservable and removed that way).
+    Least squares ``|T (f_k - b)| = g`` over the rest means ``f_k`` (weighted by their standard
+    errors; a pose visited twice gives two rests), ``T`` upper triangular (rotation about gravity is unobservable and removed that way).
     ``model``: 'diag' (bias + scale, 6 unknowns, needs >= 6 poses covering +- each axis), 'full'
     (+ 3 misalignments, needs >= 9 poses including tilted ones), 'auto' (full when its Jacobian is
     well conditioned). Gyro: bias = mean over the rests; its scale and misalignment need rotation
@@ -820,8 +865,10 @@ def calibrate_multiposition(imu: ImuData, g: float = GRAVITY, min_rest_s: float 
     P = len(poses)
     if P < 6:
         raise RecordingError(src, f"found {P} distinct resting orientation(s) (rests of >= {min_rest_s:g} s), need at least 6: rest the phone on each of its 6 faces")
-    F = np.array([np.average([s.accel for s in p], axis=0, weights=[s.i1 - s.i0 for s in p]) for p in poses])
-    SE = np.array([np.sqrt(np.sum([(s.accel_se * (s.i1 - s.i0)) ** 2 for s in p], axis=0)) / sum(s.i1 - s.i0 for s in p) for p in poses])
+    # each rest is one observation |T (f_k - b)| = g; the pose count (rests grouped by gravity
+    # direction) decides what is observable
+    F = np.array([s.accel for s in segs])
+    SE = np.array([s.accel_se for s in segs])
     u = F / np.linalg.norm(F, axis=1, keepdims=True)
     sig_r = np.maximum(np.sqrt(np.sum((u * SE) ** 2, axis=1)), 1e-6)
 
@@ -834,7 +881,7 @@ def calibrate_multiposition(imu: ImuData, g: float = GRAVITY, min_rest_s: float 
             b, T = _unpack(p, full)
             return (np.linalg.norm((F - b) @ T.T, axis=1) - g) / sig_r
 
-        sol = optimize.least_squares(res, p0, method="lm" if P >= n else "trf", x_scale="jac")
+        sol = optimize.least_squares(res, p0, method="lm" if len(F) >= n else "trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
         return sol
 
     notes = ["gyro scale factor and misalignment are not observable from rests (need known rotations, e.g. a turntable)"]
@@ -858,7 +905,7 @@ def calibrate_multiposition(imu: ImuData, g: float = GRAVITY, min_rest_s: float 
     sol = sol_f if use_full else sol_d
     if not use_full:
         notes.append(f"accelerometer misalignment not observable from these {P} poses (add >= 4 tilted poses, e.g. on edges); kept 0")
-    dof = P - len(sol.x)
+    dof = len(F) - len(sol.x)
     chi2 = float(sol.fun @ sol.fun)
     infl = max(1.0, chi2 / dof) if dof > 0 else 1.0
     try:

@@ -127,7 +127,7 @@ def run(args) -> int:
 
         os.makedirs(args.report, exist_ok=True)
         try:
-            spread = integrated_spread(imu, window_s=args.window)
+            spread = integrated_spread(imu, window_s=args.window, compensation=char.temperature_compensation)
         except RecordingError as exc:
             print(f"  integrated spread skipped: {exc.problem}")
             spread = None

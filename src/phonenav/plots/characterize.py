@@ -74,6 +74,16 @@ def plot_psd(imu, char: Characterization, path=None):
     return _save(fig, path)
 
 
+def _bins(x: np.ndarray, mean: float, n: int = 80):
+    """80 bins, or one bin per level when the data are quantised (so the histogram does not alias)."""
+    levels = np.unique(x[:: max(1, len(x) // 100000)])
+    if 2 < len(levels) <= 200:
+        q = np.min(np.diff(levels))
+        edges = np.arange(levels[0] - q / 2, levels[-1] + q, q)
+        return edges - mean
+    return n
+
+
 def plot_histograms(imu, char: Characterization, path=None):
     """Histograms of each axis about its mean, with the Gaussian of the same std."""
     fig, axs = plt.subplots(2, 3, figsize=(13, 6.5))
@@ -83,7 +93,8 @@ def plot_histograms(imu, char: Characterization, path=None):
         for k in range(3):
             ax = axs[row, k]
             d = y[:, k] - s.mean[k]
-            ax.hist(d, bins=80, density=True, color=COLORS[k], alpha=0.6)
+            ax.hist(d, bins=_bins(y[:, k], s.mean[k]), density=True, color=COLORS[k], alpha=0.6)
+            ax.locator_params(axis="x", nbins=5)
             xx = np.linspace(d.min(), d.max(), 200)
             sd = s.std[k]
             ax.plot(xx, np.exp(-0.5 * (xx / sd) ** 2) / (sd * np.sqrt(2 * np.pi)), "k-", lw=1)
