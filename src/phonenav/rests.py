@@ -381,7 +381,8 @@ def _reference_statistic(F, sa, cand_sums, mask, short, long):
     with np.errstate(invalid="ignore", divide="ignore"):
         d = sC / nC[:, None] - (sL - sS) / nref[:, None]
         D = (d**2).sum(axis=1) / (sa**2 * (1.0 / nC + 1.0 / nref))
-    D[(nref < 0.5) | (nC < 0.5)] = 0.0
+    D[nC < 0.5] = 0.0
+    D[nref < 0.5] = np.inf  # no rest left around: stays motion
     return D
 
 
