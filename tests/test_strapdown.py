@@ -318,3 +318,22 @@ def test_high_order_weights_white_noise_like_the_trapezoid_rule():
     sol = mechanise(ImuData(t, np.tile(-G_N, (n, 1)), w))
     trap = Ts * (w[1:-1].sum(0) + (w[0] + w[-1]) / 2)
     assert np.linalg.norm(so3_log(sol.R[-1]) - trap) < 4e-6
+
+
+def test_motion_module_runs():
+    # The shared generators: the seed square exactly, and a hand-held box run (min-jerk moves
+    # starting between samples, wobbling attitude) where Euler's attitude error tilts gravity.
+    from phonenav.imu import preset, simulate_imu
+    from phonenav.motion import realistic, seed_square as motion_seed_square
+
+    tr = motion_seed_square().truth(100.0)
+    sol = mechanise(ImuData(tr.t, tr.specific_force(G), tr.w_b), p0=tr.p[0], v0=tr.v[0], R0=tr.R[0])
+    assert np.linalg.norm(sol.p - tr.p, axis=1).max() < 1e-5
+    tr = realistic("box", rng=np.random.default_rng(1)).truth(100.0)
+    imu = simulate_imu(tr, preset("ideal"), 0)
+    err = {}
+    for m in ("high", "euler"):
+        s = mechanise(imu, p0=tr.p[0], v0=tr.v[0], R0=tr.R[0], method=m)
+        err[m] = (np.linalg.norm(s.p - tr.p, axis=1).max(), angle_error(s.R, tr.R).max())
+    assert err["high"][0] < 1e-3 and err["high"][1] < 1e-6
+    assert err["euler"][0] > 100 * err["high"][0] and err["euler"][1] > 100 * err["high"][1]
