@@ -426,3 +426,14 @@ def test_calibration_is_exact_on_noise_free_rests(b, s, seed):
     cal = C.calibrate_multiposition(ImuData(np.arange(len(a)) / FS, a, w, None, {}), model="diag")
     assert np.allclose(cal.accel_bias, b, atol=1e-7)
     assert np.allclose(np.diag(cal.accel_T), 1 / (1 + np.array(s)), atol=1e-8)
+
+
+def test_calibration_sigmas_are_consistent_with_errors():
+    z = []
+    for seed in range(20):
+        rng = np.random.default_rng(300 + seed)
+        s, b = rng.normal(0, 0.01, 3), rng.normal(0, 0.05, 3)
+        cal = C.calibrate_multiposition(multipose(rng, FACES, np.diag(1 + s), b, np.zeros(3)))
+        z.append(np.r_[(cal.accel_bias - b) / cal.accel_bias_sigma, (np.diag(cal.accel_T) - 1 / (1 + s)) / np.diag(cal.accel_T_sigma)])
+    zs = np.std(z, axis=0)
+    assert np.all((zs > 0.5) & (zs < 1.6)), zs  # std of 20 z-scores: +-16 %

@@ -39,7 +39,7 @@ def _static(seed, seconds, temperature=False, bias=(0.03, -0.02, 0.01)):
 @pytest.fixture(scope="module")
 def static_file(tmp_path_factory):
     p = tmp_path_factory.mktemp("rec") / "still.csv"
-    write_recording(str(p), _static(1, 900, temperature=True))
+    write_recording(str(p), _static(1, 600, temperature=True))
     return str(p)
 
 

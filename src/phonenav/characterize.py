@@ -756,7 +756,8 @@ def find_static_segments(imu: ImuData, window_s: float = 0.5, min_s: float = 2.0
         if j - k >= need + 2:
             a0, a1 = i0[k + 1], i0[j - 1]
             a = imu.accel[a0:a1]
-            segs.append(StaticSegment(int(a0), int(a1), a.mean(axis=0), imu.gyro[a0:a1].mean(axis=0), a.std(axis=0, ddof=1) / math.sqrt(len(a))))
+            se = np.array([standard_error_of_mean(a[:, k], imu.rate_hz)[0] for k in range(3)])
+            segs.append(StaticSegment(int(a0), int(a1), a.mean(axis=0), imu.gyro[a0:a1].mean(axis=0), se))
         k = j
     return segs
 
