@@ -766,8 +766,10 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | 
     if 0 <= o < 60 * 10**9:
         o = 0  # a relative clock starting near 0 (phyphox experiment time): keep the file's times
     ta, tg = acc.t + _offset(acc.origin, o), gyr.t + _offset(gyr.origin, o)
+    dated = "date text" in (acc.time_unit, gyr.time_unit)
+    meta["time_base"] = "date text (local, no zone)" if dated else "unix epoch" if o > 10**17 else "relative"
     if o > 10**17:
-        meta.setdefault("start_time_unix", o * 1e-9)
+        meta.setdefault("start_time_unix", o / 1e9)
     # gaps: refuse (default) or keep the longest gap-free piece common to both streams
     spans = []
     for name, s, tt in (("accelerometer", acc, ta), ("gyroscope", gyr, tg)):
