@@ -684,3 +684,19 @@ def test_interleaved_rows_one_sensor_per_row(tmp_path):
     np.testing.assert_allclose(d.accel[:, 2], 9.8 + d.t, atol=1e-6)  # linear in t: interpolation is exact
     np.testing.assert_allclose(d.gyro[:, 1], d.t, atol=1e-6)
     assert sum("interleaved" in w for w in d.meta["warnings"]) == 2
+
+
+def test_gaps_in_both_streams_and_outside_the_overlap(tmp_path):
+    ta = np.r_[np.arange(0, 100), np.arange(130, 400)] / 100.0  # accel gap 0.99 -> 1.30 s
+    tg = np.r_[np.arange(50, 250), np.arange(290, 350)] / 100.0  # gyro gap 2.49 -> 2.90 s
+    a = np.tile(F_TRUE, (len(ta), 1))
+    w = np.tile(W_TRUE, (len(tg), 1))
+    files = list(two_files(tmp_path, ta, a, tg, w))
+    msg = expect_error(files, r"gap of 0\.310 s in the accelerometer data at t = 0\.990 s")
+    assert "phone_accel.csv" in msg
+    d = read_recording(files, gaps="longest")
+    assert d.t[0] == pytest.approx(1.30) and d.t[-1] == pytest.approx(2.49)  # 1.19 s beats 0.50 s and 0.59 s
+    # a gap before the other stream starts does not matter
+    tg2 = np.arange(150, 350) / 100.0
+    d2 = read_recording(list(two_files(tmp_path, ta, a, tg2, np.tile(W_TRUE, (len(tg2), 1)))))
+    assert d2.t[0] == pytest.approx(1.50)

@@ -772,8 +772,13 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | 
         meta.setdefault("start_time_unix", o / 1e9)
     # gaps: refuse (default) or keep the longest gap-free piece common to both streams
     spans = []
+    lo, hi = max(ta[0], tg[0]), min(ta[-1], tg[-1])
+    if hi <= lo:
+        raise RecordingError(meta.get("source"), f"accelerometer ({ta[0]:.3f}..{ta[-1]:.3f} s) and gyroscope "
+                                                 f"({tg[0]:.3f}..{tg[-1]:.3f} s) do not overlap in time")
     for name, s, tt in (("accelerometer", acc, ta), ("gyroscope", gyr, tg)):
         idx, lim = _gap_list(tt, opts.get("max_gap"))
+        idx = idx[(tt[idx + 1] > lo) & (tt[idx] < hi)]  # only gaps inside the common span matter
         if idx.size and opts.get("gaps", "error") != "longest":
             k = idx[0]
             raise RecordingError(s.where, f"gap of {tt[k + 1] - tt[k]:.3f} s in the {name} data at t = {tt[k]:.3f} s "
@@ -781,9 +786,10 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts: dict, temp: _Stream | 
                                           "gaps='longest' (--gaps longest) to keep the longest gap-free piece")
         spans += [(tt[k], tt[k + 1]) for k in idx]
     if spans:
-        lo, hi = max(ta[0], tg[0]), min(ta[-1], tg[-1])
         edges = sorted([(lo, lo)] + spans + [(hi, hi)])
-        pieces = [(e0[1], e1[0]) for e0, e1 in zip(edges[:-1], edges[1:]) if e1[0] > e0[1]]
+        ends = np.maximum.accumulate([e[1] for e in edges])  # overlapping gaps of the two streams merge
+        pieces = [(max(e0, lo), min(e1[0], hi)) for e0, e1 in zip(ends[:-1], edges[1:])]
+        pieces = [p for p in pieces if p[1] > p[0]]
         if not pieces:
             raise RecordingError(meta.get("source"), "no gap-free piece common to accelerometer and gyroscope")
         p0, p1 = max(pieces, key=lambda p: p[1] - p[0])
