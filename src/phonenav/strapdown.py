@@ -126,7 +126,7 @@ def _deriv(qx, qy, qz, qw, vx, vy, vz, wx, wy, wz, fx, fy, fz, gx, gy, gz, ex, e
     return (dqx, dqy, dqz, dqw, dvx, dvy, dvz)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, e):
     """One RK4 step in place, inputs at the start (0), midpoint (m) and end (1) of the interval."""
     gx, gy, gz = g_n[0], g_n[1], g_n[2]
@@ -166,7 +166,7 @@ def _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, e):
     v[2] = vz + s * (a1[6] + 2.0 * a2[6] + 2.0 * a3[6] + a4[6])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def nav_step_earth(q, v, p, w0, w1, f0, f1, dt, g_n, w_ie_n):
     """:func:`nav_step` with earth rate ``w_ie_n`` (3,) in n, rad/s; gyro inputs are ``w_ib^b``."""
     wm = (0.5 * (w0[0] + w1[0]), 0.5 * (w0[1] + w1[1]), 0.5 * (w0[2] + w1[2]))
@@ -174,7 +174,7 @@ def nav_step_earth(q, v, p, w0, w1, f0, f1, dt, g_n, w_ie_n):
     _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, (w_ie_n[0], w_ie_n[1], w_ie_n[2]))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def nav_step(q, v, p, w0, w1, f0, f1, dt, g_n):
     """Advance ``(q, v, p)`` in place by one sample interval ``dt`` (s), flat non-rotating earth.
 
@@ -190,7 +190,7 @@ def nav_step(q, v, p, w0, w1, f0, f1, dt, g_n):
     _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, (0.0, 0.0, 0.0))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _euler_step(R, v, p, w, f, dt, g_n, e):
     ex, ey, ez = e[0], e[1], e[2]
     vx, vy, vz = v[0], v[1], v[2]
@@ -217,13 +217,13 @@ def _euler_step(R, v, p, w, f, dt, g_n, e):
     R[2, 2] = r22 + dt * (r20 * wy - r21 * wx - (ex * r12 - ey * r02))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def nav_step_euler_earth(R, v, p, w, f, dt, g_n, w_ie_n):
     """:func:`nav_step_euler` with earth rate: ``R += dt (R S(w) - S(w_ie) R)``, ``v += dt (R f + g - 2 w_ie x v)``."""
     _euler_step(R, v, p, w, f, dt, g_n, w_ie_n)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def nav_step_euler(R, v, p, w, f, dt, g_n):
     """The seed's forward Euler step in place: ``p += dt v``, ``v += dt (R f + g_n)``, ``R += dt R S(w)``.
 
@@ -287,7 +287,7 @@ def _mechanise_euler(t, gyro, accel, R0, v0, p0, g_n, e, ortho, R_out, v_out, p_
         p_out[k + 1] = p
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _newton_stencil(t, gyro, accel, s, slot, tt, coef):
     """Newton divided differences of samples ``s .. s+3`` of the 6 input channels into ``slot``.
 
@@ -310,7 +310,7 @@ def _newton_stencil(t, gyro, accel, s, slot, tt, coef):
         coef[slot, 3, ch] = (b1 - b0) * r03
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _eno_midpoint(k, n, tm, tt, coef, wm, fm, ratio):
     """ENO cubic value of the inputs at ``tm``, the midpoint of ``[t_k, t_k+1]``.
 
