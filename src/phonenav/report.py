@@ -103,7 +103,7 @@ def render_html(m: Measurement, figures: list[tuple[str, str]], title: str = "ph
     rests = ""
     if m.rests is not None:
         rests = "".join(f"<tr><td>{e(names[k])}</td><td>{a:.2f} – {b:.2f} s</td>"
-                        f"<td>{', '.join(f'{c * 100:.1f}' for c in m.corners[k])}</td></tr>"
+                        f"<td>{', '.join(f'{c * 100 + 0.0:.1f}'.replace('-0.0', '0.0') for c in m.corners[k])}</td></tr>"
                         for k, (a, b) in enumerate(m.rests))
     warn = "".join(f"<li>{e(w)}</li>" for w in m.warnings) or "<li>none</li>"
     figs = "".join(f'<figure><img src="{ea(name)}" alt="{ea(cap)}"><figcaption>{e(cap)}</figcaption></figure>'
