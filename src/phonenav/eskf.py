@@ -748,6 +748,8 @@ class FilterConfig:
         sigma_p0, sigma_yaw0: initial position (m) and yaw (rad) 1-sigma (both 0 by definition
             of the n frame; tiny, to keep P positive definite).
         sigma_v0: initial velocity 1-sigma, m/s (None: the ZUPT sigma).
+        sigma_att0: initial attitude 1-sigma per axis, rad, uncorrelated (None: from leveling,
+            correlated with the accelerometer bias, yaw ``sigma_yaw0``; with ``R0``: 1 deg tilt).
         R0: initial ``R_nb`` (3,3) instead of leveling at the first rest.
         g: gravity, m/s^2.
         max_joint_corners: the joint corner covariance is computed eagerly up to this many rests.
@@ -770,6 +772,7 @@ class FilterConfig:
     sigma_p0: float = 1e-6
     sigma_yaw0: float = 1e-6
     sigma_v0: float | None = None
+    sigma_att0: float | None = None
     R0: np.ndarray | None = None
     g: float = GRAVITY
     max_joint_corners: int = 1000
@@ -926,7 +929,7 @@ def _epochs(n: int, rests: np.ndarray, cfg: FilterConfig, aid_k: np.ndarray):
 
 
 def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None, smooth: bool = True,
-               progress=None, aiding=None) -> Solution:
+               progress=None, aiding=None, store_covariances: bool = False) -> Solution:
     """Error-state filter (+ RTS smoother) over ``imu`` with ZUPT/ZARU in ``rests``.
 
     Args:
@@ -938,6 +941,8 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         progress: optional callable ``progress(stage: str, fraction: float)``.
         aiding: list of ``(sample_index, H (m,15), y (m,), R (m,m))``: ``y = H s + w`` with
             ``s = [p, v, 0, b_a, b_g]``; the filter uses ``y - H s~ = H dx + w``.
+        store_covariances: keep the forward filter's (E,15,15) covariance at every epoch in
+            ``meta["epoch_P_filter"]`` (memory: 1.8 kB per epoch).
     """
     cfg = config or FilterConfig()
     cfg.validate()
@@ -952,10 +957,11 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         progress("setup", 0.0)
 
     # --- noise (module docstring); rest measurement noise
-    qa = white_density(profile, "accel")
-    qg = white_density(profile, "gyro")
-    qba = bias_driving_density(profile, "accel")
-    qbg = bias_driving_density(profile, "gyro")
+    # floors keep P positive definite for an error-free ("ideal") profile
+    qa = max(white_density(profile, "accel"), 1e-7)
+    qg = max(white_density(profile, "gyro"), 1e-9)
+    qba = max(bias_driving_density(profile, "accel"), 1e-9)
+    qbg = max(bias_driving_density(profile, "gyro"), 1e-11)
     qc = np.zeros(NX)
     qc[IV:IV + 3] = qa * qa
     qc[IE:IE + 3] = qg * qg
@@ -976,8 +982,8 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     # --- initialisation at the first rest
     ba0 = np.zeros(3)
     bg0 = np.zeros(3)
-    sa0 = bias_initial_sigma(profile, "accel")
-    sg0 = bias_initial_sigma(profile, "gyro")
+    sa0 = max(bias_initial_sigma(profile, "accel"), 1e-7)
+    sg0 = max(bias_initial_sigma(profile, "gyro"), 1e-9)
     g = float(cfg.g)
     if len(rp):
         a, b = rp[0]
@@ -1009,6 +1015,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         Pee = np.diag([1.0, 1.0, 0.0]) * np.radians(1.0) ** 2
         Pea = np.zeros((3, 3))
     Pee[2, 2] += cfg.sigma_yaw0**2
+    if cfg.sigma_att0 is not None:
+        Pee = np.eye(3) * cfg.sigma_att0**2
+        Pea = np.zeros((3, 3))
     if att_b:  # eps_b = R0' eps_n
         Pee = R0.T @ Pee @ R0
         Pea = R0.T @ Pea
@@ -1037,12 +1046,18 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     if progress:
         progress("filter", 0.0)
     tic = time.perf_counter()
-    _forward(t, acc, gyr, ep_idx, ep_flag, q0, np.zeros(3), np.zeros(3), ba0, bg0, P0, g_n, qc,
+    P_final = _forward(t, acc, gyr, ep_idx, ep_flag, q0, np.zeros(3), np.zeros(3), ba0, bg0, P0, g_n, qc,
              decay_a, decay_g, att_b, mode, order, r_zupt, r_zaru, head_q2,
              cfg.heading_floor_sigma**2, k_sf2, aid_k, aid_h, aid_z, aid_r, False,
              q_nom, v_nom, p_nom, ep_Ppost, ep_Pprior, ep_seg, ep_dx, ep_dxp, ep_fb, ep_b,
              ep_innov, ep_ivar)
     ep_sd_f = np.sqrt(np.maximum(_diag_packed(ep_Ppost), 0.0))
+    extra = {"P_final": P_final}
+    if store_covariances:
+        Pall = np.empty((E, NX, NX))
+        for e in range(E):
+            _unpack(ep_Ppost[e], Pall[e])
+        extra["epoch_P_filter"] = Pall
     empty = np.zeros((0, 3))
     p_f = np.empty((n, 3))
     v_f = np.empty((n, 3))
@@ -1110,6 +1125,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
               "k_unmodelled": math.sqrt(k_sf2), "P0": P0, "R0": R0,
               "attitude_std_frame": cfg.attitude,
               "timing": {"filter_s": t_filter, "smoother_s": t_smooth},
+              **extra,
               "initialised_at_rest": bool(len(rp) and rp[0, 0] <= 1)},
     )
 

@@ -1,0 +1,324 @@
+"""Tests of the error-state filter and smoother (phonenav.eskf).
+
+Statistics are over seeded Monte Carlo runs with the bands stated in each test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.stats import chi2
+
+from phonenav import eskf
+from phonenav.eskf import FilterConfig, discretize, error_model, run_filter
+from phonenav.frames import euler_to_dcm, quat_to_dcm, skew, so3_exp, so3_log
+from phonenav.imu import preset, simulate_imu
+from phonenav.motion import box
+from phonenav.recording import ImuData
+from phonenav.strapdown import mechanise
+
+PROF = preset("smartphone")
+
+
+def _rests_idx(m, t):
+    return np.searchsorted(t, m.rests)
+
+
+def _static(duration, rng, bias_a=(0.0, 0.0, 0.0), bias_g=(0.0, 0.0, 0.0), fs=100.0, prof=PROF):
+    """A phone lying flat: f = [0, 0, g] + bias + white noise, w = bias + white noise."""
+    n = int(duration * fs) + 1
+    t = np.arange(n) / fs
+    sa = prof.accel_noise_density * np.sqrt(fs)
+    sg = prof.gyro_noise_density * np.sqrt(fs)
+    acc = np.array([0.0, 0.0, 9.81]) + np.asarray(bias_a) + sa * rng.standard_normal((n, 3))
+    gyr = np.asarray(bias_g) + sg * rng.standard_normal((n, 3))
+    return ImuData(t, acc, gyr, meta={"source": "test"})
+
+
+def _random_point(rng):
+    R = euler_to_dcm(rng.uniform(-0.6, 0.6, 3))
+    f = np.array([0.0, 0.0, 9.81]) @ R + rng.normal(0, 1.0, 3)
+    w = rng.normal(0, 0.5, 3)
+    return R, f, w
+
+
+@pytest.mark.parametrize("attitude", ["n", "b"])
+@pytest.mark.parametrize("bias_model", ["random_walk", "gauss_markov"])
+def test_van_loan_equals_brute_force_integration(attitude, bias_model):
+    rng = np.random.default_rng(1)
+    R, f, w = _random_point(rng)
+    F, G, Q = error_model(R, f, w, PROF, attitude, bias_model)
+    dt = 0.2
+    Phi, Qd = discretize(F, G, Q, dt, "van_loan")
+    GQG = G @ Q @ G.T
+
+    def rhs(_, y):
+        Ph = y[:225].reshape(15, 15)
+        P = y[225:].reshape(15, 15)
+        return np.concatenate([(F @ Ph).ravel(), (F @ P + P @ F.T + GQG).ravel()])
+
+    y0 = np.concatenate([np.eye(15).ravel(), np.zeros(225)])
+    sol = solve_ivp(rhs, (0, dt), y0, method="DOP853", rtol=1e-12, atol=1e-20)
+    Phi_ref = sol.y[:225, -1].reshape(15, 15)
+    Qd_ref = sol.y[225:, -1].reshape(15, 15)
+    assert np.allclose(Phi, Phi_ref, rtol=1e-9, atol=1e-12)
+    scale = np.sqrt(np.outer(np.diag(Qd_ref), np.diag(Qd_ref)))
+    assert np.max(np.abs(Qd - Qd_ref) / scale) < 1e-8
+
+
+def test_first_order_converges_with_order_one():
+    rng = np.random.default_rng(2)
+    R, f, w = _random_point(rng)
+    F, G, Q = error_model(R, f, w, PROF, "b")
+    dts = np.array([0.04, 0.02, 0.01, 0.005])
+    err = []
+    for dt in dts:
+        Phi, Qd = discretize(F, G, Q, dt)
+        Phi1, Qd1 = discretize(F, G, Q, dt, "first_order")
+        # relative error of the one-step covariance: O(dt) for a first-order method
+        err.append(np.linalg.norm(Qd1 - Qd) / np.linalg.norm(Qd) + np.linalg.norm(Phi1 - Phi) / dt)
+    slope = np.polyfit(np.log(dts), np.log(err), 1)[0]
+    assert 0.9 < slope < 1.1
+
+
+@pytest.mark.parametrize("attitude", ["n", "b"])
+def test_kernel_discretisation_matches_van_loan(attitude):
+    rng = np.random.default_rng(3)
+    R, f, w = _random_point(rng)
+    F, G, Q = error_model(R, f, w, PROF, attitude)
+    T = 0.1
+    Phi_ref, Qd_ref = discretize(F, G, Q, T)
+    qc = np.diag(G @ Q @ G.T).copy()
+    Phi = np.empty((15, 15))
+    Qd = np.empty((15, 15))
+    eskf._discrete(F, qc, T, 3, Phi, Qd)
+    tol = 1e-12 if attitude == "n" else 1e-4  # n frame + random walk: F nilpotent, series exact
+    assert np.max(np.abs(Phi - Phi_ref)) < tol
+    scale = np.sqrt(np.outer(np.diag(Qd_ref), np.diag(Qd_ref)))
+    assert np.max(np.abs(Qd - Qd_ref) / scale) < 2e-3
+
+
+@pytest.mark.parametrize("attitude", ["n", "b"])
+def test_error_model_is_the_first_order_of_the_mechanisation(attitude):
+    """Perturb the initial state and the sensors, mechanise both (nav_step RK4), compare with Phi dx.
+
+    The residual must be second order: halving the perturbation divides it by ~4.
+    """
+    rng = np.random.default_rng(4)
+    n, fs = 51, 100.0
+    t = np.arange(n) / fs
+    R0 = euler_to_dcm([0.2, -0.3, 0.5])
+    f = np.array([0.0, 0.0, 9.81]) @ R0 + 0.5 * np.sin(np.outer(t, [3.0, 2.0, 1.0]))
+    w = 0.3 * np.cos(np.outer(t, [1.0, 2.0, 3.0]))
+    nom = mechanise(ImuData(t, f, w), R0=R0, method="high")
+    dx0 = np.concatenate([rng.normal(0, 1e-2, 3), rng.normal(0, 1e-2, 3), rng.normal(0, 2e-2, 3),
+                          rng.normal(0, 5e-2, 3), rng.normal(0, 2e-2, 3)])
+    res = []
+    for s in (1.0, 0.5):
+        d = dx0 * s
+        Rt = so3_exp(d[6:9]) @ R0 if attitude == "n" else R0 @ so3_exp(d[6:9])
+        # true sensors read the nominal corrected ones plus the bias error: f~ - b^ = f + db
+        tru = mechanise(ImuData(t, f - d[9:12], w - d[12:15]), p0=d[0:3], v0=d[3:6], R0=Rt, method="high")
+        Phi = np.eye(15)
+        for k in range(n - 1):
+            qm = nom.q[k] + nom.q[k + 1]
+            Rk = quat_to_dcm(qm / np.linalg.norm(qm))
+            F, G, Q = error_model(Rk, 0.5 * (f[k] + f[k + 1]), 0.5 * (w[k] + w[k + 1]), PROF, attitude)
+            Phi = discretize(F, G, Q, 1 / fs)[0] @ Phi
+        pred = Phi @ d
+        Rn, Rtr = quat_to_dcm(nom.q[-1]), quat_to_dcm(tru.q[-1])
+        eps = so3_log(Rtr @ Rn.T) if attitude == "n" else so3_log(Rn.T @ Rtr)
+        act = np.concatenate([tru.p[-1] - nom.p[-1], tru.v[-1] - nom.v[-1], eps])
+        res.append(np.linalg.norm(act - pred[:9]))
+    # the bias error reads f + db: the error state's db is -(that), so the sign convention is tested too
+    assert res[1] < 0.02 * np.linalg.norm(pred[:9])
+    assert 3.0 < res[0] / res[1] < 5.0
+
+
+def _box_run(seed, cfg=None, size=(0.3, 0.2, 0.1), prof=PROF):
+    rng = np.random.default_rng(seed)
+    m = box(*size)
+    d = simulate_imu(m, prof, rng)
+    sol = run_filter(d, _rests_idx(m, d.t), prof, cfg)
+    return m, d, sol
+
+
+def test_attitude_conventions_give_the_same_estimates():
+    for seed in (11, 12):
+        _, _, sn = _box_run(seed, FilterConfig(attitude="n"))
+        _, _, sb = _box_run(seed, FilterConfig(attitude="b"))
+        sig = np.sqrt(np.diag(sn.corner_cov)).reshape(-1, 3)
+        assert np.max(np.abs(sn.corners - sb.corners) / sig[:]) < 0.02
+        assert np.allclose(np.sqrt(np.diag(sn.corner_cov)), np.sqrt(np.diag(sb.corner_cov)), rtol=0.02)
+
+
+def test_extended_coincides_with_feedback():
+    _, _, a = _box_run(13, FilterConfig(mode="feedback"))
+    _, _, b = _box_run(13, FilterConfig(mode="extended"))
+    assert np.max(np.abs(a.p - b.p)) < 1e-7
+    assert np.allclose(a.corner_cov, b.corner_cov, rtol=1e-6, atol=1e-14)
+
+
+def test_covariance_stays_spd_over_one_hour():
+    rng = np.random.default_rng(5)
+    d = _static(3600.0, rng, bias_a=(0.02, -0.03, 0.01), bias_g=(1e-3, -5e-4, 2e-4))
+    rests = [(i, i + 200) for i in range(0, len(d) - 200, 1000)]  # 2 s rest every 10 s
+    cfg = FilterConfig(cov_step=50, rest_step=50)
+    sol = run_filter(d, rests, PROF, cfg, smooth=True, store_covariances=True)
+    P = sol.meta["epoch_P_filter"]
+    assert P.shape[0] == sol.epoch_index.size
+    ev = np.linalg.eigvalsh(P)
+    assert np.all(ev[:, 0] > 0)
+    Pf = sol.meta["P_final"]
+    assert np.max(np.abs(Pf - Pf.T)) <= 1e-14 * np.max(np.abs(Pf))
+    assert np.all(np.linalg.eigvalsh(sol.corner_state_cov)[:, 0] > 0)
+    # the estimate stays consistent over the hour: true position 0
+    nees = np.sum((sol.p[sol.corner_index] / sol.std_p[sol.corner_index]) ** 2, axis=1)
+    assert np.mean(nees) < chi2.ppf(0.999, 3)
+
+
+def test_lkf_linearisation_error_grows_tkf_stays_consistent():
+    """Moves between random points with a 2-s rest every 4 s. The LKF's nominal runs free (its
+    tilt drifts with the gyro bias, its velocity and position diverge), so its linear error model
+    degrades with the run length; the TKF's stays consistent."""
+    from phonenav.motion import path
+
+    out = {}
+    for dur in (40.0, 400.0):
+        e_l, e_t = [], []
+        for seed in range(6):
+            rng = np.random.default_rng(100 + seed)
+            k = int(dur / 4) + 1
+            pts = np.cumsum(rng.uniform(-0.25, 0.25, size=(k, 3)) * [1, 1, 0.2], axis=0)
+            m = path(pts - pts[0], move_durations=2.0, rest_durations=2.0)
+            d = simulate_imu(m, PROF, rng)
+            rests = _rests_idx(m, d.t)
+            cfg = dict(cov_step=20, rest_step=20)
+            sl = run_filter(d, rests, PROF, FilterConfig(mode="linearized", **cfg), smooth=False)
+            st = run_filter(d, rests, PROF, FilterConfig(mode="feedback", **cfg), smooth=False)
+            c = sl.corner_index[-1]
+            tp = m.sample(d.t[c]).p[0]
+            e_l.append(np.sum(((sl.p[c] - tp) / sl.std_p[c]) ** 2))
+            e_t.append(np.sum(((st.p[c] - tp) / st.std_p[c]) ** 2))
+        out[dur] = (np.mean(e_l), np.mean(e_t))
+    band = chi2.ppf(0.999, 18) / 6  # mean of 6 chi2(3), 99.9 %
+    assert out[40.0][0] < band and out[40.0][1] < band
+    assert out[400.0][1] < band
+    assert out[400.0][0] > 3 * band and out[400.0][0] > 10 * out[400.0][1]
+
+
+def test_nees_and_innovations_consistent_over_monte_carlo():
+    """100 seeded boxes, smartphone preset, true rests.
+
+    Position NEES at the last corner and velocity NEES in the middle of the last move, filter and
+    smoother: the average over M runs must lie in the 95 % band of chi2(3M)/M. The corner-to-corner
+    difference (uses the smoother's cross-covariances) too. ZUPT innovations: the first of each rest
+    (after a move) normalised must average to 1 within the chi2(n)/n 99 % band.
+    """
+    M = 100
+    nees = {k: [] for k in ("pf", "ps", "vf", "vs", "d")}
+    z1 = []
+    for s in range(M):
+        m, d, sol = _box_run(1000 + s)
+        tr = m.sample(d.t)
+        k = sol.corner_index[-1]
+        e = sol.corners_filter[-1] - tr.p[k]
+        nees["pf"].append(e @ np.linalg.solve(sol.corner_cov_filter[-1], e))
+        e = sol.corners[-1] - tr.p[k]
+        nees["ps"].append(e @ np.linalg.solve(sol.corner_cov[-3:, -3:], e))
+        km = int(np.searchsorted(d.t, m.moves[-1].mean()))
+        ei = np.searchsorted(sol.epoch_index, km)
+        km = sol.epoch_index[ei]
+        nees["vf"].append(np.sum(((sol.v_filter[km] - tr.v[km]) / sol.epoch_std_filter[ei, 3:6]) ** 2))
+        nees["vs"].append(np.sum(((sol.v[km] - tr.v[km]) / sol.std_v[km]) ** 2))
+        ec = (sol.corners - tr.p[sol.corner_index]).ravel()
+        D = np.zeros((3, ec.size))
+        D[:, 3:6], D[:, 9:12] = -np.eye(3), np.eye(3)
+        dd = D @ ec
+        nees["d"].append(dd @ np.linalg.solve(D @ sol.corner_cov @ D.T, dd))
+        first = np.isin(sol.zupt_t, d.t[sol.rests[:, 0]])
+        z1.append(((sol.zupt_innovations / sol.zupt_std)[first]) ** 2)
+    lo, hi = chi2.ppf([0.025, 0.975], 3 * M) / M
+    for k, v in nees.items():
+        assert lo < np.mean(v) < hi, (k, np.mean(v), lo, hi)
+    z1 = np.concatenate(z1).ravel()
+    zlo, zhi = chi2.ppf([0.005, 0.995], z1.size) / z1.size
+    assert zlo < z1.mean() < zhi
+
+
+def test_smoother_is_better_than_forward():
+    """Smoothed positions beat the forward filter in the moves (always) and at the corners when
+    the rests carry little information (the seed's one ZUPT at the start of each rest)."""
+    mid_f, mid_s, side_f, side_s = [], [], [], []
+    for s in range(40):
+        m, d, sol = _box_run(2000 + s, FilterConfig(rest_update="start"))
+        tr = m.sample(d.t)
+        mids = np.searchsorted(d.t, m.moves.mean(axis=1))
+        mid_f.append(sol.p_filter[mids] - tr.p[mids])
+        mid_s.append(sol.p[mids] - tr.p[mids])
+        true_c = tr.p[sol.corner_index]
+        side_f.append(np.linalg.norm(np.diff(sol.corners_filter - true_c, axis=0), axis=1))
+        side_s.append(np.linalg.norm(np.diff(sol.corners - true_c, axis=0), axis=1))
+    rms = lambda x: np.sqrt(np.mean(np.square(x)))  # noqa: E731
+    assert rms(mid_s) < 0.7 * rms(mid_f)
+    assert rms(side_s) < 0.9 * rms(side_f)
+
+
+def test_zaru_observes_the_gyro_bias():
+    rng = np.random.default_rng(6)
+    bg = np.array([6e-4, -8e-4, 4e-4])
+    d = _static(20.0, rng, bias_g=bg)
+    sol = run_filter(d, [(0, len(d))], PROF, FilterConfig())
+    k = len(d) - 1
+    z = (sol.bg[k] - bg) / sol.std_bg[k]
+    assert np.all(np.abs(z) < 4)
+    assert np.all(sol.std_bg[k] < 0.2 * eskf.bias_initial_sigma(PROF, "gyro"))
+    off = run_filter(d, [(0, len(d))], PROF, FilterConfig(zaru=False))
+    assert np.all(off.std_bg[k, 2] > 5 * sol.std_bg[k, 2])  # yaw-rate bias: only ZARU sees it
+
+
+def test_position_aiding_hook():
+    rng = np.random.default_rng(7)
+    d = _static(20.0, rng)
+    y = np.array([0.01, -0.02, 0.005])
+    H = np.zeros((3, 15))
+    H[:, 0:3] = np.eye(3)
+    k = 1500
+    sol = run_filter(d, [(0, 200)], PROF, FilterConfig(), aiding=[(k, H, y, np.eye(3) * 1e-8)])
+    assert np.allclose(sol.p[k], y, atol=5e-4)
+    assert np.all(sol.std_p[k] < 2e-4)
+    assert np.all(sol.std_p[k] > 0.5e-4)
+
+
+def test_heading_hold_limits_yaw_drift_in_a_rest():
+    rng = np.random.default_rng(8)
+    d = _static(30.0, rng, bias_g=(0.0, 0.0, 2e-3))
+    rests = [(0, 200), (300, len(d))]
+    on = run_filter(d, rests, PROF, FilterConfig(zaru=False, heading_hold=True))
+    off = run_filter(d, rests, PROF, FilterConfig(zaru=False, heading_hold=False))
+    k = len(d) - 1
+    assert on.std_att[k, 2] < 0.5 * off.std_att[k, 2]
+    yaw = lambda s: np.arctan2(s.R[k, 1, 0], s.R[k, 0, 0])  # noqa: E731
+    assert abs(yaw(on)) < abs(yaw(off))
+
+
+def test_joint_corner_covariance_is_the_smoother_cross_covariance():
+    """rest_cross_cov agrees with the (3K,3K) corner_cov blocks and is symmetric under swap."""
+    _, _, sol = _box_run(21)
+    K = len(sol.corner_index)
+    for i, j in ((0, 3), (2, 5), (4, 1)):
+        C = sol.rest_cross_cov(i, j)
+        assert np.allclose(C[:3, :3], sol.corner_cov[3 * i:3 * i + 3, 3 * j:3 * j + 3], rtol=1e-9, atol=1e-16)
+        assert np.allclose(sol.rest_cross_cov(j, i), C.T)
+    assert np.all(np.linalg.eigvalsh(sol.corner_cov) > -1e-15) and sol.corner_cov.shape == (3 * K, 3 * K)
+
+
+def test_seed_square_experiment_numbers():
+    from phonenav.seed_experiments import seed_filter_experiment
+
+    r = seed_filter_experiment(rng_seed=3)
+    assert len(r["seed_pseudocode"]["side_errors_m"]) == 4
+    # the smoother with all the rest's ZUPTs is better than the seed's scheme
+    assert r["smoothed_true_rests"]["side_rms_m"] < r["seed_pseudocode"]["side_rms_m"]
+    assert r["smoothed_true_rests"]["side_rms_m"] < 0.01
