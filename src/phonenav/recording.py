@@ -1211,8 +1211,12 @@ def _read_phonenav(files: _Files, name: str, opts: dict) -> ImuData:
         raise RecordingError(where, "no data rows (header only)")
     meta["recorded_source"] = meta.get("source")
     meta.update(source=where, format="phonenav")
+    meta.setdefault("device", None)
+    meta.setdefault("platform", None)
     temp = arr[:, 7] if len(cols) > 7 else None
-    return ImuData(arr[:, 0], arr[:, 1:4], arr[:, 4:7], temp, meta)
+    imu = ImuData(arr[:, 0], arr[:, 1:4], arr[:, 4:7], temp, meta)
+    imu.meta.setdefault("rates_hz", {"accel": imu.rate_hz, "gyro": imu.rate_hz})
+    return imu
 
 
 # --- detection ---------------------------------------------------------------------------------
