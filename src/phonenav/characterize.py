@@ -699,8 +699,9 @@ def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = Non
         al = [allan_deviation(y[:, k], rate, taus) for k in range(3)]
         fits = [allan_fit(r.tau, r.adev, r.edf, name=f"{name} {AXES[k]}") for k, r in enumerate(al)]
         for f in fits:
-            warnings += [m for m in f.messages if "too short" in m or "no clean" in m]
-            notes += [m for m in f.messages if not ("too short" in m or "no clean" in m)]
+            warn = [m for m in f.messages if any(key in m for key in ("too short", "no clean", "explained by"))]
+            warnings += warn
+            notes += [m for m in f.messages if m not in warn]
         sensors[name] = (mean, se, y.std(axis=0, ddof=1), al, fits)
     am, ase, astd, aal, afit = sensors["accel"]
     nom, gax = _nominal_gravity(am, g)

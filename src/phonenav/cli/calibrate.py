@@ -44,11 +44,11 @@ def summary(cal, source: str) -> str:
         f"  {'':28s}{'x':>18s}{'y':>18s}{'z':>18s}",
     ]
 
-    def row(label, v, s, scale):
-        lines.append(f"  {label:28s}" + "".join(f"{a * scale:>10.4g} +-{b * scale:<6.2g}" for a, b in zip(v, s)))
+    def row(label, v, s, scale, f="{:>10.4g} +-{:<6.2g}"):
+        lines.append(f"  {label:28s}" + "".join(f.format(a * scale, b * scale) for a, b in zip(v, s)))
 
     row("accel bias (mg)", cal.accel_bias, cal.accel_bias_sigma, 1e3 / G0)
-    row("accel scale error (ppm)", 1 / np.diag(cal.accel_T) - 1, np.diag(cal.accel_T_sigma), 1e6)
+    row("accel scale error (ppm)", 1 / np.diag(cal.accel_T) - 1, np.diag(cal.accel_T_sigma), 1e6, "{:>10.0f} +-{:<6.0f}")
     if cal.model == "full":
         iu = [(0, 1), (0, 2), (1, 2)]
         lines.append(

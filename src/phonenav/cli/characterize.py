@@ -74,6 +74,8 @@ def summary(char, source: str) -> str:
     row("accel noise density (ug/rtHz)", a.arr("white"), 1e6 / G0)
     row("  VRW (m/s/rt h)", a.arr("white"), 60.0)
     row("accel bias instability (ug)", a.arr("bias_instability"), 1e6 / G0)
+    row("  Gauss-Markov fit sigma (ug)", a.arr("gm_sigma"), 1e6 / G0)
+    row("  Gauss-Markov fit T (s)", a.arr("gm_tau"))
     rr = char._rrw(a)
     row("accel rate random walk (m/s^2/rt h)", rr, 60.0)
     row("gyro bias (deg/h)", w.bias, DEG * 3600)
@@ -82,6 +84,8 @@ def summary(char, source: str) -> str:
     row("gyro noise density (deg/s/rtHz)", w.arr("white"), DEG)
     row("  ARW (deg/rt h)", w.arr("white"), DEG * 60)
     row("gyro bias instability (deg/h)", w.arr("bias_instability"), DEG * 3600)
+    row("  Gauss-Markov fit sigma (deg/h)", w.arr("gm_sigma"), DEG * 3600)
+    row("  Gauss-Markov fit T (s)", w.arr("gm_tau"))
     rr = char._rrw(w)
     row("gyro rate random walk (deg/h/rt h)", rr, DEG * 3600 * 60)
     tf = char.temperature
@@ -98,6 +102,9 @@ def summary(char, source: str) -> str:
     else:
         lines.append("")
         lines.append("  no temperature channel: temperature dependence not analysed")
+    if char.notes:
+        lines.append("")
+        lines += [f"  note: {m}" for m in char.notes]
     if char.warnings:
         lines.append("")
         lines += [f"  warning: {m}" for m in char.warnings]
