@@ -12,10 +12,14 @@ import json
 import os
 import re
 import shutil
+import tempfile
 import zipfile
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from phonenav.recording import (
     G0,
@@ -700,3 +704,22 @@ def test_gaps_in_both_streams_and_outside_the_overlap(tmp_path):
     tg2 = np.arange(150, 350) / 100.0
     d2 = read_recording(list(two_files(tmp_path, ta, a, tg2, np.tile(W_TRUE, (len(tg2), 1)))))
     assert d2.t[0] == pytest.approx(1.50)
+
+_finite = st.floats(-1e6, 1e6, allow_nan=False, allow_subnormal=True)
+
+
+@settings(max_examples=40, deadline=None)
+@given(dt=arrays(float, st.integers(2, 30), elements=st.floats(1e-6, 10.0)),
+       vals=arrays(float, (30, 6), elements=_finite), t0=st.floats(-1e3, 1e9))
+def test_phonenav_round_trip_is_exact_for_any_floats(dt, vals, t0):
+    t = t0 + np.cumsum(dt)
+    if (np.diff(t) <= 0).any():
+        return
+    n = t.size
+    imu = ImuData(t, vals[:n, :3], vals[:n, 3:], None, {"source": "hypothesis"})
+    with tempfile.TemporaryDirectory() as tmp:
+        write_recording(os.path.join(tmp, "x.csv"), imu)
+        d = read_recording(os.path.join(tmp, "x.csv"))
+    np.testing.assert_array_equal(d.t, imu.t)
+    np.testing.assert_array_equal(d.accel, imu.accel)
+    np.testing.assert_array_equal(d.gyro, imu.gyro)
