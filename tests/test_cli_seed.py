@@ -77,6 +77,7 @@ def test_noisy_drift_is_the_bias_not_the_integrator(seed_run):
         for m in ("euler", "high"):
             assert r[f"{m}_drift_m"] == pytest.approx(expected, abs=0.35)
         assert r["euler_minus_high_m"] < 0.02 * r["high_drift_m"]
+        assert r["bias_drift_estimate_m"] == pytest.approx(expected, rel=1e-6)
         drifts.append(r["high_drift_m"])
         assert f"run {r['run']}: euler {r['euler_drift_m']:.4f} m, high {r['high_drift_m']:.4f} m" in text
     assert len(set(np.round(drifts, 6))) == 3  # three different noise realisations

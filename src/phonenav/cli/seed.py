@@ -36,12 +36,20 @@ def _errors(sol, truth) -> dict:
     }
 
 
+def _bias_drift(errors, t: float, g: float) -> float:
+    """Position error (m) after ``t`` s from constant biases alone, phone level and still-ish:
+    ``b_a t^2/2 + (b_g x [0, 0, g]) t^3/6`` (the gyro bias tilts the frame, leaking gravity)."""
+    b_a, b_g = np.asarray(errors.accel_bias), np.asarray(errors.gyro_bias)
+    return float(np.linalg.norm(b_a * t**2 / 2 + np.cross(b_g, [0.0, 0.0, g]) * t**3 / 6))
+
+
 def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float = GRAVITY):
     """Seed ch. 5: the square, its noise-free and noisy IMU data, Euler vs high-order runs.
 
     Returns ``(summary, figures)``. ``summary``: ``noise_free`` (per method: max and final
     position error norm over the 16 s, max velocity error) and ``runs`` (per noisy run: the
-    position error norm after 16 s per method and the Euler - high difference).
+    position error norm after 16 s per method, the Euler - high difference and what the
+    constant biases alone would give).
     """
     from ..imu import preset, simulate_imu
     from ..motion import seed_square
@@ -68,6 +76,7 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
             "euler_drift_m": drift["euler"],
             "high_drift_m": drift["high"],
             "euler_minus_high_m": float(np.linalg.norm(sols["euler"].p[-1] - sols["high"].p[-1])),
+            "bias_drift_estimate_m": _bias_drift(imu.meta["true_errors"], truth.t[-1] - truth.t[0], g),
         })
 
     summary = {
@@ -110,7 +119,7 @@ def format_summary(summary: dict) -> str:
     lines.append("noisy runs, position error after 16 s:")
     for r in nav["runs"]:
         lines.append(f"  run {r['run']}: euler {r['euler_drift_m']:.4f} m, high {r['high_drift_m']:.4f} m "
-                     f"(euler - high {r['euler_minus_high_m']:.2e} m)")
+                     f"(euler - high {r['euler_minus_high_m']:.2e} m; biases alone {r['bias_drift_estimate_m']:.2f} m)")
     lines.append("the drift is the sensors' bias and noise, not the integrator: Euler and high order agree "
                  "to millimetres while both drift by metres.")
     return "\n".join(lines)
