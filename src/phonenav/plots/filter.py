@@ -1,0 +1,102 @@
+"""Figures of the filter/smoother: path, velocity with rests shaded, bias estimates with 1-sigma bands.
+
+Each function takes data (a :class:`phonenav.eskf.Solution`, optional truth) and returns the
+matplotlib Figure; ``path`` saves it too when given.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _save(fig, path):
+    if path is not None:
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    return fig
+
+
+def _shade(ax, t, rests):
+    for a, b in np.asarray(rests, int).reshape(-1, 2):
+        ax.axvspan(t[a], t[max(b - 1, a)], color="0.9", lw=0, zorder=0)
+
+
+def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true path (top view)"):
+    """x-y path of each Solution in ``solutions`` ({label: Solution}) with its corners, and truth."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    if truth is not None:
+        ax.plot(truth.p[:, 0], truth.p[:, 1], "k-", lw=2, alpha=0.4, label="true")
+    for label, sol in solutions.items():
+        (ln,) = ax.plot(sol.p[:, 0], sol.p[:, 1], lw=1, label=label)
+        ax.plot(sol.corners[:, 0], sol.corners[:, 1], "o", color=ln.get_color(), ms=4)
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
+    """Velocity components vs time: smoothed, forward filter, truth; rests shaded."""
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for k, ax in enumerate(axes):
+        _shade(ax, sol.t, sol.rests)
+        if truth is not None:
+            ax.plot(truth.t, truth.v[:, k], "k-", lw=2, alpha=0.4, label="true")
+        ax.plot(sol.t, sol.v_filter[:, k], lw=0.8, label="forward filter")
+        ax.plot(sol.t, sol.v[:, k], lw=1.0, label="smoothed")
+        ax.set_ylabel(f"v_{'xyz'[k]} (m/s)")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    return _save(fig, path)
+
+
+def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimates, 1-sigma bands"):
+    """Accelerometer (mg) and gyro (deg/s) bias estimates with +-1 sigma; true biases (N,3) dashed."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    specs = ((sol.ba, sol.std_ba, true_ba, 1e3 / 9.81, "accel bias (mg)"),
+             (sol.bg, sol.std_bg, true_bg, 180 / np.pi, "gyro bias (deg/s)"))
+    for ax, (b, s, tb, k, lab) in zip(axes, specs):
+        _shade(ax, sol.t, sol.rests)
+        for j in range(3):
+            (ln,) = ax.plot(sol.t, b[:, j] * k, lw=1, label="xyz"[j])
+            ax.fill_between(sol.t, (b[:, j] - s[:, j]) * k, (b[:, j] + s[:, j]) * k,
+                            color=ln.get_color(), alpha=0.2, lw=0)
+            if tb is not None:
+                tb = np.asarray(tb, float)
+                tbj = tb[:, j] if tb.ndim == 2 else np.full(sol.t.size, tb[j])
+                ax.plot(sol.t, tbj * k, "--", color=ln.get_color(), lw=1)
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8, ncol=3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    return _save(fig, path)
+
+
+def seed_filter_figures(runs: dict, outdir=None) -> dict:
+    """The seed KF experiment's three figures from :func:`phonenav.seed_experiments.seed_filter_runs`."""
+    from pathlib import Path
+
+    def p(name):
+        return None if outdir is None else str(Path(outdir) / name)
+
+    te = runs["imu"].meta.get("true_errors")
+    ba = getattr(te, "accel_bias_series", None)
+    bg = getattr(te, "gyro_bias_series", None)
+    sols = {"seed pseudocode (LKF, ZUPT at rest start)": runs["seed_pseudocode"],
+            "TKF + RTS, true rests": runs["smoothed_true_rests"],
+            "TKF + RTS, detected rests": runs["smoothed_detected_rests"]}
+    return {
+        "seed_filter_path": plot_path(sols, runs["truth"], p("seed_filter_path.png")),
+        "seed_filter_velocity": plot_velocity(runs["smoothed_detected_rests"], runs["truth"],
+                                              p("seed_filter_velocity.png")),
+        "seed_filter_biases": plot_biases(runs["smoothed_detected_rests"], ba, bg, p("seed_filter_biases.png")),
+    }
