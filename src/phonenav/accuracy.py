@@ -66,13 +66,14 @@ BUDGET_WOBBLE_DEG = (1.0, 5.0)
 OBSERVABILITY = {
     "white_noise": (
         "partly: ZUPTs at both ends of a move bound the velocity random walk, but inside a move of T s "
-        "the position error still grows (a Brownian bridge of the velocity: sigma ~ N T^1.5 / sqrt(12))",
-        "move faster (shorter moves); a quieter phone"),
+        "the position error still grows like a Brownian bridge, sigma ~ N T^1.5 / sqrt(12) "
+        "(N the accelerometer noise density)",
+        "move faster: the error falls as T^1.5 with the move time T; a quieter phone"),
     "bias": (
-        "yes: the accelerometer bias along gravity and the gyro bias (ZARU) are observed at every rest; "
-        "the horizontal accelerometer bias is seen together with the tilt (only their sum matters and "
-        "that is observed)",
-        "rest longer (>= 2 s) on each corner, and start with a rest"),
+        "yes: the accelerometer bias along gravity and the gyro bias (zero-rate updates) are observed "
+        "at every rest; the horizontal accelerometer bias only together with the tilt, but their sum "
+        "is what matters and it is observed",
+        "rest about 2 s on every corner, and start with a rest"),
     "bias_instability": (
         "yes, at each rest: the filter re-estimates the drifting bias whenever the phone is still",
         "rest on every corner; keep the whole run short"),
@@ -80,26 +81,27 @@ OBSERVABILITY = {
         "yes, at each rest (as the bias instability)",
         "rest on every corner; keep the whole run short"),
     "scale_misalignment": (
-        "NO: a constant scale-factor or misalignment error does not disturb the zero velocity at the ends "
-        "of a move, so ZUPTs cannot see it; every side is scaled by (1 + s) and the error is common to "
-        "both measurements of a side (averaging does not help)",
-        "calibrate the accelerometer (phonenav calibrate, six-position); keep the heading constant "
-        "(gyro scale)"),
+        "NO: a constant scale-factor or misalignment error leaves the velocity zero at both ends of a "
+        "move, so ZUPTs cannot see it; every side is scaled by about (1 + s), the same in both "
+        "measurements of a side, so the redundancy of the shape does not average it out (the reported "
+        "sigma includes it)",
+        "calibrate the accelerometer (phonenav calibrate: rest the phone in six orientations) and pass "
+        "the calibrated profile; turn the phone as little as possible (gyro scale)"),
     "quantisation": (
-        "acts as a small white noise; ZUPTs bound it as white noise",
+        "acts as a small white noise, bounded by the ZUPTs like the white noise",
         "nothing needed at 16 bit"),
     "jitter": (
-        "NO: time-stamp jitter and the offset between the accelerometer and gyro clocks corrupt the "
-        "compensation of gravity during rotations and are not part of the filter's states",
-        "move and turn slower and smoother; a logger with hardware time stamps"),
+        "NO: time-stamp jitter and the offset between the accelerometer and gyro clocks are not filter "
+        "states; their effect grows with the angular rate and jerk of the moves",
+        "move and turn smoothly; a logger with hardware time stamps"),
     "hand_wobble": (
-        "not an error in itself (a perfect sensor follows it); it turns the gyro's errors and the clock "
-        "offset into attitude errors and gravity leakage during a move, which ZUPTs see only at its end",
+        "not an error in itself (a perfect sensor follows it): it only turns gyro and clock errors into "
+        "attitude errors during a move, which the ZUPT at its end then sees",
         "keep the phone flat and steady while moving"),
     "tilt": (
-        "yes: the fit estimates the plane of the top face and the vertical edge, so a tilted table costs "
-        "(almost) nothing",
-        "nothing needed; a level table is not required"),
+        "yes: the fit estimates the plane of the top face and the direction of the vertical edge, so a "
+        "tilted table costs (almost) nothing",
+        "nothing needed; the table need not be level"),
 }
 
 
