@@ -72,6 +72,11 @@ class RestConfig:
         attitude_sigma: gyro-integration attitude error over one move assumed by that check, rad.
         accel_bias_max: largest accelerometer bias that may turn with the phone, m/s^2.
         ref_samples: samples at each end of a rest used as its reference in the velocity check.
+        refine_s: change-point search reaches this far into the rest, s (0: no refinement).
+        refine_out_s: ... and this far into the motion, s.
+        refine_ref_s: span of rest beyond the search giving the change-point fit's reference, s.
+        refine_max_shift_s: a refined boundary moving farther than this is not trusted (kept), s.
+        refine_quadratic: fit ``r1 x + r2 x^2`` instead of ``r x`` (slower; not better on tests).
         min_rest_s: shorter rests are dropped, s.
         noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
         quiet_window_s: window of the noise estimate from data, s.
@@ -90,6 +95,11 @@ class RestConfig:
     attitude_sigma: float = 3e-4
     accel_bias_max: float = 0.3
     ref_samples: int = 50
+    refine_s: float = 0.15
+    refine_out_s: float = 0.15
+    refine_ref_s: float = 0.5
+    refine_max_shift_s: float = 0.08
+    refine_quadratic: bool = False
     min_rest_s: float = 0.4
     noise_scale: float = 1.0
     quiet_window_s: float = 0.5
@@ -493,7 +503,81 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None)
     if cfg.p_velocity > 0:
         g = float(np.median(np.linalg.norm(imu.accel[::max(1, n // 10000)], axis=1)))
         mask = _velocity_check(F, wb, t, mask, sa, cfg, g)
+    if cfg.refine_s > 0:
+        mask = _refine_boundaries(F, wb, t, mask, sa, noise.sigma_gyro, cfg, fs)
     return RestStatistic(t, T, dof, thr, D, dthr, mask, noise)
+
+
+def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
+    """Move each rest boundary to the ML onset of a ramp (change point) near it.
+
+    Around a rest end ``b`` the normalised residuals ``e_j = [(F_j - F_ref)/s_a, (w_j - b_w)/s_w]``
+    (6-vector, ``F_ref`` the mean over the rest before the window) are fitted by ``e_j = r x_j``,
+    ``x_j = (t_j - t_c)_+``; the change point ``c`` maximises the fit's chi2 reduction
+    ``|sum_j x_j e_j|^2 / sum_j x_j^2`` (moves start with a linear rise of acceleration and rate).
+    Rest starts are done the same way, time reversed. Kept only if the reduction exceeds
+    ``chi2.isf(p_ref, 6)``.
+    """
+    n = len(t)
+    seg = _segments(mask)
+    Li = _samples(cfg.refine_s, fs, 3)  # into the rest
+    Lo = _samples(cfg.refine_out_s, fs, 1)  # into the motion
+    R = _samples(cfg.refine_ref_s, fs, 5)
+    if len(seg) == 0 or cfg.refine_s <= 0:
+        return mask
+    E = np.hstack([F / sa, wb / sg])
+    cE = _csum(E)
+    thr = stats.chi2.isf(cfg.p_ref, 6)
+    out = seg.copy()
+    for side in (1, 0):  # 1: rest ends (motion after), 0: rest starts (motion before)
+        b = seg[:, side]
+        ok = (b > 0) & (b < n)
+        if side == 1:
+            rel = np.arange(-Li, Lo)
+            r0, r1 = np.maximum(seg[:, 0], b - Li - R), b - Li
+        else:
+            rel = np.arange(-Lo, Li)
+            r0, r1 = b + Li, np.minimum(seg[:, 1], b + Li + R)
+        ok &= (r1 - r0) >= 5
+        ok &= (b + rel[0] >= 0) & (b + rel[-1] < n)
+        idx = np.flatnonzero(ok)
+        if len(idx) == 0:
+            continue
+        for chunk in np.array_split(idx, max(1, len(idx) // 256)):
+            bb = b[chunk]
+            ref = (cE[r1[chunk]] - cE[r0[chunk]]) / (r1[chunk] - r0[chunk])[:, None]
+            J = bb[:, None] + rel[None, :]  # (B, 2L) sample indices
+            e = E[J] - ref[:, None, :]
+            e[..., 3:] = E[J][..., 3:]  # the gyro residual needs no reference
+            tt = t[J]
+            # x[b, c, j] = (t_j - t_c)_+ for ends, (t_c - t_j)_+ for starts
+            d = tt[:, None, :] - tt[:, :, None]
+            x = np.maximum(d if side == 1 else -d, 0.0)
+            if cfg.refine_quadratic:
+                x2 = x**2
+                g11, g12, g22 = (x * x).sum(2), (x * x2).sum(2), (x2 * x2).sum(2)
+                u1 = np.einsum("bcj,bjk->bck", x, e)
+                u2 = np.einsum("bcj,bjk->bck", x2, e)
+                det = g11 * g22 - g12**2
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    q = (g22[..., None] * u1**2 - 2 * g12[..., None] * u1 * u2 + g11[..., None] * u2**2).sum(2)
+                    red = np.where(det > 1e-12 * g11 * g22, q / det, 0.0)
+                red = np.nan_to_num(red)
+            else:
+                sxx = (x**2).sum(axis=2)
+                sxe = np.einsum("bcj,bjk->bck", x, e)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    red = np.where(sxx > 0, (sxe**2).sum(axis=2) / sxx, 0.0)
+            c = np.argmax(red, axis=1)
+            good = red[np.arange(len(c)), c] > thr
+            shift = rel[c] + (1 if side == 1 else 0)
+            good &= np.abs(shift) <= cfg.refine_max_shift_s * fs
+            out[chunk[good], side] = (bb + shift)[good]
+    keep = (out[:, 1] - out[:, 0]) >= max(1, _samples(cfg.min_rest_s, fs))
+    out = out[keep]
+    if len(out) > 1:  # refined neighbours must not overlap
+        out[1:, 0] = np.maximum(out[1:, 0], out[:-1, 1])
+    return _mask_from(out, n)
 
 
 def _candidates(imu: ImuData, cfg: RestConfig, noise: NoiseLevels):
