@@ -229,3 +229,20 @@ def test_cli_simulation_json_and_usage_errors(tmp_path, capsys):
     assert main(["accuracy", "--truth", "0.4", "0.3", "0.2", str(tmp_path / "missing.csv")]) == 2
     err = capsys.readouterr().err
     assert err.count("phonenav: error:") == 5 and "Traceback" not in err
+
+
+def test_report_figures(tmp_path):
+    from phonenav.plots.accuracy import plot_error_histograms, save_report
+
+    cfg = acc.StudyConfig(n_runs=5, seed=9, motion=FAST)
+    r = acc.run_study(cfg, workers=1)
+    fig = plot_error_histograms(r)
+    counts = [sum(p.get_height() for p in ax.patches) for ax in fig.axes]
+    assert counts == [r.ok.sum()] * len(r.quantities)  # every measured run in every histogram
+    assert fig.axes[0].get_xlabel() == "length error (mm)"
+    b = acc.run_budget(cfg, workers=1, sources=["bias"])
+    paths = save_report(r, str(tmp_path / "rep"), budget=b)
+    assert sorted(p.rsplit("/", 1)[1] for p in paths) == ["budget.png", "error_vs_side.png",
+                                                          "errors_histogram.png", "sigma_vs_error.png"]
+    for p in paths:
+        assert open(p, "rb").read(8) == b"\x89PNG\r\n\x1a\n"

@@ -40,23 +40,32 @@ def plot_error_histograms(result, title: str | None = None):
     return fig
 
 
-def plot_error_vs_size(result, title: str | None = None):
-    """Side error (mm) against true side length (m), all sides pooled; the reported 2-sigma band."""
+def plot_error_vs_size(result, title: str | None = None, bins: int = 8):
+    """Side error (mm) against true side length (m), all sides pooled; per length bin the RMS error
+    and the RMS reported sigma, both as +-2 bands."""
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for q, mk in zip(SIDES, "o^s"):
         if q not in result.quantities:
             continue
-        x, e, s = result.truth(q), result.errors(q) * 1e3, result.sigma(q) * 1e3
+        x, e = result.truth(q), result.errors(q) * 1e3
         ok = np.isfinite(e)
-        ax.scatter(x[ok], e[ok], s=14, marker=mk, alpha=0.7, label=q)
-        order = np.argsort(x[ok])
-        ax.plot(x[ok][order], 2 * s[ok][order], color="0.6", lw=0.6)
-        ax.plot(x[ok][order], -2 * s[ok][order], color="0.6", lw=0.6)
-    ax.axhline(0, color="k", lw=0.8)
+        ax.scatter(x[ok], e[ok], s=14, marker=mk, alpha=0.6, label=q)
+    x, e, s = result.truth("sides"), result.errors("sides") * 1e3, result.sigma("sides") * 1e3
+    ok = np.isfinite(e) & np.isfinite(s)
+    if ok.sum() >= 2 * bins and np.ptp(x[ok]) > 0:
+        edges = np.linspace(x[ok].min(), x[ok].max(), bins + 1)
+        k = np.clip(np.digitize(x[ok], edges) - 1, 0, bins - 1)
+        mid = 0.5 * (edges[1:] + edges[:-1])
+        rms_e = np.array([np.sqrt(np.mean(e[ok][k == b] ** 2)) if (k == b).any() else np.nan for b in range(bins)])
+        rms_s = np.array([np.sqrt(np.mean(s[ok][k == b] ** 2)) if (k == b).any() else np.nan for b in range(bins)])
+        for sign in (1, -1):
+            ax.plot(mid, sign * 2 * rms_e, "k-", lw=1.2, label="+-2 RMS error" if sign > 0 else None)
+            ax.plot(mid, sign * 2 * rms_s, "r--", lw=1.2, label="+-2 RMS reported sigma" if sign > 0 else None)
+    ax.axhline(0, color="0.4", lw=0.8)
     ax.set_xlabel("true side length (m)")
     ax.set_ylabel("side error, measured - true (mm)")
-    ax.set_title(title or "Side error vs side length (grey: +-2 reported sigma)")
-    ax.legend()
+    ax.set_title(title or "Side error vs side length")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
