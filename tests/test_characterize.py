@@ -437,3 +437,28 @@ def test_calibration_sigmas_are_consistent_with_errors():
         z.append(np.r_[(cal.accel_bias - b) / cal.accel_bias_sigma, (np.diag(cal.accel_T) - 1 / (1 + s)) / np.diag(cal.accel_T_sigma)])
     zs = np.std(z, axis=0)
     assert np.all((zs > 0.5) & (zs < 1.6)), zs  # std of 20 z-scores: +-16 %
+
+
+def test_white_noise_through_jittered_resampled_smartphone_streams():
+    """Two jittered clocks resampled onto one base (as real exports are) and quantised: the white
+    level read off the -1/2 slope stays within 5 % of sqrt(N^2 + q^2 / (12 fs))."""
+    imu_mod = pytest.importorskip("phonenav.imu")
+    if not hasattr(imu_mod, "simulate_imu"):
+        pytest.skip("simulate_imu not available")
+    from phonenav.motion import Truth
+
+    class Still:
+        duration = 1800.0
+
+        def sample(self, t):
+            n = len(t)
+            z = np.zeros((n, 3))
+            return Truth(np.asarray(t), z, z, z, np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z)
+
+    P = imu_mod.preset("smartphone")
+    imu = imu_mod.simulate_imu(Still(), P, np.random.default_rng(20))
+    d = C.characterize(imu).to_json_dict()
+    for key, N, q in (("accel_noise_density_mps2_rthz", P.accel_noise_density, P.accel_resolution),
+                      ("gyro_noise_density_radps_rthz", P.gyro_noise_density, P.gyro_resolution)):
+        expect = math.sqrt(N**2 + q**2 / (12 * FS))
+        assert np.all(np.abs(np.array(d[key]) / expect - 1) < 0.05), (key, d[key], expect)

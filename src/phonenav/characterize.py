@@ -160,12 +160,15 @@ class NoiseFit:
         return dataclasses.asdict(self)
 
 
-def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = "") -> NoiseFit:
+def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = "", short_tau: float = 16.0) -> NoiseFit:
     """Read white noise, bias instability and rate random walk off an Allan deviation curve.
 
     - White: points left of the minimum with local slope within ``-1/2 +- white_slope_tol``;
       ``N = exp(weighted mean of log(adev sqrt(tau)))`` (weights ``edf``), i.e. the -1/2 line read
-      at tau = 1 s (extrapolated if 1 s is not in the range).
+      at tau = 1 s (extrapolated if 1 s is not in the range). The weights ``edf exp(-(mu + 1/2)^2 /
+      (2 0.02^2))`` favour points whose local slope ``mu`` is closest to -1/2: anti-alias filters
+      and resampling onto a common clock pull the shortest taus below the line (slope flatter),
+      coloured noise lifts the longer ones (slope flatter too).
     - Bias instability: ``B = adev / 0.664`` at the first local minimum (the floor; a Gauss-Markov
       bump and its fall beyond are not the floor); an upper bound if the curve is still falling at
       the last point (record too short to see the floor).
@@ -188,11 +191,11 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
         cand = np.array([int(np.argmin(np.abs(slope[: max(i_min, 1) + 1] + 0.5)))])
         msgs.append(f"{pre}no clean -1/2 slope; white noise read at tau = {tau[cand[0]]:.3g} s")
     lw = np.log(adev[cand] * np.sqrt(tau[cand]))
-    wts = edf[cand]
+    wts = edf[cand] * np.exp(-0.5 * ((slope[cand] + 0.5) / 0.02) ** 2) + 1e-300
     white = float(np.exp(np.sum(wts * lw) / np.sum(wts)))
     # relative sigma of a deviation with edf e is ~ 1/sqrt(2 e); combine the points as if independent
     # (they are not, so this is optimistic by at most sqrt(#points))
-    white_sigma = float(white / math.sqrt(2.0 * np.max(wts)))
+    white_sigma = float(white / math.sqrt(2.0 * np.max(edf[cand])))
     white_taus = (float(tau[cand].min()), float(tau[cand].max()))
     # bias instability at the minimum
     B = float(adev[i_min] / BI_FACTOR)
@@ -222,7 +225,12 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
         )
     # white + Gauss-Markov (+ RRW) fit of the whole curve, in log space, weights sqrt(2 edf)
     gm_sigma = gm_tau = rrw_model = None
-    w = np.sqrt(2 * edf)
+    # weights: statistical precision 1/sqrt(2 edf) with a 3 % model-error floor; short taus out
+    w = 1.0 / np.sqrt(1.0 / (2 * edf) + 0.03**2)
+    use = tau >= short_tau * tau[0] * (1 - 1e-9)
+    if use.sum() < 5:
+        use = np.ones_like(use)
+    w = np.where(use, w, 0.0)
     lo_T, hi_T = math.log(tau[0]), math.log(20 * tau[-1])
 
     def fit_model(with_rrw: bool):
@@ -238,7 +246,7 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
             return w * (np.log(model_adev(tau, math.exp(p[0]), math.exp(p[1]), math.exp(p[2]), k)) - np.log(adev))
 
         sol = optimize.least_squares(res, x0, bounds=(lb, ub))
-        return sol, float(sol.fun @ sol.fun) / max(len(tau) - len(x0), 1)
+        return sol, float(sol.fun @ sol.fun) / max(int(use.sum()) - len(x0), 1)
 
     try:
         sol, chi2 = fit_model(False)
