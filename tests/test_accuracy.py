@@ -246,3 +246,25 @@ def test_report_figures(tmp_path):
                                                           "errors_histogram.png", "sigma_vs_error.png"]
     for p in paths:
         assert open(p, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_known_geometry_on_written_recordings(tmp_path, capsys):
+    from phonenav.cli.main import main
+    from phonenav.recording import read_recording, write_recording
+
+    cfg = acc.StudyConfig(n_runs=2, seed=21, motion=FAST)
+    paths = []
+    for i in range(2):
+        _, mot, rng = acc.build_run(cfg, i)
+        path = tmp_path / f"box{i}.csv"
+        write_recording(str(path), simulate_imu(mot, cfg.profile, rng), "phonenav")
+        paths.append(str(path))
+    out = tmp_path / "known.json"
+    assert main(["accuracy", "--truth", "0.4", "0.3", "0.2", *paths, "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "2 recording(s) of a box 0.4 x 0.3 x 0.2 m" in text
+    d = json.loads(out.read_text())["accuracy"]
+    assert d["mode"] == "known_geometry" and d["recordings"] == paths and d["n_failed"] == 0
+    direct = acc.measure_known([read_recording(p) for p in paths], (0.4, 0.3, 0.2))
+    assert d["stats"]["volume"]["rms"] == pytest.approx(direct.stats("volume")["rms"], rel=1e-12)
+    assert d["stats"]["sides"]["rms"] < 5e-3
