@@ -231,22 +231,24 @@ def test_trim_rests_keeps_ends_and_core():
 
 
 def test_pipeline_seeded_monte_carlo():
-    """6 seeded realistic boxes: every rest found; all 30 normalised errors |z| < 3.5 and at least
-    80 % within 2 sigma (a consistent chain gives 95 %; the full check is benchmarks/bench_accuracy.py)."""
+    """30 seeded realistic boxes (0.1-0.6 m, smartphone preset, rests detected): every rest found,
+    all 150 normalised errors |z| < 4, and 85-99.5 % of them within 2 sigma (honest sigmas give
+    ~95 %; binomial sd ~2 %). The >= 100-run table is benchmarks/bench_accuracy.py."""
     prof = preset("smartphone")
     z = []
-    for seed in range(6):
+    for seed in range(30):
         size = np.random.default_rng([seed, 99]).uniform(0.1, 0.6, 3)
         rng = np.random.default_rng(100 + seed)
         motion = realistic("box", size, rng)
         m = measure_imu(simulate_imu(motion, prof, rng), "box", prof)
+        mids = np.array([(r.t_start + r.t_end) / 2 for r in m.details["rest_list"]])
+        assert np.all((mids > motion.rests[:, 0]) & (mids < motion.rests[:, 1]))
         L, W, H = size
         for q, v in (("length", L), ("width", W), ("height", H), ("area", L * W), ("volume", L * W * H)):
             z.append((getattr(m, q) - v) / getattr(m, q + "_sigma"))
-        assert np.all(np.abs(np.diff(motion.corners, axis=0)).sum(1) > 0)
     z = np.array(z)
-    assert np.all(np.abs(z) < 3.5), z
-    assert np.mean(np.abs(z) <= 2) >= 0.8, z
+    assert np.all(np.abs(z) < 4), z
+    assert 0.85 <= np.mean(np.abs(z) <= 2) <= 0.995, z
 
 
 def test_pipeline_shape_errors_before_filtering(box_imu):
@@ -284,3 +286,35 @@ def test_progress_bar_goes_to_stderr(box_run, capsys):
     m = measure_file(rec, "box", preset("smartphone"), progress=True)
     err = capsys.readouterr().err
     assert m.n_rests == 6 and "%|" in err
+
+
+def test_rests_running_into_moves_are_refined():
+    """Rests that a detector let run 150 ms into the slow ends of the moves (there the phone still
+    moves ~0.5-2 mm) are cut back to the still core: the chain stays unbiased and honest
+    (without :func:`refine_rests` this shrinks every side by ~8 sigma)."""
+    from phonenav.pipeline import refine_rests
+    from phonenav.rests import Rest
+
+    prof = preset("smartphone")
+    z, edge = [], []
+    for seed in range(8):
+        size = np.random.default_rng([seed, 5]).uniform(0.1, 0.6, 3)
+        rng = np.random.default_rng(300 + seed)
+        motion = realistic("box", size, rng)
+        imu = simulate_imu(motion, prof, rng)
+        t = imu.t
+        rs = []
+        for k, (a, b) in enumerate(motion.rests):
+            i0 = int(np.searchsorted(t, a - (0.15 if k > 0 else 0)))
+            i1 = int(np.searchsorted(t, b + (0.15 if k < len(motion.rests) - 1 else 0)))
+            rs.append(Rest(float(t[i0]), float(t[i1 - 1]), i0, i1, 1.0))
+        ref = refine_rests(imu, rs)
+        edge += [r.t_start - a for r, (a, _) in zip(ref[1:], motion.rests[1:])]
+        edge += [b - r.t_end for r, (_, b) in zip(ref[:-1], motion.rests[:-1])]
+        m = measure_imu(imu, "box", prof, rests=rs)
+        L, W, H = size
+        for q, v in (("length", L), ("width", W), ("height", H), ("area", L * W), ("volume", L * W * H)):
+            z.append((getattr(m, q) - v) / getattr(m, q + "_sigma"))
+    z = np.array(z)
+    assert np.min(edge) > -0.1  # refined edges at most 100 ms into a move (then trimmed 100 ms more)
+    assert np.all(np.abs(z) < 3.5) and abs(z.mean()) < 0.6, z

@@ -27,11 +27,9 @@ def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
     length in the last fraction ``eps`` of its time) and shortens every side. Each rest keeps at
     least its middle half.
     """
-    from dataclasses import replace
-
-    out = []
     n = len(t)
     ns = int(round(margin_s / np.median(np.diff(t)))) if n > 1 else 0
+    out = []
     for k, r in enumerate(rests):
         a, b = int(r.i_start), int(r.i_end)
         keep = max((b - a) // 4, 1)
@@ -39,8 +37,53 @@ def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
             a += min(ns, keep)
         if k < len(rests) - 1:
             b -= min(ns, keep)
-        a, b = min(a, n - 1), max(b, a + 1)
-        out.append(replace(r, i_start=a, i_end=b, t_start=float(t[a]), t_end=float(t[b - 1])))
+        out.append(_with_bounds(r, a, b, t))
+    return out
+
+
+def _with_bounds(r, a: int, b: int, t: np.ndarray):
+    from dataclasses import replace
+
+    n = len(t)
+    a = min(max(a, 0), n - 1)
+    b = min(max(b, a + 1), n)
+    return replace(r, i_start=a, i_end=b, t_start=float(t[a]), t_end=float(t[b - 1]))
+
+
+def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1e-3) -> list:
+    """Rests cut back to where the data agree with the still core (middle half) of each rest.
+
+    Per sample ``d_j = |f_j - f_core|^2 / s_f^2 + |w_j - w_core|^2 / s_w^2`` (core means, per-axis
+    noise variances from the core), averaged over ``window_s``: chi2(6 m)/m for a still phone.
+    Each edge moves inward past the last window above the ``1 - p_false`` quantile, so a rest that
+    a detector let run into the slow end or start of a move is not used for zero-velocity updates
+    there. The core itself is always kept.
+    """
+    from scipy import stats
+
+    t, f, w = imu.t, imu.accel, imu.gyro
+    m = max(int(round(window_s * imu.rate_hz)), 1)
+    thr = stats.chi2.ppf(1.0 - p_false, 6 * m) / m
+    out = []
+    for r in rests:
+        a, b = int(r.i_start), int(r.i_end)
+        q = (b - a) // 4
+        c0, c1 = a + q, b - q
+        if c1 - c0 < 8:
+            out.append(r)
+            continue
+        sf = np.maximum(f[c0:c1].var(axis=0).mean(), 1e-12)
+        sw = np.maximum(w[c0:c1].var(axis=0).mean(), 1e-16)
+        d = (((f[a:b] - f[c0:c1].mean(axis=0)) ** 2).sum(1) / sf
+             + ((w[a:b] - w[c0:c1].mean(axis=0)) ** 2).sum(1) / sw)
+        cs = np.concatenate([[0.0], np.cumsum(d)])
+        win = (cs[m:] - cs[:-m]) / m  # window starting at each sample of the rest
+        bad = win > thr
+        head = np.flatnonzero(bad[: c0 - a])
+        tail = np.flatnonzero(bad[max(c1 - a - m + 1, 0):]) + max(c1 - a - m + 1, 0)
+        a2 = a + (int(head[-1]) + m if head.size else 0)
+        b2 = a + (int(tail[0]) if tail.size else b - a)
+        out.append(_with_bounds(r, min(a2, c0), max(b2, c1), t))
     return out
 
 
@@ -61,7 +104,8 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     check (:class:`~phonenav.geometry.ShapeError` saying found vs needed, before any filtering),
     :func:`phonenav.eskf.run_filter` with the RTS smoother (``progress`` is passed on), then
     :func:`~phonenav.geometry.measure_corners` on the smoothed corners and their joint covariance
-    (zero-velocity updates only ``rest_margin_s`` inside each rest, :func:`trim_rests`)
+    (zero-velocity updates only where the data agree with the rest's still core,
+    :func:`refine_rests`, and ``rest_margin_s`` inside that, :func:`trim_rests`)
     plus (``unobservable=True``) the scale-factor/misalignment covariance ZUPTs cannot observe
     (:func:`~phonenav.geometry.sensor_error_covariance`).
 
@@ -94,7 +138,7 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
         # the scale/misalignment errors are added below as one correlated draw per recording;
         # the filter's white-noise stand-in for them would count them twice
         filter_config = FilterConfig(unmodelled=not unobservable)
-    zupt_rests = trim_rests(rests, imu.t, rest_margin_s) if rest_margin_s > 0 else rests
+    zupt_rests = trim_rests(refine_rests(imu, rests), imu.t, rest_margin_s) if rest_margin_s > 0 else rests
     sol = run_filter(imu, zupt_rests, profile, config=filter_config, smooth=True, progress=progress)
     corners = np.asarray(sol.corners, float)
     C = np.asarray(sol.corner_cov, float)
