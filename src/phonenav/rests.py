@@ -349,8 +349,9 @@ def _window_statistic(F, wb, sa, sg, w):
 
 
 def _chi2_isf(p: float, dof: np.ndarray) -> np.ndarray:
-    u, inv = np.unique(dof, return_inverse=True)
-    return stats.chi2.isf(p, u)[inv]
+    """``chi2.isf(p, dof)`` for integer ``dof`` (a table lookup)."""
+    d = np.rint(dof).astype(np.int64)
+    return stats.chi2.isf(p, np.arange(1, d.max() + 1))[d - 1]
 
 
 def _segments(mask: np.ndarray) -> np.ndarray:
@@ -547,8 +548,8 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
             bb = b[chunk]
             ref = (cE[r1[chunk]] - cE[r0[chunk]]) / (r1[chunk] - r0[chunk])[:, None]
             J = bb[:, None] + rel[None, :]  # (B, 2L) sample indices
-            e = E[J] - ref[:, None, :]
-            e[..., 3:] = E[J][..., 3:]  # the gyro residual needs no reference
+            e = E[J]
+            e[..., :3] -= ref[:, None, :3]  # the gyro residual needs no reference
             tt = t[J]
             # x[b, c, j] = (t_j - t_c)_+ for ends, (t_c - t_j)_+ for starts
             d = tt[:, None, :] - tt[:, :, None]
@@ -565,7 +566,7 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
                 red = np.nan_to_num(red)
             else:
                 sxx = (x**2).sum(axis=2)
-                sxe = np.einsum("bcj,bjk->bck", x, e)
+                sxe = np.matmul(x, e)
                 with np.errstate(invalid="ignore", divide="ignore"):
                     red = np.where(sxx > 0, (sxe**2).sum(axis=2) / sxx, 0.0)
             c = np.argmax(red, axis=1)
