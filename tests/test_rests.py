@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hst
 from scipy import stats
 
 from phonenav import imu as imum
@@ -57,7 +59,18 @@ def test_realistic_rectangles_and_boxes_all_rests_found_within_tolerance():
             assert d.t[r.i_start] == r.t_start and d.t[r.i_end - 1] == r.t_end
         errs.append(e)
     e = np.abs(np.concatenate(errs))
-    assert np.median(e) < 0.06
+    assert np.median(e) < 0.02 and np.quantile(e, 0.95) < 0.08
+
+
+def test_sine_profile_and_quarter_turns():
+    for seed in range(8):
+        rng = np.random.default_rng(200 + seed)
+        L, W, H = rng.uniform(0.1, 0.6, 3)
+        m = motion.box(L, W, H, move_durations=rng.uniform(1, 3, 5), rest_durations=rng.uniform(1.5, 3, 6),
+                       profile="sine", heading_changes=np.radians(90.0))
+        d = imum.simulate_imu(m, PROFILE, rng)
+        e = _match(detect_rests(d, profile=PROFILE), m.rests)
+        assert np.abs(e).max() <= TOL, f"seed {seed}: {np.round(e, 3)}"
 
 
 def test_slow_level_move_is_invisible_to_the_accelerometer_norm_but_detected():
@@ -162,6 +175,18 @@ def test_noise_estimated_from_data_matches_profile():
         true_bias = d.meta["true_errors"].gyro_bias_series[st.rest_mask].mean(axis=0)
         se = sg / np.sqrt(st.rest_mask.sum())  # white-noise standard error of the mean
         assert np.all(np.abs(st.noise.gyro_bias - true_bias) < 5 * se + 1e-5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=hst.integers(1, 60), w=hst.integers(1, 30), seed=hst.integers(0, 10**6))
+def test_moving_sum_equals_direct_window_sums(n, w, seed):
+    from phonenav.rests import _csum, _moving_sum, _window_bounds
+    x = np.random.default_rng(seed).normal(size=(n, 3))
+    lo, hi = _window_bounds(n, w)
+    got = _moving_sum(_csum(x), lo, hi)
+    want = np.array([x[a:b].sum(axis=0) for a, b in zip(lo, hi)])
+    assert np.allclose(got, want, atol=1e-12)
+    assert np.all(hi - lo >= min(n, w) - w // 2) and np.all(hi - lo <= w)
 
 
 def test_realistic_runs_without_profile():

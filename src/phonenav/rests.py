@@ -11,31 +11,46 @@ and then any change of ``F`` is acceleration (the gravity direction predicted by
 subtracted). At rest ``F`` is constant (``-g`` plus the accelerometer bias, in body-0 axes) and
 the bias-free gyro reads only noise.
 
-Two tests, both in units of the sensor noise (per-sample sigmas ``s_a``, m/s^2, and ``s_w``, rad/s):
+Four stages, all in units of the sensor noise (per-sample sigmas ``s_a``, m/s^2, ``s_w``, rad/s):
 
 1. Window test (SHOE-type GLRT, centred window ``W_k`` of ``n_k`` samples, mean ``Fbar_k``)::
 
        T_k = sum_{j in W_k} |F_j - Fbar_k|^2 / s_a^2  +  sum_{j in W_k} |w_j - b_w|^2 / s_w^2
 
    Under rest with white Gaussian noise ``T_k ~ chi2(6 n_k - 3)`` (dimensionless). Samples with
-   ``T_k`` below ``chi2.isf(p_false, dof)`` are rest candidates (hysteresis: a candidate must
-   contain a sample below the stricter ``chi2.isf(p_seed, dof)``).
+   ``T_k <= chi2.isf(p_false, dof)`` are rest candidates; hysteresis: a candidate must reach
+   ``chi2.isf(p_seed, dof)`` somewhere, and a motion between two candidates must reach
+   ``chi2.isf(p_confirm, dof)`` (or stage 2's confirm level) somewhere, else it is a false alarm
+   and turned back to rest (a long static record stays one rest).
 
-2. Reference test (long baseline; it catches slow smooth moves whose acceleration hardly
-   changes within one window): within a candidate rest of reference ``F_ref`` (median of ``F``
-   over the candidate), with ``Fbar2_k`` the mean of ``F`` over a short centred window of
-   ``m_k`` samples::
+2. Reference test (long baseline: it sees slow smooth moves whose acceleration hardly changes
+   within one window, which stage 1 misses)::
 
-       D_k = m_k |Fbar2_k - F_ref|^2 / s_a^2   ~ chi2(3) under rest.
+       D_k = |Fbar_k - F_ref,k|^2 / (s_a^2 (1/m_k + 1/M_k))   ~ chi2(3) under rest,
 
-   Samples with ``D_k > chi2.isf(p_ref, 3)`` are removed; the candidate is re-split and the
-   references re-estimated (a few passes). Candidates shorter than ``min_rest_s`` are dropped.
+   ``Fbar_k`` the mean of ``F`` over the candidate samples of a short centred window
+   (``ref_window_s``), ``F_ref,k`` the mean over the current rest samples of a long centred
+   window (``ref_span_s``) outside the short one. Samples above ``chi2.isf(p_ref, 3)`` leave;
+   a few passes re-estimate the references.
+
+3. Velocity and jump check between consecutive rests (a slow move can pause its acceleration at
+   speed): the velocity gained since the last rest, ``dv = sum (F_j - F_ref(t_j)) dt_j``, and the
+   jump of ``F`` between the rests, which only the accelerometer bias turning with the phone may
+   explain, must both be consistent with zero (:func:`_velocity_check`).
+
+4. Boundary refinement: each rest boundary moves to the maximum-likelihood onset of a linear ramp
+   of the normalised residuals ``[(F - F_ref)/s_a, (w - b_w)/s_w]`` nearby (moves start with a
+   linear rise of acceleration and rate), if that fit is significant and moves it at most
+   ``refine_max_shift_s``.
+
+Rests shorter than ``min_rest_s`` are dropped at each stage.
 
 Noise sigmas come from a :class:`~phonenav.imu.SensorProfile` if given (``density*sqrt(fs)``,
-plus the quantisation ``LSB^2/12``), else from the data: the ``quiet_quantile`` of moving-window
+plus the quantisation ``LSB^2/12``), else from the data: the ``quiet_quantile`` of window
 variances divided by the same quantile of ``chi2(nu)/nu`` (unbiased when at least that fraction of
-windows is at rest). The gyro bias ``b_w`` is the median gyro over the quietest windows.
-All moving sums are cumulative sums: the cost is O(N) numpy plus one numba loop for ``C_k``.
+windows is at rest), corrected for the lag-1 correlation of resampled streams. The gyro bias
+``b_w`` is the mean gyro over the stage-1 candidates. Moving sums are cumulative sums; the cost is
+O(N) numpy plus one numba loop for ``C_k`` (about 1 s per 10^6 samples).
 """
 
 from __future__ import annotations
