@@ -140,7 +140,8 @@ def test_foot_preset_finds_short_stances():
     d = imum.simulate_imu(m, prof, rng)
     rests = detect_rests(d, RestConfig.foot(), profile=prof)
     e = _match(rests, m.rests)
-    assert np.abs(e).max() <= 0.05, np.round(e, 3)
+    assert np.abs(e).max() <= 0.02, np.round(e, 3)
+    assert np.median(np.abs(e)) <= 0.005
     # the phone defaults drop such short rests
     assert len(detect_rests(d, profile=prof)) < n
 

@@ -128,8 +128,9 @@ class RestConfig:
     @classmethod
     def foot(cls, **kw) -> "RestConfig":
         """Short stance phases (0.1-0.5 s) of a foot-mounted IMU while walking."""
-        base = dict(window_s=0.05, p_false=1e-3, p_seed=0.5, ref_window_s=0.0, p_velocity=0.0, min_rest_s=0.06,
-                    quiet_window_s=0.1, quiet_quantile=0.1)
+        base = dict(window_s=0.03, p_false=1e-3, p_seed=0.5, ref_window_s=0.0, p_velocity=0.0,
+                    min_rest_s=0.04, refine_s=0.03, refine_out_s=0.03, refine_ref_s=0.02,
+                    refine_max_shift_s=0.03, quiet_window_s=0.1, quiet_quantile=0.1)
         base.update(kw)
         return cls(**base)
 
