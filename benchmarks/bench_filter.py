@@ -3,12 +3,15 @@
 Data: 100 Hz, a 2-s rest every 4 s (2-s minimum-jerk moves between random points within 0.5 m),
 ``smartphone`` preset, true rests. Forward filter and smoother timed separately (after a warm-up
 run that compiles the numba kernels), peak RSS of one filter + smoother run in a fresh process.
-Accuracy: seeded realistic boxes (0.1-0.6 m sides), side errors for covariance steps 1, 5, 10, 20.
+Accuracy: seeded realistic boxes (0.1-0.6 m sides), side errors for covariance steps 1, 5, 10, 20
+(covariance and rest-update steps equal) and the default (covariance every 20, rest updates every 10).
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,75 +41,123 @@ def _data(n: int, seed: int = 0):
     return d, [tuple(r) for r in rests], prof
 
 
-def _timed(n: int):
-    from phonenav.eskf import FilterConfig, run_filter
-
-    d, rests, prof = _data(n)
-    small, rs, _ = _data(2000, 1)
-    run_filter(small, rs, prof)  # compile / load the numba cache
-    sol = run_filter(d, rests, prof, FilterConfig())
-    return sol.meta["timing"]["filter_s"], sol.meta["timing"]["smoother_s"], len(d)
+def _save(n: int, folder: str) -> str:
+    """Simulate once in this process and store the run, so the measured child holds only it."""
+    d, rests, _ = _data(n)
+    path = str(Path(folder) / f"run_{n}.npz")
+    np.savez(path, t=d.t, accel=d.accel, gyro=d.gyro, rests=np.asarray(rests, np.int64))
+    return path
 
 
-def _rss(n: int):
+def _load(path: str):
+    from phonenav.imu import preset
+    from phonenav.recording import ImuData
+
+    z = np.load(path)
+    return ImuData(z["t"], z["accel"], z["gyro"], meta={"source": path}), z["rests"], preset("smartphone")
+
+
+def _warm():
     from phonenav.eskf import run_filter
 
-    d, rests, prof = _data(n)
+    small, rs, prof = _data(2000, 1)
+    run_filter(small, rs, prof)  # compile / load the numba cache
+
+
+def _timed(path: str):
+    from phonenav.eskf import FilterConfig, run_filter
+
+    d, rests, prof = _load(path)
+    _warm()
+    best_f = best_s = np.inf
+    for _ in range(2):
+        sol = run_filter(d, rests, prof, FilterConfig())
+        best_f = min(best_f, sol.meta["timing"]["filter_s"])
+        best_s = min(best_s, sol.meta["timing"]["smoother_s"])
+    return best_f, best_s, len(d)
+
+
+def _rss(path: str):
+    from phonenav.eskf import run_filter
+
+    d, rests, prof = _load(path)
+    _warm()
     run_filter(d, rests, prof)
     return len(d)
 
 
-def accuracy(n_runs: int = 40, steps=(1, 5, 10, 20), seed: int = 7):
-    """Side errors (corner-to-corner distances) of seeded realistic boxes per covariance step."""
+def accuracy(n_runs: int = 40, configs=None, seed: int = 7):
+    """Side errors (corner-to-corner distances) of seeded realistic boxes (sides U(0.1, 0.6) m),
+    smartphone preset, true rests, per filter configuration -> {label: (median, p95)} in m."""
     from phonenav import imu as imum
     from phonenav import motion
     from phonenav.eskf import FilterConfig, run_filter
 
+    if configs is None:
+        configs = {f"cov_step={s}, rest_step={s}": FilterConfig(cov_step=s, rest_step=s) for s in (1, 5, 10, 20)}
+        configs["default (cov_step=20, rest_step=10)"] = FilterConfig()
     prof = imum.preset("smartphone")
-    errs = {s: [] for s in steps}
+    errs = {k: [] for k in configs}
     for r in range(n_runs):
         rng = np.random.default_rng(seed * 1000 + r)
         size = rng.uniform(0.1, 0.6, size=3)
         m = motion.realistic("box", size=size, rng=rng)
         d = imum.simulate_imu(m, prof, rng)
         rests = np.searchsorted(d.t, m.rests)
-        for s in steps:
-            sol = run_filter(d, rests, prof, FilterConfig(cov_step=s, rest_step=s))
+        for k, cfg in configs.items():
+            sol = run_filter(d, rests, prof, cfg)
             true = m.sample(d.t[sol.corner_index]).p
             est = np.linalg.norm(np.diff(sol.corners, axis=0), axis=1)
             tru = np.linalg.norm(np.diff(true, axis=0), axis=1)
-            errs[s].append(np.abs(est - tru))
+            errs[k].append(np.abs(est - tru))
     out = {}
-    for s in steps:
-        e = np.concatenate(errs[s])
-        out[s] = (float(np.median(e)), float(np.percentile(e, 95)))
+    for k in configs:
+        e = np.concatenate(errs[k])
+        out[k] = (float(np.median(e)), float(np.percentile(e, 95)))
     return out
+
+
+def accuracy_goal(n_runs: int = 100, seed: int = 11):
+    """Side |error| (median, p95) of ``n_runs`` seeded realistic boxes with the default config."""
+    from phonenav.eskf import FilterConfig
+
+    return accuracy(n_runs, {"default": FilterConfig()}, seed=seed)["default"]
 
 
 def run() -> dict:
     fs, ss, rss = {}, {}, {}
     print(f"{'N':>9} {'filter samples/s':>18} {'smoother samples/s':>20} {'peak RSS MB':>12}")
+    tmp = tempfile.mkdtemp(prefix="bench_filter_")
     for n in SIZES:
-        _, _, (tf, ts, nn) = measure_in_subprocess(_timed, n)
-        _, peak, _ = measure_in_subprocess(_rss, n)
+        path = _save(n, tmp)
+        _, _, (tf, ts, nn) = measure_in_subprocess(_timed, path)
+        _, peak, _ = measure_in_subprocess(_rss, path)
+        os.remove(path)
         fs[str(n)] = nn / tf
         ss[str(n)] = nn / ts
         rss[str(n)] = peak
         print(f"{nn:>9} {nn / tf:>18,.0f} {nn / ts:>20,.0f} {peak / 1e6:>12.0f}", flush=True)
-    print("note: peak RSS includes simulating the IMU data of the run")
+    os.rmdir(tmp)
+    print("peak RSS: the whole child process (interpreter, numba, the run's data, filter + smoother); "
+          "times: best of 2, after a warm-up")
     t0 = time.perf_counter()
     acc = accuracy()
     print(f"side |error| over 40 seeded realistic boxes (0.1-0.6 m), per covariance step "
           f"({time.perf_counter() - t0:.0f} s):")
-    print(f"{'cov_step':>9} {'median mm':>10} {'p95 mm':>8}")
+    print(f"{'config':>38} {'median mm':>10} {'p95 mm':>8}")
     for s, (med, p95) in acc.items():
-        print(f"{s:>9} {med * 1e3:>10.3f} {p95 * 1e3:>8.3f}")
+        print(f"{s:>38} {med * 1e3:>10.3f} {p95 * 1e3:>8.3f}")
+    med, p95 = accuracy_goal()
+    print(f"accuracy goal, 100 realistic boxes, default config: side |error| median {med * 1e3:.3f} mm, "
+          f"p95 {p95 * 1e3:.3f} mm (goal <= 1.5 mm / 5 mm)")
     return {
+        "filter_side_error_median_m": med,
+        "filter_side_error_p95_m": p95,
         "filter_samples_per_s": fs,
         "smoother_samples_per_s": ss,
         "filter_smoother_peak_rss_bytes": rss,
-        "filter_side_error_median_m_by_cov_step": {str(k): v[0] for k, v in acc.items()},
-        "filter_side_error_p95_m_by_cov_step": {str(k): v[1] for k, v in acc.items()},
+        "filter_side_error_median_m_by_config": {k: v[0] for k, v in acc.items()},
+        "filter_side_error_p95_m_by_config": {k: v[1] for k, v in acc.items()},
     }
 
 

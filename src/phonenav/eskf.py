@@ -279,22 +279,23 @@ def _discrete(F, qc, T, order, Phi, Qd):
             Phi[i, i] += 1.0
             Qd[i, i] = qc[i] * T
         return
-    F2 = np.dot(F, F)
-    F3 = np.dot(F2, F)
+    F2 = np.empty((n, n))
+    F3 = np.empty((n, n))
     FQ = np.empty((n, n))
-    F2Q = np.empty((n, n))
+    FQF = np.empty((n, n))
+    np.dot(F, F, F2)
+    np.dot(F2, F, F3)
     for i in range(n):
         for j in range(n):
             FQ[i, j] = F[i, j] * qc[j]
-            F2Q[i, j] = F2[i, j] * qc[j]
-    FQF = np.dot(FQ, F.T)
+    np.dot(FQ, F.T, FQF)
     T2 = T * T / 2.0
     T3 = T * T * T / 6.0
     for i in range(n):
         for j in range(n):
             Phi[i, j] = F[i, j] * T + F2[i, j] * T2 + F3[i, j] * T3
             Qd[i, j] = ((FQ[i, j] + FQ[j, i]) * T2
-                        + (F2Q[i, j] + F2Q[j, i] + 2.0 * FQF[i, j]) * T3)
+                        + (F2[i, j] * qc[j] + F2[j, i] * qc[i] + 2.0 * FQF[i, j]) * T3)
         Phi[i, i] += 1.0
         Qd[i, i] += qc[i] * T
 
@@ -309,8 +310,10 @@ def _phi(F, T, order, Phi):
                 Phi[i, j] = F[i, j] * T
             Phi[i, i] += 1.0
         return
-    F2 = np.dot(F, F)
-    F3 = np.dot(F2, F)
+    F2 = np.empty((n, n))
+    F3 = np.empty((n, n))
+    np.dot(F, F, F2)
+    np.dot(F2, F, F3)
     T2 = T * T / 2.0
     T3 = T * T * T / 6.0
     for i in range(n):
@@ -490,7 +493,8 @@ def _forward(t, acc, gyr, ep_idx, ep_flag, q0, v0, p0, ba0, bg0, P0, g_n, qc, de
         for j in range(3):
             qs[3 + j] = qc[3 + j] * trap + k_sf2 * a2
         _discrete(F, qs, T, order, Phi, Qd)
-        P2 = np.dot(np.dot(Phi, P), Phi.T)
+        np.dot(Phi, P, W)
+        np.dot(W, Phi.T, P2)
         for i in range(n):
             P[i, i] = P2[i, i] + Qd[i, i]
             for j in range(i + 1, n):
@@ -634,7 +638,8 @@ def _backward(ep_Ppost, ep_Pprior, ep_seg, ep_dx, ep_fb, att_b, decay_a, decay_g
         _unpack(ep_Pprior[e + 1], Pr)
         _build_F(ep_seg[e + 1], att_b, decay_a, decay_g, F)
         _phi(F, ep_seg[e + 1, 21], order, Phi)
-        Ct = _chol_solve(Pr, np.dot(Phi, Pp))
+        np.dot(Phi, Pp, W)
+        Ct = _chol_solve(Pr, W)
         C = np.ascontiguousarray(Ct.T)
         r = ds + ep_fb[e + 1] - np.dot(Phi, ep_dx[e])
         ds = ep_dx[e] + np.dot(C, r)
@@ -687,7 +692,7 @@ def _apply(ep_idx, ep_err0, ep_err1, ep_sd, ep_b, att_b, q_nom, v_nom, p_nom, q,
                     bg[i, j] = ep_b[bsrc, 3 + j] + err[12 + j]
             if q.shape[0] > 0:
                 q[i, :] = q_nom[i, :]
-                _rotate_quat(q[i], err[6:9], not att_b, True)
+                _rotate_quat(q[i], err[6:9], not att_b, False)
             if do_sd:
                 if i == k1 or e == 0:
                     for j in range(15):
@@ -759,7 +764,7 @@ class FilterConfig:
     mode: str = "feedback"
     discretization: str = "van_loan"
     bias_model: str = "random_walk"
-    cov_step: int = 10
+    cov_step: int = 20
     rest_step: int = 10
     rest_update: str = "all"
     zupt: bool = True
@@ -792,7 +797,7 @@ class Solution:
     """Filter + smoother output. Arrays are per sample unless said otherwise.
 
     ``p, v, q, ba, bg`` are smoothed (forward filter when ``smooth=False``); ``std_*`` their
-    1-sigma (attitude in the filter's attitude frame, rad); ``p_filter``, ``v_filter`` forward
+    1-sigma (float32; attitude in the filter's attitude frame, rad); ``p_filter``, ``v_filter`` forward
     only. ``corner_index`` (K,) middle sample of each rest, ``corners`` (K,3) positions there,
     ``corner_cov`` (3K,3K) their joint covariance (None if K > ``max_joint_corners``),
     ``corner_state_cov`` (K,15,15) the full smoothed covariance at those epochs (forward
@@ -905,6 +910,11 @@ def _epochs(n: int, rests: np.ndarray, cfg: FilterConfig, aid_k: np.ndarray):
         parts.append(np.arange(a, b, rs))
         parts.append([b - 1])
     parts.append(mids)
+    base = np.asarray(parts[0], np.int64)
+    if len(rests):  # inside a rest the rest grid replaces the covariance grid
+        r = np.searchsorted(rests[:, 0], base, side="right") - 1
+        inside = (r >= 0) & (base < rests[np.maximum(r, 0), 1])
+        parts[0] = base[~inside | (base == 0)]
     idx = np.unique(np.concatenate([np.asarray(x, np.int64) for x in parts]))
     flag = np.zeros(idx.size, np.int64)
     rest_of = np.full(idx.size, -1, np.int64)
@@ -1090,14 +1100,11 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         Pc = Pf
         err0, err1, sd_src = ep_dx, ep_dxp, ep_sd_f
     del ep_Pprior, ep_Ppost
-    q = np.empty((n, 4))
-    p = np.empty((n, 3))
-    v = np.empty((n, 3))
+    q, p, v = q_nom, p_nom, v_nom  # in place: sample i reads the nominal at i, then overwrites it
     ba = np.empty((n, 3))
     bg = np.empty((n, 3))
-    sd = np.empty((n, NX))
+    sd = np.empty((n, NX), np.float32)
     _apply(ep_idx, err0, err1, sd_src, ep_b, att_b, q_nom, v_nom, p_nom, q, v, p, ba, bg, sd)
-    del q_nom, v_nom, p_nom
     corners = p[mids] if K else np.zeros((0, 3))
     corner_cov = None
     if smooth and K <= cfg.max_joint_corners:
