@@ -234,10 +234,8 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
     lo_T, hi_T = math.log(tau[0]), math.log(20 * tau[-1])
 
     def fit_model(with_rrw: bool):
-        x0 = [math.log(white), math.log(max(adev[i_min] / GM_PEAK, 1e-30)), min(max(math.log(tau[i_min]), lo_T), hi_T - 1e-9)]
         lb, ub = [-np.inf, -np.inf, lo_T], [np.inf, np.inf, hi_T]
         if with_rrw:
-            x0.append(math.log(rrw if rrw else adev[-1] * math.sqrt(3 / tau[-1])))
             lb.append(-np.inf)
             ub.append(np.inf)
 
@@ -245,15 +243,24 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
             k = math.exp(p[3]) if with_rrw else 0.0
             return w * (np.log(model_adev(tau, math.exp(p[0]), math.exp(p[1]), math.exp(p[2]), k)) - np.log(adev))
 
-        sol = optimize.least_squares(res, x0, bounds=(lb, ub))
-        return sol, float(sol.fun @ sol.fun) / max(int(use.sum()) - len(x0), 1)
+        best = None
+        # several starting correlation times: the fit has local minima (short T vs long T)
+        for T0 in np.geomspace(max(tau[i_min], tau[0]), 3 * tau[-1], 4):
+            x0 = [math.log(white), math.log(max(adev[min(np.searchsorted(tau, GM_PEAK_X * T0), len(tau) - 1)] / GM_PEAK, 1e-30)),
+                  min(max(math.log(T0), lo_T), hi_T - 1e-9)]
+            if with_rrw:
+                x0.append(math.log(rrw if rrw else adev[-1] * math.sqrt(3 / tau[-1])))
+            sol = optimize.least_squares(res, x0, bounds=(lb, ub))
+            if best is None or sol.cost < best.cost:
+                best = sol
+        return best, float(best.fun @ best.fun) / max(int(use.sum()) - len(best.x), 1)
 
     try:
         sol, chi2 = fit_model(False)
         if rrw is not None and len(tau) > 5:
             sol4, chi4 = fit_model(True)
             K4 = math.exp(sol4.x[3])
-            if sol4.success and chi4 < 0.5 * chi2 and K4 * math.sqrt(tau[-1] / 3) > 0.3 * adev[-1]:
+            if sol4.success and chi2 > 1.0 and chi4 < 0.5 * chi2 and K4 * math.sqrt(tau[-1] / 3) > 0.3 * adev[-1]:
                 sol, chi2, rrw_model = sol4, chi4, K4
         s_, T_ = math.exp(sol.x[1]), math.exp(sol.x[2])
         if sol.success and T_ < 10 * tau[-1] and chi2 < 4.0 and np.max(gm_adev(tau, s_, T_)) > 0.3 * adev[i_min]:
