@@ -7,7 +7,7 @@ Each case: a box with sides U(0.1, 0.6) m, :func:`phonenav.motion.realistic` han
 error (%), and the 2-sigma coverage of every reported quantity (honest sigmas: 90-99 %).
 
 Goals: every rest found; median |side error| <= 1.5 mm, p95 <= 5 mm; median |area| <= 0.7 %;
-median |volume| <= 0.9 %. Usage: ``python benchmarks/bench_accuracy.py [N]`` (default 100).
+median |volume| <= 0.9 %. Usage: ``python benchmarks/bench_accuracy.py [N]`` (default 200).
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def one_case(seed: int) -> dict:
     return out
 
 
-def run(n: int = 100, workers: int | None = None) -> dict:
+def run(n: int = 200, workers: int | None = None) -> dict:
     workers = workers or min(4, os.cpu_count() or 1)
     t0 = time.perf_counter()
     if workers > 1:
@@ -103,4 +103,4 @@ def run(n: int = 100, workers: int | None = None) -> dict:
 
 
 if __name__ == "__main__":
-    run(int(sys.argv[1]) if len(sys.argv) > 1 else 100)
+    run(int(sys.argv[1]) if len(sys.argv) > 1 else 200)

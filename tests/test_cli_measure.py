@@ -318,3 +318,31 @@ def test_rests_running_into_moves_are_refined():
     z = np.array(z)
     assert np.min(edge) > -0.1  # refined edges at most 100 ms into a move (then trimmed 100 ms more)
     assert np.all(np.abs(z) < 3.5) and abs(z.mean()) < 0.6, z
+
+
+def test_sensor_error_jacobian_matches_the_filtered_effect():
+    """The same run simulated with and without scale/misalignment errors (same noise draw), both
+    filtered with the same rests: the corner shifts agree with ``B vec(E)`` of the true E (the
+    model behind the unobservable covariance) to within 45 % rms (measured ~30 %)."""
+    from phonenav import geometry as G
+    from phonenav.pipeline import refine_rests
+
+    base = preset("smartphone").only("white_noise")
+    full = preset("smartphone").only("white_noise", "scale_misalignment")
+    act, pred = [], []
+    for seed in range(6):
+        mo = realistic("box", np.random.default_rng([seed, 7]).uniform(0.1, 0.6, 3), np.random.default_rng(seed))
+        i0 = simulate_imu(mo, base, np.random.default_rng(1000 + seed))
+        i1 = simulate_imu(mo, full, np.random.default_rng(1000 + seed))
+        m0 = measure_imu(i0, "box", full)
+        m1 = measure_imu(i1, "box", full, rests=m0.details["rest_list"])
+        te = i1.meta["true_errors"]
+        e = np.r_[(te.accel_matrix() - np.eye(3)).ravel(), (te.gyro_matrix() - np.eye(3)).ravel()]
+        zr = trim_rests(refine_rests(i1, m0.details["rest_list"]), i1.t)
+        idx = np.array([[r.i_start, r.i_end - 1] for r in zr])
+        B = G.sensor_error_jacobian(i1.t, m1.details["solution"].R, i1.accel, i1.gyro, idx)
+        act.append(m1.corners - m0.corners)
+        pred.append((B @ e).reshape(-1, 3))
+    act, pred = np.array(act), np.array(pred)
+    miss = np.sqrt(np.sum((act - pred) ** 2) / np.sum(act ** 2))
+    assert miss < 0.45, miss
