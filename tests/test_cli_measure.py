@@ -323,7 +323,7 @@ def test_rests_running_into_moves_are_refined():
 def test_sensor_error_jacobian_matches_the_filtered_effect():
     """The same run simulated with and without scale/misalignment errors (same noise draw), both
     filtered with the same rests: the corner shifts agree with ``B vec(E)`` of the true E (the
-    model behind the unobservable covariance) to within 45 % rms (measured ~30 %)."""
+    model behind the unobservable covariance) to within 45 % rms (measured 37 %)."""
     from phonenav import geometry as G
     from phonenav.pipeline import refine_rests
 
