@@ -91,6 +91,7 @@ class RestConfig:
         refine_out_s: ... and this far into the motion, s.
         refine_ref_s: span of rest beyond the search giving the change-point fit's reference, s.
         refine_max_shift_s: a refined boundary moving farther than this is not trusted (kept), s.
+        refine_passes: refinement passes (each re-centred on the previous result).
         refine_quadratic: fit ``r1 x + r2 x^2`` instead of ``r x`` (slower; not better on tests).
         min_rest_s: shorter rests are dropped, s.
         noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
@@ -114,6 +115,7 @@ class RestConfig:
     refine_out_s: float = 0.15
     refine_ref_s: float = 0.5
     refine_max_shift_s: float = 0.08
+    refine_passes: int = 1
     refine_quadratic: bool = False
     min_rest_s: float = 0.4
     noise_scale: float = 1.0
@@ -520,7 +522,7 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None)
     if cfg.p_velocity > 0:
         g = float(np.median(np.linalg.norm(imu.accel[::max(1, n // 10000)], axis=1)))
         mask = _velocity_check(F, wb, t, mask, sa, cfg, g)
-    if cfg.refine_s > 0:
+    for _ in range(cfg.refine_passes if cfg.refine_s > 0 else 0):
         mask = _refine_boundaries(F, wb, t, mask, sa, noise.sigma_gyro, cfg, fs)
     return RestStatistic(t, T, dof, thr, D, dthr, mask, noise)
 
