@@ -3,7 +3,9 @@
 Each (N, method) runs in a fresh process (``measure_in_subprocess``): JIT warm-up on a short
 record, then the process's RSS high-water mark is read as the *baseline* (interpreter, numpy,
 scipy, numba and the compiled kernels), then the input is built and ``mechanise`` timed (best
-of a few runs). Reported: samples/s, the process's peak RSS (bytes, absolute), and
+of a few runs). Reported: samples/s by wall clock (``*_samples_per_s``) and by the process's
+CPU time (``*_cpu_samples_per_s``, robust to other load on the machine), the process's peak
+RSS (bytes, absolute), and
 ``(peak - baseline) / N`` bytes per sample (input ImuData 56 B + output 80 B for ``high``,
 +72 B DCM for ``euler``, plus whatever else the call holds at its peak).
 Targets: high order >= 3e6 samples/s at N = 1e6, < 300 bytes per sample.
@@ -11,6 +13,7 @@ Targets: high order >= 3e6 samples/s at N = 1e6, < 300 bytes per sample.
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 from pathlib import Path
@@ -52,39 +55,46 @@ def _timed(n: int, method: str) -> tuple[float, int]:
     mechanise(small, method=method, latitude=1.0)
     baseline = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     imu = make(n)
-    repeats = max(3, int(2e6 // n))
-    best = np.inf
+    repeats = max(5, int(2e6 // n))
+    best = best_cpu = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         sol = mechanise(imu, method=method)
         best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
         del sol
-    return best, baseline
+    return best, best_cpu, baseline
 
 
 def run() -> dict:
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    # Pickle the child function from a normally imported copy of this module: run.py loads bench
+    # files without registering them in sys.modules, which spawn's pickling needs.
+    timed = importlib.import_module(Path(__file__).stem)._timed
     out: dict = {}
     rows = []
     for method, prefix in (("high", "strapdown"), ("euler", "strapdown_euler")):
-        sps, peak, per = {}, {}, {}
+        sps, cps, peak, per = {}, {}, {}, {}
         for n in SIZES:
-            _, peak_rss, (seconds, baseline) = measure_in_subprocess(_timed, n, method)
+            _, peak_rss, (seconds, cpu, baseline) = measure_in_subprocess(timed, n, method)
             sps[str(n)] = n / seconds
+            cps[str(n)] = n / cpu
             peak[str(n)] = int(peak_rss)
             per[str(n)] = (peak_rss - baseline) / n
-            rows.append((method, n, n / seconds, peak_rss, baseline, (peak_rss - baseline) / n))
+            rows.append((method, n, n / seconds, n / cpu, peak_rss, baseline, (peak_rss - baseline) / n))
         out[f"{prefix}_samples_per_s"] = sps
+        out[f"{prefix}_cpu_samples_per_s"] = cps
         out[f"{prefix}_peak_rss_bytes"] = peak
         out[f"{prefix}_bytes_per_sample"] = per
-    print(f"{'method':>6} {'N':>9} {'samples/s':>12} {'peak RSS MB':>12} {'baseline MB':>12} {'B/sample':>9}")
-    for method, n, s, p, b, bps in rows:
-        print(f"{method:>6} {n:>9d} {s:>12.3e} {p / 2**20:>12.1f} {b / 2**20:>12.1f} {bps:>9.1f}")
+    print(f"{'method':>6} {'N':>9} {'samples/s':>12} {'(CPU time)':>12} {'peak RSS MB':>12} {'baseline MB':>12} {'B/sample':>9}")
+    for method, n, s, c, p, b, bps in rows:
+        print(f"{method:>6} {n:>9d} {s:>12.3e} {c:>12.3e} {p / 2**20:>12.1f} {b / 2**20:>12.1f} {bps:>9.1f}")
     hi = out["strapdown_samples_per_s"]["1000000"]
+    hc = out["strapdown_cpu_samples_per_s"]["1000000"]
     bps = out["strapdown_bytes_per_sample"]["1000000"]
-    print(f"high order at N=1e6: {hi:.3e} samples/s (target >= {TARGET_SPS:.0e}: "
+    print(f"high order at N=1e6: {hi:.3e} samples/s wall, {hc:.3e} by CPU time (target >= {TARGET_SPS:.0e}: "
           f"{'ok' if hi >= TARGET_SPS else 'MISSED'}), {bps:.0f} B/sample above baseline "
           f"(target < {TARGET_BYTES}: {'ok' if bps < TARGET_BYTES else 'MISSED'})")
     return out
