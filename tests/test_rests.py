@@ -125,6 +125,11 @@ def test_phone_that_never_rests_yields_no_rest():
     assert len(probs) == 1 and "never rests" in probs[0]
     s = summarize(d, rests)
     assert s.n_rests == 0 and s.rest_time_s == 0.0 and not s.starts_at_rest
+    # without a profile the quietest windows are not at rest: capped noise, a warning, no rest
+    st = rest_statistic(d)
+    assert not st.rest_mask.any()
+    probs = rest_problems(d, detect_rests(d), noise=st.noise)
+    assert "never rests" in probs[0] and "implausibly high" in probs[1]
 
 
 def test_foot_preset_finds_short_stances():

@@ -684,15 +684,16 @@ def summarize(imu: ImuData, rests: list[Rest], edge_s: float = 0.5) -> RestSumma
 
 
 def rest_problems(imu: ImuData, rests: list[Rest], expected: int | None = None,
-                  require_ends: bool = False) -> list[str]:
+                  require_ends: bool = False, noise: NoiseLevels | None = None) -> list[str]:
     """Human-readable problems with the rests found (empty list: none). The CLI raises on them.
 
     ``expected``: number of rests the protocol needs (e.g. 5 for a rectangle, 6 for a box).
+    ``noise``: the :class:`NoiseLevels` used (``rest_statistic(...).noise``): its warnings are added.
     """
     s = summarize(imu, rests)
-    out = []
+    out = list(noise.warnings) if noise is not None else []
     if s.n_rests == 0:
-        out.append(f"the phone never rests ({s.duration_s:.1f} s of data, 0 rests found)")
+        out.insert(0, f"the phone never rests ({s.duration_s:.1f} s of data, 0 rests found)")
         return out
     if expected is not None and s.n_rests != expected:
         out.append(f"found {s.n_rests} rests, the protocol needs {expected}"
