@@ -38,10 +38,12 @@ def plot_allan(char: Characterization, path=None):
             ax.loglog(al.tau, al.adev, "o-", color=c, ms=3, label=f"{AXES[k]}")
             ax.fill_between(al.tau, al.lo, al.hi, color=c, alpha=0.15)
             tt = np.geomspace(al.tau[0], al.tau[-1], 200)
-            ax.loglog(tt, f.white / np.sqrt(tt), ":", color=c, lw=1)
+            tw = tt[tt <= 30 * f.white_taus[1]]
+            ax.loglog(tw, f.white / np.sqrt(tw), ":", color=c, lw=1)
             ax.axhline(BI_FACTOR * f.bias_instability, color=c, ls="--", lw=0.8)
             if f.rrw is not None:
-                ax.loglog(tt, f.rrw * np.sqrt(tt / 3), "-.", color=c, lw=1)
+                tr = tt[tt >= f.rrw_taus[0] / 10]
+                ax.loglog(tr, f.rrw * np.sqrt(tr / 3), "-.", color=c, lw=1)
             if f.gm_sigma is not None:
                 ax.loglog(tt, model_adev(tt, f.white, f.gm_sigma, f.gm_tau), "-", color=c, lw=0.6, alpha=0.6)
         ax.set_xlabel(r"averaging time $\tau$ (s)")
