@@ -92,7 +92,6 @@ class RestConfig:
         refine_ref_s: span of rest beyond the search giving the change-point fit's reference, s.
         refine_max_shift_s: a refined boundary moving farther than this is not trusted (kept), s.
         refine_passes: refinement passes (each re-centred on the previous result).
-        refine_quadratic: fit ``r1 x + r2 x^2`` instead of ``r x`` (slower; not better on tests).
         min_rest_s: shorter rests are dropped, s.
         noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
         quiet_window_s: window of the noise estimate from data, s.
@@ -116,7 +115,6 @@ class RestConfig:
     refine_ref_s: float = 0.5
     refine_max_shift_s: float = 0.08
     refine_passes: int = 1
-    refine_quadratic: bool = False
     min_rest_s: float = 0.4
     noise_scale: float = 1.0
     quiet_window_s: float = 0.5
@@ -572,21 +570,10 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
             # x[b, c, j] = (t_j - t_c)_+ for ends, (t_c - t_j)_+ for starts
             d = tt[:, None, :] - tt[:, :, None]
             x = np.maximum(d if side == 1 else -d, 0.0)
-            if cfg.refine_quadratic:
-                x2 = x**2
-                g11, g12, g22 = (x * x).sum(2), (x * x2).sum(2), (x2 * x2).sum(2)
-                u1 = np.einsum("bcj,bjk->bck", x, e)
-                u2 = np.einsum("bcj,bjk->bck", x2, e)
-                det = g11 * g22 - g12**2
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    q = (g22[..., None] * u1**2 - 2 * g12[..., None] * u1 * u2 + g11[..., None] * u2**2).sum(2)
-                    red = np.where(det > 1e-12 * g11 * g22, q / det, 0.0)
-                red = np.nan_to_num(red)
-            else:
-                sxx = (x**2).sum(axis=2)
-                sxe = np.matmul(x, e)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    red = np.where(sxx > 0, (sxe**2).sum(axis=2) / sxx, 0.0)
+            sxx = (x**2).sum(axis=2)
+            sxe = np.matmul(x, e)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                red = np.where(sxx > 0, (sxe**2).sum(axis=2) / sxx, 0.0)
             c = np.argmax(red, axis=1)
             good = red[np.arange(len(c)), c] > thr
             shift = rel[c] + (1 if side == 1 else 0)
