@@ -361,7 +361,7 @@ def _window_statistic(F, wb, sa, sg, w):
     scatter = np.maximum(s2 - (s1**2).sum(axis=1) / cnt, 0.0)
     g2 = _moving_sum(_csum((wb**2).sum(axis=1)), lo, hi)
     T = scatter / sa**2 + g2 / sg**2
-    return T, 6 * cnt - 3, s1 / cnt[:, None] + F0
+    return T, 6 * cnt - 3
 
 
 def _chi2_isf(p: float, dof: np.ndarray) -> np.ndarray:
@@ -592,7 +592,7 @@ def _candidates(imu: ImuData, cfg: RestConfig, noise: NoiseLevels):
     wb = imu.gyro - noise.gyro_bias
     F = gyro_compensated_accel(imu, noise.gyro_bias)
     w = _samples(cfg.window_s, imu.rate_hz, 2)
-    T, dof, _ = _window_statistic(F, wb, noise.sigma_accel, noise.sigma_gyro, w)
+    T, dof = _window_statistic(F, wb, noise.sigma_accel, noise.sigma_gyro, w)
     thr = _chi2_isf(cfg.p_false, dof)
     ratio_T = T / _chi2_isf(cfg.p_confirm, dof)
     cand = T <= thr
