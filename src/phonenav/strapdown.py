@@ -323,16 +323,17 @@ def _eno_midpoint(k, n, tm, tt, coef, wm, fm, ratio):
     s_lo = max(k - 2, 0)
     s_hi = min(k, n - 4)
     centre = min(max(k - 1, s_lo), s_hi)
+    jc = centre % 3
     for ch in range(6):
-        best = centre
-        d_centre = abs(coef[centre % 3, 3, ch])
-        best_d = d_centre
-        for s in range(s_lo, s_hi + 1):
-            d = abs(coef[s % 3, 3, ch])
-            if d < best_d and ratio * d < d_centre:
-                best_d = d
-                best = s
-        j = best % 3
+        j = jc
+        limit = abs(coef[jc, 3, ch]) / ratio
+        if limit > 0.0:
+            best_d = limit
+            for s in range(s_lo, s_hi + 1):
+                d = abs(coef[s % 3, 3, ch])
+                if d < best_d:
+                    best_d = d
+                    j = s % 3
         u0 = tm - tt[j, 0]
         u1 = u0 * (tm - tt[j, 1])
         u2 = u1 * (tm - tt[j, 2])
