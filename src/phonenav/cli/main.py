@@ -48,6 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     except (RecordingError, UsageError) as exc:
         print(f"phonenav: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        sys.stderr.close()
+        return 0
     except OSError as exc:
         name = getattr(exc, "filename", None)
         where = f"{name}: " if name else ""
