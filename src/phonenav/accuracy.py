@@ -73,10 +73,12 @@ OBSERVABILITY = {
         "yes: the accelerometer bias along gravity and the gyro bias (zero-rate updates) are observed "
         "at every rest; the horizontal accelerometer bias only together with the tilt, but their sum "
         "is what matters and it is observed",
-        "rest about 2 s on every corner, and start with a rest"),
+        "rest 1-2 s on every corner and start with a rest; longer rests do not help further (the "
+        "bias is already known to far below the white-noise share after 1 s)"),
     "bias_instability": (
-        "yes, at each rest: the filter re-estimates the drifting bias whenever the phone is still",
-        "rest on every corner; keep the whole run short"),
+        "yes, at each rest: the filter re-estimates the drifting bias whenever the phone is still; "
+        "between rests it drifts unseen",
+        "rest on every corner; keep the moves between rests short"),
     "rate_random_walk": (
         "yes, at each rest (as the bias instability)",
         "rest on every corner; keep the whole run short"),
