@@ -96,6 +96,8 @@ def build_config(args):
     if move[0] <= 0:
         raise UsageError("--move-time: moves must last > 0 s")
     rest = _range("--rest-time", args.rest_time)
+    if rest[0] < 0.5:
+        raise UsageError("--rest-time: rests shorter than 0.5 s are not detected as rests; give LO >= 0.5 s")
     wob = _range("--wobble", args.wobble)
     if args.tilt < 0 or args.tilt >= 45:
         raise UsageError(f"--tilt must be in [0, 45) deg, got {args.tilt:g}")
