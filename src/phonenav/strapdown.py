@@ -31,7 +31,9 @@ Integrators:
 
 The single-step kernels :func:`nav_step` (RK4 with *linear* interpolation between two
 samples, order 2 for sampled smooth inputs, exact to RK4 order for piecewise-linear inputs)
-and :func:`nav_step_euler` are numba functions for reuse inside other numba loops.
+and :func:`nav_step_euler` are numba functions for reuse inside other numba loops; they are
+``inline="always"`` (inlined into the caller's numba IR, which avoids per-call array-view
+reference counting) and allocate nothing.
 """
 
 from __future__ import annotations
