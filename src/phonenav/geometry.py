@@ -190,8 +190,6 @@ def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
     G = _difference_gradients(P)
     return s, np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", G, cov, G), 0.0))
 
-    return s, sig
-
 
 # ----------------------------------------------------------------------------------------------
 # rectangle / box: GLS fit, batched over a stack of corner sets
@@ -376,7 +374,7 @@ def sensor_error_jacobian(t, R_nb, accel, gyro, rest_index) -> np.ndarray:
     ``dp = R E_a R^T d`` exactly). Corner k accumulates the moves before it.
 
     ``t (N,)``, ``R_nb (N,3,3)``, ``accel, gyro (N,3)`` (the phone's readings, bias-corrected or not:
-    only their changes matter), ``rest_index (K,2)`` sample index ``[start, end]`` of each rest.
+    only their changes matter), ``rest_index (K,2)`` first and last sample (inclusive) of each rest's ZUPT window.
     """
     t = np.asarray(t, float)
     R = np.asarray(R_nb, float)

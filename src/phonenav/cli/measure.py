@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 
-from ..geometry import REQUIRED_RESTS, SHAPES, Measurement, ShapeError
+from ..geometry import SHAPES, Measurement, ShapeError
 from ..recording import RecordingError
 
 #: Show a progress bar for recordings longer than this (s), when stderr is a terminal.
@@ -154,4 +154,4 @@ def run(args) -> int:
     return 0
 
 
-__all__ = ["register", "run", "summary_lines", "measure_file", "load_profile", "REQUIRED_RESTS"]
+__all__ = ["register", "run", "summary_lines", "measure_file", "load_profile"]
