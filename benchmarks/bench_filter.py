@@ -69,12 +69,12 @@ def _timed(path: str):
 
     d, rests, prof = _load(path)
     _warm()
-    best_f = best_s = np.inf
+    best = {}
     for _ in range(2):
         sol = run_filter(d, rests, prof, FilterConfig())
-        best_f = min(best_f, sol.meta["timing"]["filter_s"])
-        best_s = min(best_s, sol.meta["timing"]["smoother_s"])
-    return best_f, best_s, len(d)
+        for k, v in sol.meta["timing"].items():
+            best[k] = min(best.get(k, np.inf), v)
+    return best, len(d)
 
 
 def _rss(path: str):
@@ -125,21 +125,28 @@ def accuracy_goal(n_runs: int = 100, seed: int = 11):
 
 
 def run() -> dict:
-    fs, ss, rss = {}, {}, {}
-    print(f"{'N':>9} {'filter samples/s':>18} {'smoother samples/s':>20} {'peak RSS MB':>12}")
+    fs, ss, rss, fw, sw = {}, {}, {}, {}, {}
+    print(f"{'N':>9} {'filter samples/s':>18} {'smoother samples/s':>20} {'(wall: filter':>14} "
+          f"{'smoother)':>10} {'peak RSS MB':>12}")
     tmp = tempfile.mkdtemp(prefix="bench_filter_")
     for n in SIZES:
-        path = _save(n, tmp)
-        _, _, (tf, ts, nn) = measure_in_subprocess(_timed, path)
+        # simulate in a child too: Linux children inherit the parent's peak RSS (ru_maxrss)
+        _, _, path = measure_in_subprocess(_save, n, tmp)
+        _, _, (tm, nn) = measure_in_subprocess(_timed, path)
+        tf, ts = tm["filter_cpu_s"], tm["smoother_cpu_s"]
         _, peak, _ = measure_in_subprocess(_rss, path)
         os.remove(path)
         fs[str(n)] = nn / tf
         ss[str(n)] = nn / ts
+        fw[str(n)] = nn / tm["filter_s"]
+        sw[str(n)] = nn / tm["smoother_s"]
         rss[str(n)] = peak
-        print(f"{nn:>9} {nn / tf:>18,.0f} {nn / ts:>20,.0f} {peak / 1e6:>12.0f}", flush=True)
+        print(f"{nn:>9} {nn / tf:>18,.0f} {nn / ts:>20,.0f} {fw[str(n)]:>14,.0f} {sw[str(n)]:>10,.0f} "
+              f"{peak / 1e6:>12.0f}", flush=True)
     os.rmdir(tmp)
     print("peak RSS: the whole child process (interpreter, numba, the run's data, filter + smoother); "
-          "times: best of 2, after a warm-up")
+          "times: CPU time of the one process (single-threaded), best of 2 after a warm-up; wall "
+          "clock in brackets (differs when the machine is busy)")
     t0 = time.perf_counter()
     acc = accuracy()
     print(f"side |error| over 40 seeded realistic boxes (0.1-0.6 m), per covariance step "
@@ -155,6 +162,8 @@ def run() -> dict:
         "filter_side_error_p95_m": p95,
         "filter_samples_per_s": fs,
         "smoother_samples_per_s": ss,
+        "filter_samples_per_s_wall": fw,
+        "smoother_samples_per_s_wall": sw,
         "filter_smoother_peak_rss_bytes": rss,
         "filter_side_error_median_m_by_config": {k: v[0] for k, v in acc.items()},
         "filter_side_error_p95_m_by_config": {k: v[1] for k, v in acc.items()},

@@ -1056,6 +1056,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     if progress:
         progress("filter", 0.0)
     tic = time.perf_counter()
+    cpu = time.process_time()
     P_final = _forward(t, acc, gyr, ep_idx, ep_flag, q0, np.zeros(3), np.zeros(3), ba0, bg0, P0, g_n, qc,
              decay_a, decay_g, att_b, mode, order, r_zupt, r_zaru, head_q2,
              cfg.heading_floor_sigma**2, k_sf2, aid_k, aid_h, aid_z, aid_r, False,
@@ -1075,7 +1076,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
            v_f, p_f, empty, empty, np.zeros((0, NX)))
     corner_ep = np.searchsorted(ep_idx, mids)
     t_filter = time.perf_counter() - tic
+    c_filter = time.process_time() - cpu
     tic = time.perf_counter()
+    cpu = time.process_time()
     K = mids.size
     Pf = np.empty((K, NX, NX))
     for m in range(K):
@@ -1117,6 +1120,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
             corner_cov[3 * m:3 * m + 3, 3 * m:3 * m + 3] = cov_f[m]
     zsel = (ep_flag & 1) > 0
     t_smooth = time.perf_counter() - tic
+    c_smooth = time.process_time() - cpu
     if progress:
         progress("done", 1.0)
     return Solution(
@@ -1131,7 +1135,8 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
               "q_accel": qa, "q_gyro": qg, "q_bias_accel": qba, "q_bias_gyro": qbg,
               "k_unmodelled": math.sqrt(k_sf2), "P0": P0, "R0": R0,
               "attitude_std_frame": cfg.attitude,
-              "timing": {"filter_s": t_filter, "smoother_s": t_smooth},
+              "timing": {"filter_s": t_filter, "smoother_s": t_smooth,
+                         "filter_cpu_s": c_filter, "smoother_cpu_s": c_smooth},
               **extra,
               "initialised_at_rest": bool(len(rp) and rp[0, 0] <= 1)},
     )
