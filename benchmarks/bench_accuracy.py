@@ -4,7 +4,8 @@ Each case: a box with sides U(0.1, 0.6) m, :func:`phonenav.motion.realistic` han
 :func:`phonenav.imu.simulate_imu` with the ``smartphone`` preset, rests detected automatically,
 :func:`phonenav.pipeline.measure_imu`. Reported: rests found, median / 95th percentile
 |dimension error| (length, width, height, mm), |raw side error| (mm), median |area| and |volume|
-error (%), and the 2-sigma coverage of every reported quantity (honest sigmas: 90-99 %).
+error (%), the 2-sigma coverage of every reported quantity (honest sigmas: 90-99 %), and the
+chi-square of the box fit against chi2(dof) (tests the joint corner covariance as a whole).
 
 Goals: every rest found; median |side error| <= 1.5 mm, p95 <= 5 mm; median |area| <= 0.7 %;
 median |volume| <= 0.9 %. Usage: ``python benchmarks/bench_accuracy.py [N]`` (default 200).
@@ -18,6 +19,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from scipy import stats
 
 QUANTITIES = ("length", "width", "height", "area", "volume")
 
@@ -56,6 +58,8 @@ def one_case(seed: int) -> dict:
     ts = np.linalg.norm(np.diff(motion.corners, axis=0), axis=1)
     out["side_err"] = (m.sides - ts).tolist()
     out["side_sigma"] = m.sides_sigma.tolist()
+    out["chi2"], out["dof"] = m.chi2, m.dof
+    out["fit_warning"] = any("do not fit" in w for w in m.warnings)
     out["ok"] = True
     return out
 
@@ -89,6 +93,9 @@ def run(n: int = 200, workers: int | None = None) -> dict:
         "accuracy_area_err_median_pct": float(np.median(area)),
         "accuracy_volume_err_median_pct": float(np.median(vol)),
         "accuracy_seconds_per_case": float(np.median([c["seconds"] for c in ok])),
+        "accuracy_fit_chi2_mean_over_dof": float(np.mean([c["chi2"] for c in ok]) / ok[0]["dof"]),
+        "accuracy_fit_chi2_ks_p": float(stats.kstest([c["chi2"] for c in ok], stats.chi2(ok[0]["dof"]).cdf).pvalue),
+        "accuracy_fit_warnings": int(sum(c["fit_warning"] for c in ok)),
         **{f"accuracy_coverage_2sigma_{q}": v for q, v in cover.items()},
     }
     print(f"{n} seeded realistic boxes (0.1-0.6 m, smartphone preset), {wall:.0f} s wall on {workers} worker(s)")
@@ -98,6 +105,8 @@ def run(n: int = 200, workers: int | None = None) -> dict:
     print(f"  |area error|      median {res['accuracy_area_err_median_pct']:.3f} %   (goal 0.7)")
     print(f"  |volume error|    median {res['accuracy_volume_err_median_pct']:.3f} %   (goal 0.9)")
     print("  2-sigma coverage  " + "  ".join(f"{q} {v * 100:.0f} %" for q, v in cover.items()) + "   (honest: 90-99 %)")
+    print(f"  box fit chi2/dof  {res['accuracy_fit_chi2_mean_over_dof']:.2f}   KS p vs chi2({ok[0]['dof']}) "
+          f"{res['accuracy_fit_chi2_ks_p']:.2f}   'does not fit' warnings {res['accuracy_fit_warnings']}   (consistent joint covariance: ~1, p not small, ~0)")
     print(f"  median measuring time per case {res['accuracy_seconds_per_case']:.2f} s")
     return res
 
