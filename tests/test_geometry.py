@@ -315,3 +315,12 @@ def test_non_rectangular_corners_warn():
     P[2] += [0.03, 0.02, 0.0]  # a parallelogram-ish corner 3.6 cm off
     m = G.measure_corners(P, np.eye(15) * 0.001 ** 2, "rectangle")
     assert any("do not fit a rectangle" in w for w in m.warnings)
+
+
+def test_clockwise_traversal_and_floor_corner_sign():
+    """Visiting the corners clockwise (seen from above) mirrors the template: same L, W, H."""
+    P = cuboid_corners("box", 0.4, 0.25, 0.1)
+    P[:, 1] *= -1  # A, B, C, D clockwise; the floor corner still below A
+    m = G.measure_corners(P, random_walk_cov(6, np.random.default_rng(1)), "box")
+    assert (m.length, m.width, m.height) == pytest.approx((0.4, 0.25, 0.1), abs=1e-9)
+    assert m.volume == pytest.approx(0.01, rel=1e-9)
