@@ -346,3 +346,12 @@ def test_sensor_error_jacobian_matches_the_filtered_effect():
     act, pred = np.array(act), np.array(pred)
     miss = np.sqrt(np.sum((act - pred) ** 2) / np.sum(act ** 2))
     assert miss < 0.45, miss
+
+
+def test_measure_resampled_rate(box_run, tmp_path, capsys):
+    rec, truth = box_run
+    out = tmp_path / "r.json"
+    assert main(["measure", rec, "--shape", "box", "--rate", "50", "--json", str(out)]) == 0
+    d = json.load(open(out))
+    assert d["n_rests"] == 6
+    assert abs(d["volume_m3"] - truth["volume_m3"]) < 4 * d["volume_sigma_m3"]
