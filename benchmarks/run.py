@@ -24,6 +24,7 @@ def main(names: list[str]) -> int:
     for path in files:
         spec = importlib.util.spec_from_file_location(path.stem, path)
         module = importlib.util.module_from_spec(spec)
+        sys.modules[path.stem] = module  # so spawned benchmark children can unpickle its functions
         spec.loader.exec_module(module)
         print(f"== {path.stem}", flush=True)
         results.update(module.run())
