@@ -248,21 +248,31 @@ def test_nees_and_innovations_consistent_over_monte_carlo():
 
 
 def test_smoother_is_better_than_forward():
-    """Smoothed positions beat the forward filter in the moves (always) and at the corners when
-    the rests carry little information (the seed's one ZUPT at the start of each rest)."""
-    mid_f, mid_s, side_f, side_s = [], [], [], []
+    """40 seeded realistic boxes (wobble, heading changes), default config: the smoothed velocity
+    in the middle of the moves beats the forward filter's by far, the corners measurably
+    (the later rests refine the attitude and biases the earlier moves were integrated with)."""
+    from phonenav.motion import realistic
+
+    mid_f, mid_s, cor_f, cor_s = [], [], [], []
     for s in range(40):
-        m, d, sol = _box_run(2000 + s, FilterConfig(rest_update="start"))
+        rng = np.random.default_rng(2000 + s)
+        m = realistic("box", size=(0.4, 0.3, 0.2), rng=rng)
+        d = simulate_imu(m, PROF, rng)
+        sol = run_filter(d, _rests_idx(m, d.t), PROF)
         tr = m.sample(d.t)
         mids = np.searchsorted(d.t, m.moves.mean(axis=1))
-        mid_f.append(sol.p_filter[mids] - tr.p[mids])
-        mid_s.append(sol.p[mids] - tr.p[mids])
+        mid_f.append(sol.v_filter[mids] - tr.v[mids])
+        mid_s.append(sol.v[mids] - tr.v[mids])
         true_c = tr.p[sol.corner_index]
-        side_f.append(np.linalg.norm(np.diff(sol.corners_filter - true_c, axis=0), axis=1))
-        side_s.append(np.linalg.norm(np.diff(sol.corners - true_c, axis=0), axis=1))
+        cor_f.append(sol.corners_filter[1:] - true_c[1:])
+        cor_s.append(sol.corners[1:] - true_c[1:])
     rms = lambda x: np.sqrt(np.mean(np.square(x)))  # noqa: E731
     assert rms(mid_s) < 0.7 * rms(mid_f)
-    assert rms(side_s) < 0.9 * rms(side_f)
+    assert rms(cor_s) < 0.99 * rms(cor_f)
+    # paired: the squared corner error is smaller after smoothing by > 2.5 standard errors
+    # (one-sided p < 0.6 %; measured: velocity RMS ratio 0.51, corner RMS ratio 0.976, z = 3.1)
+    dsq = (np.square(cor_f).sum(-1) - np.square(cor_s).sum(-1)).ravel()
+    assert dsq.mean() > 2.5 * dsq.std(ddof=1) / np.sqrt(dsq.size)
 
 
 def test_zaru_observes_the_gyro_bias():
