@@ -47,16 +47,44 @@ Filter modes (Hallingstad's table, feedback matrix ``S*``):
   so nothing changes), ``"feedback"`` with the first-order quaternion ``[eps/2, 1]``
   normalised; the two differ by ``O(|eps|^3)``.
 
-Covariance epochs: the mechanisation runs at every sample; the covariance is propagated every
-``cov_step`` samples (``Phi`` from the interval means of ``R~``, ``S(R~ f^)`` and ``w^``) and at
-every rest update / aiding epoch; measurement updates happen only at epochs. Updates are scalar
-(whitened) Joseph-form, ``P = (I - K h') P (I - K h')' + r K K'``, in ``O(n^2)`` each.
+Covariance epochs: the mechanisation (:func:`phonenav.strapdown.nav_step`, RK4) runs at every
+sample; the covariance is propagated every ``cov_step`` samples (default 20; ``Phi`` from the
+interval means of ``R~``, ``S(R~ f^)`` (or ``R~ S(f^)``) and ``w^``) and, inside rests, every
+``rest_step`` samples (default 10) where the updates happen, plus each rest's last and middle
+sample and every aiding sample. Side errors on seeded boxes do not change between covariance
+steps 1 and 20 (``benchmarks/bench_filter.py`` prints the table). Updates are scalar (whitened)
+Joseph-form, ``P = (I - K h') P (I - K h')' + r K K'``, in ``O(n^2)`` each (``I - K h'`` is a
+rank-one update), then symmetrised.
+
+Measurements (``dz = z - h(nominal) = h' dx + w``):
+
+- ZUPT, ``v = 0``: ``dz = -v~``, ``h = e_v``. ``sigma^2 = rest_velocity_sigma^2 + q_a^2/(4 fs)``:
+  the true velocity of a resting phone (0 for a still phone) plus the white noise the
+  random-walk model misses (the trapezoidal integration weighs the epoch's own sample by
+  ``dt/2``: variance ``(dt/2)^2 q_a^2 fs``). Consistently the velocity process noise of an
+  interval of ``m`` samples is ``(m - 1/2) q_a^2 dt`` (both end samples weigh ``dt/2``).
+- ZARU, ``w = 0``: ``dz = w~_k - b_g^ = db_g + n_g``, ``h = e_bg``; one gyro sample,
+  ``sigma^2 = q_g^2 fs`` (white noise incl. quantisation at the sample rate).
+- heading hold (optional): the yaw at each rest epoch equals the yaw at the rest's first epoch;
+  ``dz = psi_ref - psi~``, ``h = e_z`` of ``eps`` (n) or ``R~[2, :]`` (b);
+  ``sigma^2 = q_g^2 (t - t_ref) + heading_floor_sigma^2`` (the reference's own error is ignored).
+- aiding hook: ``(k, H, y, R)`` with ``y = H [p, v, 0, b_a, b_g] + w``, whitened by ``chol(R)``.
+
+Initialisation at the first rest: roll/pitch from its mean specific force, yaw 0 (the n frame's
+heading is the phone's initial heading), ``p = v = 0``. Leveling with an accelerometer bias
+tilts the estimate by ``eps_h = (1/g) e_z x (R~ b_a)``: ``P0`` carries exactly this correlation
+(``P_eps,ba = J P_ba``, ``J = S(e_z) R~ / g`` on the horizontal rows) plus the mean's noise
+``q_a^2 fs / n / g^2``: the unobservable tilt/bias combination is honest from the start.
 
 RTS smoother (error-state form consistent with the feedback): with ``C_k = P_k^+ Phi' (P_{k+1}^-)^{-1}``,
 ``ds_k = dx_k^+ + C_k (ds_{k+1} + fb_{k+1} - Phi dx_k^+)`` (``fb`` = what was fed back at ``k+1``,
 ``ds`` relative to the nominal after feedback), ``P^s_k = P_k^+ + C_k (P^s_{k+1} - P_{k+1}^-) C_k'``,
-and the cross-covariance of smoothed errors ``Cov(x_j, x_k) = C_j ... C_{k-1} P^s_k`` (j < k).
-Between epochs the smoothed error is interpolated linearly.
+and the cross-covariance of smoothed errors ``Cov(x_j, x_k) = C_j ... C_{k-1} P^s_k`` (j < k):
+the backward pass keeps ``P^s`` at the corner epochs (middle sample of each rest) and the chain
+products ``C_{c_m} ... C_{c_{m+1}-1}`` between consecutive corners, from which the joint corner
+covariance (3K x 3K) is assembled. Between epochs the smoothed error is interpolated linearly.
+Storage is per epoch (packed P^+, P^-, 22 segment means; Phi is recomputed in the backward
+pass), never per sample: 1e6 samples take ~630 MB peak, filter and smoother ~1e6 samples/s.
 """
 
 from __future__ import annotations
