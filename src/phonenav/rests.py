@@ -38,7 +38,7 @@ Four stages, all in units of the sensor noise (per-sample sigmas ``s_a``, m/s^2,
    jump of ``F`` between the rests, which only the accelerometer bias turning with the phone may
    explain, must both be consistent with zero (:func:`_velocity_check`).
 
-4. Boundary refinement: each rest boundary moves to the maximum-likelihood onset of a linear ramp
+4. Boundary refinement: each rest boundary moves to the maximum-likelihood onset of a ramp-and-hold
    of the normalised residuals ``[(F - F_ref)/s_a, (w - b_w)/s_w]`` nearby (moves start with a
    linear rise of acceleration and rate), if that fit is significant and moves it at most
    ``refine_max_shift_s``.
@@ -92,6 +92,7 @@ class RestConfig:
         refine_ref_s: span of rest beyond the search giving the change-point fit's reference, s.
         refine_max_shift_s: a refined boundary moving farther than this is not trusted (kept), s.
         refine_passes: refinement passes (each re-centred on the previous result).
+        refine_hold_s: the fitted ramp rises for this long, then holds (0: pure ramp), s.
         min_rest_s: shorter rests are dropped, s.
         noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
         quiet_window_s: window of the noise estimate from data, s.
@@ -115,6 +116,7 @@ class RestConfig:
     refine_ref_s: float = 0.5
     refine_max_shift_s: float = 0.08
     refine_passes: int = 1
+    refine_hold_s: float = 0.1
     min_rest_s: float = 0.4
     noise_scale: float = 1.0
     quiet_window_s: float = 0.5
@@ -530,8 +532,9 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
 
     Around a rest end ``b`` the normalised residuals ``e_j = [(F_j - F_ref)/s_a, (w_j - b_w)/s_w]``
     (6-vector, ``F_ref`` the mean over the rest before the window) are fitted by ``e_j = r x_j``,
-    ``x_j = (t_j - t_c)_+``; the change point ``c`` maximises the fit's chi2 reduction
-    ``|sum_j x_j e_j|^2 / sum_j x_j^2`` (moves start with a linear rise of acceleration and rate).
+    ``x_j = min((t_j - t_c)_+, refine_hold_s)``: moves start with a linear rise of acceleration and
+    rate, and fast ones saturate within the window (a pure ramp would put their onset too early).
+    The change point ``c`` maximises the fit's chi2 reduction ``|sum_j x_j e_j|^2 / sum_j x_j^2``.
     Rest starts are done the same way, time reversed. Kept only if the reduction exceeds
     ``chi2.isf(p_ref, 6)``.
     """
@@ -569,7 +572,7 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
             tt = t[J]
             # x[b, c, j] = (t_j - t_c)_+ for ends, (t_c - t_j)_+ for starts
             d = tt[:, None, :] - tt[:, :, None]
-            x = np.maximum(d if side == 1 else -d, 0.0)
+            x = np.clip(d if side == 1 else -d, 0.0, cfg.refine_hold_s if cfg.refine_hold_s > 0 else np.inf)
             sxx = (x**2).sum(axis=2)
             sxe = np.matmul(x, e)
             with np.errstate(invalid="ignore", divide="ignore"):
