@@ -113,6 +113,15 @@ def test_window_statistic_false_alarm_rate_matches_chi2():
         assert 0.6 * p < rate < 1.5 * p, (p, rate)
 
 
+def test_reference_statistic_is_chi2_3_under_rest():
+    d = _static(30000, np.random.default_rng(12))
+    st = rest_statistic(d, profile=PROFILE)
+    D = st.D[300:-300]  # full windows
+    assert abs(D.mean() - 3.0) < 0.15
+    for p in (0.1, 0.01):
+        assert 0.6 * p < np.mean(D > stats.chi2.isf(p, 3)) < 1.5 * p
+
+
 def test_phone_that_never_rests_yields_no_rest():
     rng = np.random.default_rng(5)
     pts = rng.uniform(-0.3, 0.3, size=(12, 3))
