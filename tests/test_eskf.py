@@ -12,7 +12,7 @@ from scipy.stats import chi2
 
 from phonenav import eskf
 from phonenav.eskf import FilterConfig, discretize, error_model, run_filter
-from phonenav.frames import euler_to_dcm, quat_to_dcm, skew, so3_exp, so3_log
+from phonenav.frames import euler_to_dcm, quat_to_dcm, so3_exp, so3_log
 from phonenav.imu import preset, simulate_imu
 from phonenav.motion import box
 from phonenav.recording import ImuData
