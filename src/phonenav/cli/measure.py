@@ -12,6 +12,7 @@ import sys
 
 from ..geometry import SHAPES, Measurement, ShapeError
 from ..recording import RecordingError
+from .common import add_reader_options, reader_options
 
 #: Show a progress bar for recordings longer than this (s), when stderr is a terminal.
 PROGRESS_MIN_S = 20.0
@@ -29,6 +30,7 @@ def register(sub) -> None:
     p.add_argument("--profile", metavar="SENSOR", default="smartphone",
                    help="sensor profile: a JSON file (phonenav characterize) or a preset name (default smartphone)")
     p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
+    add_reader_options(p)
     p.set_defaults(func=run)
 
 
@@ -121,12 +123,13 @@ def summary_lines(m: Measurement, source: str = "", truth: dict | None = None) -
     return lines
 
 
-def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, progress: bool | None = None):
+def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, progress: bool | None = None,
+                 read_options: dict | None = None):
     """Read ``path`` and measure it; ShapeError becomes a RecordingError naming the file."""
     from ..pipeline import measure_imu
     from ..recording import read_recording
 
-    imu = read_recording(path, rate_hz=rate_hz)
+    imu = read_recording(path, rate_hz=rate_hz, **(read_options or {}))
     show = progress if progress is not None else (sys.stderr.isatty() and imu.duration > PROGRESS_MIN_S)
     bar = _Progress(show)
     try:
@@ -141,7 +144,7 @@ def run(args) -> int:
     from ..recording import write_json
 
     profile = load_profile(args.profile)
-    m = measure_file(args.recording, args.shape, profile, args.rate)
+    m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args))
     print("\n".join(summary_lines(m, args.recording)))
     if args.json:
         write_json(args.json, m.to_json_dict())
