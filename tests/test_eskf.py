@@ -214,11 +214,12 @@ def test_nees_and_innovations_consistent_over_monte_carlo():
     Position NEES at the last corner and velocity NEES in the middle of the last move, filter and
     smoother: the average over M runs must lie in the 95 % band of chi2(3M)/M. The corner-to-corner
     difference (uses the smoother's cross-covariances) too. ZUPT innovations: the first of each rest
-    (after a move) normalised must average to 1 within the chi2(n)/n 99 % band.
+    (after a move) normalised must average to 1 within the chi2(n)/n 99 % band, the later ones
+    within 5 %.
     """
     M = 100
     nees = {k: [] for k in ("pf", "ps", "vf", "vs", "d")}
-    z1 = []
+    z1, zall = [], []
     for s in range(M):
         m, d, sol = _box_run(1000 + s)
         tr = m.sample(d.t)
@@ -239,12 +240,16 @@ def test_nees_and_innovations_consistent_over_monte_carlo():
         nees["d"].append(dd @ np.linalg.solve(D @ sol.corner_cov @ D.T, dd))
         first = np.isin(sol.zupt_t, d.t[sol.rests[:, 0]])
         z1.append(((sol.zupt_innovations / sol.zupt_std)[first]) ** 2)
+        zall.append(((sol.zupt_innovations / sol.zupt_std)[~first]) ** 2)
     lo, hi = chi2.ppf([0.025, 0.975], 3 * M) / M
     for k, v in nees.items():
         assert lo < np.mean(v) < hi, (k, np.mean(v), lo, hi)
     z1 = np.concatenate(z1).ravel()
     zlo, zhi = chi2.ppf([0.005, 0.995], z1.size) / z1.size
     assert zlo < z1.mean() < zhi
+    # all later ZUPTs of the rests (38k, serially dependent through the sample-level noise the
+    # continuous model smooths over): within 5 % (measured 0.97)
+    assert 0.95 < np.concatenate(zall).mean() < 1.05
 
 
 def test_smoother_is_better_than_forward():

@@ -58,11 +58,14 @@ rank-one update), then symmetrised.
 
 Measurements (``dz = z - h(nominal) = h' dx + w``):
 
-- ZUPT, ``v = 0``: ``dz = -v~``, ``h = e_v``. ``sigma^2 = rest_velocity_sigma^2 + q_a^2/(4 fs)``:
-  the true velocity of a resting phone (0 for a still phone) plus the white noise the
-  random-walk model misses (the trapezoidal integration weighs the epoch's own sample by
-  ``dt/2``: variance ``(dt/2)^2 q_a^2 fs``). Consistently the velocity process noise of an
-  interval of ``m`` samples is ``(m - 1/2) q_a^2 dt`` (both end samples weigh ``dt/2``).
+- ZUPT, ``v = 0``: ``dz = -v~``, ``h = e_v``. ``sigma^2 = rest_velocity_sigma^2 + floor``:
+  the true velocity of a resting phone (0 for a phone lying still; set it for a hand-held
+  one). The accelerometer white noise is in the process model, exactly as the mechanisation
+  integrates it: the trapezoidal rule weighs both end samples of an interval of ``m`` samples
+  by ``dt/2``, so the velocity increment has variance ``(m - 1/2) q_a^2 dt`` (used), and the
+  end sample shared by two intervals is what a "white ZUPT noise ``q_a^2/(4 fs)``" would
+  double count (measured: it made the normalised innovations 0.91 instead of 0.97).
+  ``floor = 0.01 q_a^2/(4 fs)`` only keeps ``P_vv`` positive definite.
 - ZARU, ``w = 0``: ``dz = w~_k - b_g^ = db_g + n_g``, ``h = e_bg``; one gyro sample,
   ``sigma^2 = q_g^2 fs`` (white noise incl. quantisation at the sample rate).
 - heading hold (optional): the yaw at each rest epoch equals the yaw at the rest's first epoch;
@@ -109,6 +112,8 @@ MODES = ("feedback", "linearized", "extended")
 ATTITUDE_FRAMES = ("n", "b")
 DISCRETIZATIONS = ("van_loan", "first_order")
 BIAS_MODELS = ("random_walk", "gauss_markov")
+#: ZUPT variance floor, as a fraction of the end-sample variance q_a^2/(4 fs) (numerical only).
+ZUPT_FLOOR = 0.01
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1009,10 +1014,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     decay_a = 1.0 / float(_get(profile, "accel_bias_tau", 100.0)) if gm else 0.0
     decay_g = 1.0 / float(_get(profile, "gyro_bias_tau", 100.0)) if gm else 0.0
     k_sf2 = _unmodelled_density(profile, "accel", fs) ** 2 if cfg.unmodelled else 0.0
-    # ZUPT: the velocity of a resting phone (rest_velocity_sigma) + the accelerometer white noise
-    # the random-walk model misses: the trapezoidal mechanisation weights the epoch's own sample
-    # by dt/2, a white velocity error of variance (dt/2)^2 (q^2 fs) = q^2 / (4 fs).
-    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + qa * qa / (4.0 * fs))
+    # ZUPT: the velocity of a resting phone (rest_velocity_sigma); the accelerometer white noise
+    # is all in the process noise ((m - 1/2) q^2 dt per interval, see _forward), plus a floor.
+    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + ZUPT_FLOOR * qa * qa / (4.0 * fs))
     r_zupt = np.full(3, sig_zupt**2)
     # ZARU: one gyro sample at fs (white noise incl. quantisation)
     r_zaru = np.full(3, qg * qg * fs)
