@@ -32,9 +32,11 @@ def test_figures_exist_and_are_not_blank(seed_run):
     rc, out, _, summary = seed_run
     assert rc == 0
     names = summary["figures"]
-    assert len(names) == 10
+    assert len(names) == 13
     for k in range(1, 11):
         assert any(n.startswith(f"fig_5_{k:02d}_") for n in names)
+    for k in range(1, 4):
+        assert any(n.startswith(f"fig_6_{k:02d}_") for n in names)
     for n in names:
         img = imread(out / n)
         assert img.shape[0] > 250 and img.shape[1] > 300
@@ -90,4 +92,20 @@ def test_seeded_and_reproducible(tmp_path, seed_run):
     assert summary["runs"] == seed_run[3]["navigation"]["runs"]
     other, _ = navigation_experiment(seed=7)
     assert other["runs"][0]["high_drift_m"] != summary["runs"][0]["high_drift_m"]
-    assert [n for n, _ in figures] == seed_run[3]["figures"]
+    assert [n for n, _ in figures] == seed_run[3]["figures"][:10]
+
+
+def test_filter_experiment_finds_the_square(seed_run):
+    """The seed's KF experiment: every rest of the square found, sides within a few mm of 0.3 m,
+    and the printed lines carry the same numbers as summary.json."""
+    _, _, printed, summary = seed_run
+    kf = summary["filter"]
+    for key in ("seed_pseudocode", "smoothed_true_rests", "smoothed_detected_rests"):
+        r = kf[key]
+        assert r["n_rests"] == 4
+        np.testing.assert_allclose(r["sides_m"], 0.3, atol=5e-3)
+        np.testing.assert_allclose(np.array(r["sides_m"]) - 0.3, r["side_errors_m"], atol=1e-15)
+        assert f"RMS {r['side_rms_m'] * 1e3:.2f} mm" in printed
+    truth = seed_square()
+    detected = np.array(kf["smoothed_detected_rests"]["rest_times_s"])
+    np.testing.assert_allclose(detected, truth.rests, atol=0.15)

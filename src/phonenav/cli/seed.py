@@ -103,8 +103,37 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     return summary, figures
 
 
+def filter_experiment(seed: int = DEFAULT_SEED):
+    """Seed ch. 6: the square with ``seed2012`` noise through the seed's own scheme (LKF, one
+    ZUPT at the start of each rest) and through the feedback filter + RTS smoother with true and
+    with detected rests (:mod:`phonenav.seed_experiments`). Returns ``(summary, figures)``."""
+    from ..plots import filter as plots
+    from ..seed_experiments import seed_filter_experiment, seed_filter_runs
+
+    runs = seed_filter_runs(seed)
+    summary = seed_filter_experiment(seed, runs)
+    te = runs["imu"].meta.get("true_errors")
+    sols = {"seed pseudocode (LKF, ZUPT at rest start)": runs["seed_pseudocode"],
+            "TKF + RTS, true rests": runs["smoothed_true_rests"],
+            "TKF + RTS, detected rests": runs["smoothed_detected_rests"]}
+    best = runs["smoothed_detected_rests"]
+    figures = [
+        ("fig_6_01_filter_path.png", lambda path: plots.plot_path(sols, runs["truth"], path)),
+        ("fig_6_02_filter_velocity.png", lambda path: plots.plot_velocity(best, runs["truth"], path)),
+        ("fig_6_03_filter_biases.png", lambda path: plots.plot_biases(
+            best, getattr(te, "accel_bias_series", None), getattr(te, "gyro_bias_series", None), path)),
+    ]
+    return summary, figures
+
+
 #: (name, experiment) pairs run in order by ``phonenav seed``; append new ones here.
-EXPERIMENTS = [("navigation", navigation_experiment)]
+EXPERIMENTS = [("navigation", navigation_experiment), ("filter", filter_experiment)]
+
+FILTER_LABELS = {
+    "seed_pseudocode": "seed's scheme (LKF, one ZUPT at each rest start, no smoother)",
+    "smoothed_true_rests": "feedback filter + RTS smoother, true rests",
+    "smoothed_detected_rests": "feedback filter + RTS smoother, detected rests",
+}
 
 
 def format_summary(summary: dict) -> str:
@@ -122,6 +151,13 @@ def format_summary(summary: dict) -> str:
                      f"(euler - high {r['euler_minus_high_m']:.2e} m; biases alone {r['bias_drift_estimate_m']:.2f} m)")
     lines.append("the drift is the sensors' bias and noise, not the integrator: Euler and high order agree "
                  "to millimetres while both drift by metres.")
+    kf = summary.get("filter")
+    if kf:
+        lines.append(f"Kalman filter with zero-velocity updates, side errors of the {kf['side_m']:g} m square:")
+        for key, label in FILTER_LABELS.items():
+            r = kf[key]
+            errs = ", ".join(f"{e * 1e3:+.1f}" for e in r["side_errors_m"])
+            lines.append(f"  {label}: {r['n_rests']} rests; sides {errs} mm (RMS {r['side_rms_m'] * 1e3:.2f} mm)")
     return "\n".join(lines)
 
 

@@ -79,24 +79,3 @@ def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimate
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
     return _save(fig, path)
-
-
-def seed_filter_figures(runs: dict, outdir=None) -> dict:
-    """The seed KF experiment's three figures from :func:`phonenav.seed_experiments.seed_filter_runs`."""
-    from pathlib import Path
-
-    def p(name):
-        return None if outdir is None else str(Path(outdir) / name)
-
-    te = runs["imu"].meta.get("true_errors")
-    ba = getattr(te, "accel_bias_series", None)
-    bg = getattr(te, "gyro_bias_series", None)
-    sols = {"seed pseudocode (LKF, ZUPT at rest start)": runs["seed_pseudocode"],
-            "TKF + RTS, true rests": runs["smoothed_true_rests"],
-            "TKF + RTS, detected rests": runs["smoothed_detected_rests"]}
-    return {
-        "seed_filter_path": plot_path(sols, runs["truth"], p("seed_filter_path.png")),
-        "seed_filter_velocity": plot_velocity(runs["smoothed_detected_rests"], runs["truth"],
-                                              p("seed_filter_velocity.png")),
-        "seed_filter_biases": plot_biases(runs["smoothed_detected_rests"], ba, bg, p("seed_filter_biases.png")),
-    }
