@@ -13,7 +13,7 @@ import numpy as np
 from ..characterize import AXES, DEG, G0, calibrate_multiposition
 from ..frames import GRAVITY
 from ..recording import read_recording, write_json, write_profile, write_recording
-from .characterize import load_base
+from .common import add_reader_options, load_profile, reader_options
 
 
 def register(subparsers) -> None:
@@ -30,8 +30,7 @@ def register(subparsers) -> None:
     p.add_argument("--base", default="smartphone", help="preset or profile JSON to start the profile from (default: smartphone)")
     p.add_argument("--model", choices=("auto", "diag", "full"), default="auto", help="accelerometer model (default: auto)")
     p.add_argument("--min-rest", type=float, default=2.0, help="shortest rest counted as a pose, s (default 2)")
-    p.add_argument("--format", dest="fmt", help="force the recording format (default: detect)")
-    p.add_argument("--units", help="units of a plain CSV, e.g. accel=g,gyro=deg/s")
+    add_reader_options(p)
     p.add_argument("--g", type=float, default=GRAVITY, help=f"local gravity, m/s^2 (default {GRAVITY})")
     p.set_defaults(func=run)
 
@@ -62,19 +61,14 @@ def summary(cal, source: str) -> str:
 
 
 def run(args) -> int:
-    opts = {}
-    if args.fmt:
-        opts["fmt"] = args.fmt
-    if args.units:
-        opts["units"] = args.units
-    imu = read_recording(args.recording, **opts)
+    imu = read_recording(args.recording, **reader_options(args))
     cal = calibrate_multiposition(imu, g=args.g, min_rest_s=args.min_rest, model=args.model)
     print(summary(cal, args.recording))
     if args.json:
         write_json(args.json, cal.to_dict())
         print(f"\n  wrote {args.json}")
     if args.profile:
-        write_profile(args.profile, cal.to_profile(load_base(args.base)))
+        write_profile(args.profile, cal.to_profile(load_profile(args.base, "--base")))
         print(f"  wrote calibrated sensor profile {args.profile}")
     if args.corrected:
         write_recording(args.corrected, cal.apply(imu), fmt="phonenav")

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..characterize import AXES, DEG, G0, characterize, integrated_spread
 from ..frames import GRAVITY
-from ..recording import RecordingError, read_profile, read_recording, write_json, write_profile
+from ..recording import RecordingError, read_recording, write_json, write_profile
+from .common import add_reader_options, load_profile, reader_options
 
 
 def register(subparsers) -> None:
@@ -30,25 +31,10 @@ def register(subparsers) -> None:
     p.add_argument("--profile", metavar="OUT", help="write the measured sensor profile (JSON) here (default: DIR/profile.json with --report)")
     p.add_argument("--base", default="smartphone", help="preset name or profile JSON whose values fill the fields not measured (default: smartphone)")
     p.add_argument("--name", help="name of the written profile")
-    p.add_argument("--format", dest="fmt", help="force the recording format (default: detect)")
-    p.add_argument("--units", help="units of a plain CSV, e.g. accel=g,gyro=deg/s")
+    add_reader_options(p)
     p.add_argument("--g", type=float, default=GRAVITY, help=f"local gravity, m/s^2 (default {GRAVITY})")
     p.add_argument("--window", type=float, default=10.0, help="window of the integrated-spread experiment, s (default 10)")
     p.set_defaults(func=run)
-
-
-def load_base(spec: str):
-    """A base profile: a preset name or a profile JSON file."""
-    if os.path.exists(spec) or spec.endswith(".json"):
-        return read_profile(spec)
-    from ..imu import preset
-
-    try:
-        return preset(spec)
-    except (KeyError, ValueError) as exc:
-        from .main import UsageError
-
-        raise UsageError(f"--base: {exc}") from None
 
 
 def _fmt3(v, scale=1.0, f="{:10.4g}") -> str:
@@ -112,15 +98,10 @@ def summary(char, source: str) -> str:
 
 
 def run(args) -> int:
-    opts = {}
-    if args.fmt:
-        opts["fmt"] = args.fmt
-    if args.units:
-        opts["units"] = args.units
-    imu = read_recording(args.recording, **opts)
+    imu = read_recording(args.recording, **reader_options(args))
     char = characterize(imu, g=args.g)
     print(summary(char, args.recording))
-    base = load_base(args.base)
+    base = load_profile(args.base, "--base")
     profile = char.to_profile(base, name=args.name)
     if args.json:
         write_json(args.json, char.to_json_dict())

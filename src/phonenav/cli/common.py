@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 
 def add_reader_options(p) -> None:
     """Add the reader's options (format, column map, units, platform, gaps) to parser ``p``."""
@@ -25,3 +27,16 @@ def reader_options(args) -> dict:
         if value:
             opts[name] = value
     return opts
+
+
+def load_profile(spec: str, option: str = "--profile"):
+    """A SensorProfile from a profile JSON path or a preset name; UsageError for neither."""
+    from ..imu import PRESETS, preset
+    from ..recording import read_profile
+    from .main import UsageError
+
+    if os.path.exists(spec) or spec.endswith(".json"):
+        return read_profile(spec)
+    if spec in PRESETS:
+        return preset(spec)
+    raise UsageError(f"{option} {spec}: no such file, and not a preset ({', '.join(PRESETS)})")

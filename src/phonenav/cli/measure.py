@@ -12,7 +12,7 @@ import sys
 
 from ..geometry import SHAPES, Measurement, ShapeError
 from ..recording import RecordingError
-from .common import add_reader_options, reader_options
+from .common import add_reader_options, load_profile, reader_options
 
 #: Show a progress bar for recordings longer than this (s), when stderr is a terminal.
 PROGRESS_MIN_S = 20.0
@@ -32,19 +32,6 @@ def register(sub) -> None:
     p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
     add_reader_options(p)
     p.set_defaults(func=run)
-
-
-def load_profile(spec: str):
-    """A SensorProfile from a JSON path or a preset name; UsageError for neither."""
-    from ..imu import PRESETS, preset
-    from ..recording import read_profile
-    from .main import UsageError
-
-    if os.path.exists(spec):
-        return read_profile(spec)
-    if spec in PRESETS:
-        return preset(spec)
-    raise UsageError(f"--profile {spec}: no such file, and not a preset ({', '.join(PRESETS)})")
 
 
 class _Progress:

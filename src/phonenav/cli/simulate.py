@@ -118,7 +118,7 @@ def _size_for(shape: str, size):
 
 def run(args) -> int:
     from .main import UsageError
-    from .measure import load_profile
+    from .common import load_profile
 
     profile = load_profile(args.profile)
     size = _size_for(args.shape, args.size)
