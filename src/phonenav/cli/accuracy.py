@@ -17,6 +17,8 @@ import sys
 
 
 def register(sub) -> None:
+    from .common import add_reader_options
+
     p = sub.add_parser(
         "accuracy", help="accuracy of measuring a box: Monte Carlo, known-geometry logs, error budget",
         description="Monte Carlo accuracy of the measuring chain (simulated hand-held runs), or the "
@@ -53,13 +55,14 @@ def register(sub) -> None:
     p.add_argument("--json", metavar="OUT", help="write the table (and every run) as JSON")
     p.add_argument("--report", metavar="DIR", help="write figures (PNG) to DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_reader_options(p)
     p.set_defaults(func=run)
 
 
-def _profile(spec):
-    from .measure import load_profile
+def _profile(spec, option: str = "--profile"):
+    from .common import load_profile
 
-    return None if spec is None else load_profile(spec)
+    return None if spec is None else load_profile(spec, option)
 
 
 def _range(name, v, lo_ok=0.0):
@@ -104,7 +107,7 @@ def build_config(args):
     motion = {"move_range": move, "rest_range": rest, "wobble_deg": wob, "tilt_deg": float(args.tilt)}
     try:
         return StudyConfig(shape=shape, size=size, size_range=size_range, profile=_profile(args.profile),
-                           filter_profile=_profile(args.filter_profile), motion=motion, n_runs=args.runs,
+                           filter_profile=_profile(args.filter_profile, "--filter-profile"), motion=motion, n_runs=args.runs,
                            seed=args.seed, true_rests=args.true_rests)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -168,8 +171,11 @@ def run(args) -> int:
             raise UsageError(f"--truth: the {shape} needs {3 if shape == 'box' else 2} lengths")
         from ..recording import read_recording
 
-        imus = [read_recording(p) for p in args.recordings]
-        prof = _profile(args.filter_profile or args.profile)
+        from .common import reader_options
+
+        opts = reader_options(args)
+        imus = [read_recording(p, **opts) for p in args.recordings]
+        prof = _profile(args.filter_profile, "--filter-profile") if args.filter_profile else _profile(args.profile)
         res = accuracy.measure_known(imus, args.truth, shape, prof, names=args.recordings)
         print(res.format_table(f"phonenav accuracy: {len(imus)} recording(s) of a {shape} "
                                + " x ".join(f"{s:g}" for s in args.truth) + f" m, profile '{prof.name}'"))
