@@ -76,9 +76,11 @@ OBSERVABILITY = {
         "rest 1-2 s on every corner and start with a rest; longer rests do not help further (the "
         "bias is already known to far below the white-noise share after 1 s)"),
     "bias_instability": (
-        "yes, at each rest: the filter re-estimates the drifting bias whenever the phone is still; "
-        "between rests it drifts unseen",
-        "rest on every corner; keep the moves between rests short"),
+        "partly: the filter re-estimates the drifting bias at every rest, but inside a move a "
+        "Gauss-Markov bias (sigma B, time constant tau) wanders like a random walk of density "
+        "B sqrt(2 / tau), which the ZUPTs at the ends of the move see only in part; its share grows "
+        "as T^2.5 with the move time T",
+        "move faster (short moves); rest on every corner"),
     "rate_random_walk": (
         "yes, at each rest (as the bias instability)",
         "rest on every corner; keep the whole run short"),
