@@ -66,9 +66,9 @@ BUDGET_WOBBLE_DEG = (1.0, 5.0)
 OBSERVABILITY = {
     "white_noise": (
         "partly: ZUPTs at both ends of a move bound the velocity random walk, but inside a move of T s "
-        "the position error still grows like a Brownian bridge, sigma ~ N T^1.5 / sqrt(12) "
-        "(N the accelerometer noise density)",
-        "move faster: the error falls as T^1.5 with the move time T; a quieter phone"),
+        "the position error still grows, like a Brownian bridge (sigma ~ N T^1.5 / sqrt(12) for one "
+        "move, N the accelerometer noise density)",
+        "move faster: halving the move time about halves this share in the simulations; a quieter phone"),
     "bias": (
         "yes: the accelerometer bias along gravity and the gyro bias (zero-rate updates) are observed "
         "at every rest; the horizontal accelerometer bias only together with the tilt, but their sum "
@@ -79,7 +79,7 @@ OBSERVABILITY = {
         "partly: the filter re-estimates the drifting bias at every rest, but inside a move a "
         "Gauss-Markov bias (sigma B, time constant tau) wanders like a random walk of density "
         "B sqrt(2 / tau), which the ZUPTs at the ends of the move see only in part; its share grows "
-        "as T^2.5 with the move time T",
+        "with the move time T",
         "move faster (short moves); rest on every corner"),
     "rate_random_walk": (
         "yes, at each rest (as the bias instability)",
