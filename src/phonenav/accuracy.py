@@ -674,17 +674,23 @@ def format_budget(b: BudgetResult) -> str:
     n = len(next(iter(b.results.values())).runs)
     lines = [f"error budget: RMS error with one source on ({n} runs each, same seeds; the filter "
              "always assumes the full profile)"]
-    head = f"{'source':<19}" + "".join(f"{q + ' ' + DISPLAY[q][0]:>14}" for q in qs) + f"{'failed':>8}"
+    w = 13
+    head = f"{'source':<19}" + "".join(f"{q + ' ' + DISPLAY[q][0]:>{w}}" for q in qs) + f"{'failed':>8}"
     lines += [head, "-" * len(head)]
     labels = {"none": "none (chain floor)", "all": "all sources", "all_calm": "all, calm hand"}
     for s, r in b.results.items():
         if s == "all_calm":
             rss = {q: math.sqrt(sum(rms[x][q] ** 2 for x in b.sources if math.isfinite(rms[x][q]))) for q in qs}
-            lines.append(f"{'sum of squares':<19}" + "".join(f"{_fmt(rss[q], DISPLAY[q][1]):>14}" for q in qs))
-        lines.append(f"{labels.get(s, s):<19}" + "".join(f"{_fmt(rms[s][q], DISPLAY[q][1]):>14}" for q in qs)
+            lines.append(f"{'sum of squares':<19}" + "".join(f"{_fmt(rss[q], DISPLAY[q][1]):>{w}}" for q in qs))
+        lines.append(f"{labels.get(s, s):<19}" + "".join(f"{_fmt(rms[s][q], DISPLAY[q][1]):>{w}}" for q in qs)
                      + f"{int((~r.ok).sum()):>8}")
     dom = b.dominant()
-    lines.append(f"{'dominant':<19}" + "".join(f"{(dom[q] or '-'):>14}" for q in qs))
+    lines.append("dominant source per dimension (its RMS error alone, of all sources together):")
+    for q in qs:
+        unit, k = DISPLAY[q]
+        if dom[q] is not None:
+            lines.append(f"  {q:<7} {dom[q]:<19} {_fmt(rms[dom[q]][q], k)} of {_fmt(rms['all'][q], k)} {unit}"
+                         if "all" in rms else f"  {q:<7} {dom[q]}")
     lines.append("")
     lines.append("what the zero-velocity updates observe, and what helps:")
     for s in b.sources:
