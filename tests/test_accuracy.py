@@ -165,7 +165,7 @@ def test_budget_of_a_tiny_study_has_sensible_ordering():
         assert rms["tilt"][q] < 2 * rms["none"][q] + 1e-5
     assert set(b.dominant().values()) <= {"white_noise", "scale_misalignment"}
     text = b.format()
-    assert "scale_misalignment: observed: NO" in text and "calibrate" in text
+    assert "scale_misalignment: do the ZUPTs observe it? NO" in text and "calibrate" in text
 
 
 # ------------------------------------------------------------------------------ small Monte Carlo

@@ -695,6 +695,6 @@ def format_budget(b: BudgetResult) -> str:
     lines.append("what the zero-velocity updates observe, and what helps:")
     for s in b.sources:
         seen, helps = OBSERVABILITY[s]
-        lines.append(f"- {s}: observed: {seen}.")
+        lines.append(f"- {s}: do the ZUPTs observe it? {seen}.")
         lines.append(f"    what helps: {helps}.")
     return "\n".join(lines)
