@@ -18,6 +18,28 @@ LOW_CONFIDENCE = 0.5
 #: Zero-velocity updates are applied only this far (s) inside each detected rest (see :func:`trim_rests`).
 REST_MARGIN_S = 0.1
 
+#: Two rests closer than this (s) are one corner with a jolt between them (a tap on the screen to
+#: start or stop the logger, a knock on the table): no hand moves a phone between corners so fast.
+JOLT_MAX_S = 0.35
+
+#: A merged jolt that moved the phone by more than this (m) gets a warning.
+JOLT_MAX_SHIFT_M = 0.005
+
+
+def group_jolts(rests, max_gap_s: float = JOLT_MAX_S) -> list[list[int]]:
+    """Consecutive rests separated by less than ``max_gap_s`` of motion, as groups of indices.
+
+    Each group is one corner of the protocol; a group of two or more means the phone was jolted
+    while it lay there (it is still filtered as separate rests, with no ZUPT during the jolt).
+    """
+    groups: list[list[int]] = []
+    for k, r in enumerate(rests):
+        if groups and r.t_start - rests[groups[-1][-1]].t_end < max_gap_s:
+            groups[-1].append(k)
+        else:
+            groups.append([k])
+    return groups
+
 
 def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
     """Rests shortened by ``margin_s`` at every edge that touches a move (not the recording's ends).
@@ -125,8 +147,9 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     if rests is None:
         rests = detect_rests(imu, config=rest_config, profile=profile)
     rests = list(rests)
+    groups = group_jolts(rests)
     try:
-        check_rest_count(len(rests), shape)
+        check_rest_count(len(groups), shape)
     except ShapeError as exc:
         if rests:
             when = ", ".join(f"{r.t_start - imu.t[0]:.1f}-{r.t_end - imu.t[0]:.1f} s" for r in rests[:12])
@@ -140,11 +163,14 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
         filter_config = FilterConfig(unmodelled=not unobservable)
     zupt_rests = trim_rests(refine_rests(imu, rests), imu.t, rest_margin_s) if rest_margin_s > 0 else rests
     sol = run_filter(imu, zupt_rests, profile, config=filter_config, smooth=True, progress=progress)
-    corners = np.asarray(sol.corners, float)
-    C = np.asarray(sol.corner_cov, float)
+    # one corner per group: its longest rest
+    pick = np.array([max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups])
+    sel = (3 * pick[:, None] + np.arange(3)).ravel()
+    corners = np.asarray(sol.corners, float)[pick]
+    C = np.asarray(sol.corner_cov, float)[np.ix_(sel, sel)]
     extra = None
     if unobservable:
-        idx = np.array([[r.i_start, r.i_end - 1] for r in zupt_rests])
+        idx = np.array([[zupt_rests[k].i_start, zupt_rests[k].i_end - 1] for k in pick])
         t = np.asarray(getattr(sol, "t", imu.t), float)
         n = t.shape[0]
         if n == len(imu.t):
@@ -155,8 +181,18 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
             idx = np.clip(np.searchsorted(t, imu.t[np.clip(idx, 0, len(imu.t) - 1)]), 0, n - 1)
         extra = sensor_error_covariance(t, _attitude(sol, n), accel, gyro, idx, profile)
     t0 = float(imu.t[0])
-    m = measure_corners(corners, C, shape, extra_cov=extra,
-                        rests=[[r.t_start - t0, r.t_end - t0] for r in rests])
+    spans = [[rests[g[0]].t_start - t0, rests[g[-1]].t_end - t0] for g in groups]
+    m = measure_corners(corners, C, shape, extra_cov=extra, rests=spans)
+    all_corners = np.asarray(sol.corners, float)
+    for g in groups:
+        if len(g) > 1:
+            shift = max(float(np.linalg.norm(all_corners[k] - all_corners[g[0]])) for k in g)
+            gaps = ", ".join(f"{rests[k].t_end - t0:.2f}-{rests[k + 1].t_start - t0:.2f} s" for k in g[:-1])
+            m.warnings.append(f"a jolt while the phone lay on a corner ({gaps}; e.g. a tap on the screen) split "
+                              f"its rest; used as one corner (the phone shifted {shift * 1e3:.1f} mm)")
+            if shift > JOLT_MAX_SHIFT_M:
+                m.warnings.append(f"the jolt at {gaps} moved the phone by {shift * 1e3:.1f} mm: "
+                                  "check that it stayed on its corner")
     note = sensor_error_note(profile) if unobservable else None
     if note:
         m.warnings.append(note)
