@@ -26,6 +26,63 @@ JOLT_MAX_S = 0.35
 JOLT_MAX_SHIFT_M = 0.005
 
 
+#: The recording's own noise may exceed the profile's by this factor before the profile is adapted.
+NOISE_TOLERANCE = 1.3
+
+
+def adapt_noise(imu: ImuData, profile):
+    """The profile, with its white-noise densities raised to this recording's where it is noisier.
+
+    A profile that claims less noise than the phone has would make the rest detector find no rest
+    and the filter report sigmas that are too small. Per sensor, the per-sample sigma ``s`` of the
+    quietest windows (:func:`phonenav.rests.estimate_noise`, white-equivalent) is compared with
+    the profile's ``sqrt(N^2 fs + LSB^2/12)``; above ``NOISE_TOLERANCE`` times it, the density
+    becomes ``N = sqrt((s^2 - LSB^2/12) / fs)``. Returns ``(profile, warnings)``.
+    """
+    from dataclasses import replace
+
+    from .rests import estimate_noise
+
+    data = estimate_noise(imu)
+    model = estimate_noise(imu, profile=profile)
+    fs = imu.rate_hz
+    changes, warnings = {}, []
+    for which, s_data, s_model in (("accel", data.sigma_accel, model.sigma_accel),
+                                   ("gyro", data.sigma_gyro, model.sigma_gyro)):
+        if s_model <= 0.0:  # a noise-free profile is taken at its word
+            continue
+        ratio = s_data / s_model
+        if ratio > NOISE_TOLERANCE:
+            lsb = getattr(profile, f"{which}_resolution")
+            changes[f"{which}_noise_density"] = float(np.sqrt(max(s_data**2 - lsb**2 / 12.0, 0.0) / fs))
+            label = "accelerometer" if which == "accel" else "gyroscope"
+            warnings.append(f"the {label} is {ratio:.1f} times noisier than the profile '{profile.name}' says: "
+                            "its noise density is taken from the recording's rests (characterise the phone "
+                            "and pass --profile for the rest of its error model)")
+    if not changes:
+        return profile, warnings
+    sources = dict(getattr(profile, "sources", {}) or {})
+    sources.update({k: "measured in the recording's rests" for k in changes})
+    return replace(profile, sources=sources, **changes), warnings
+
+
+def _count_fits(rests, shape: str) -> bool:
+    try:
+        check_rest_count(len(group_jolts(list(rests))), shape)
+    except ShapeError:
+        return False
+    return True
+
+
+def _detect_without_velocity_check(imu: ImuData, rest_config, profile):
+    """Rest detection with the velocity/jump check between rests switched off (a fallback)."""
+    from dataclasses import replace
+
+    from .rests import RestConfig, detect_rests
+
+    return detect_rests(imu, config=replace(rest_config or RestConfig(), p_velocity=0.0), profile=profile)
+
+
 def group_jolts(rests, max_gap_s: float = JOLT_MAX_S) -> list[list[int]]:
     """Consecutive rests separated by less than ``max_gap_s`` of motion, as groups of indices.
 
@@ -119,7 +176,7 @@ def _attitude(sol, n: int) -> np.ndarray:
 
 def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=None, *,
                 rest_config=None, filter_config=None, rests=None, unobservable: bool = True,
-                rest_margin_s: float = REST_MARGIN_S) -> Measurement:
+                rest_margin_s: float = REST_MARGIN_S, noise_from_data: bool = True) -> Measurement:
     """Measure ``shape`` from one recording.
 
     Steps: :func:`phonenav.rests.detect_rests` (with the profile's noise levels), a rest count
@@ -132,6 +189,7 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     (:func:`~phonenav.geometry.sensor_error_covariance`).
 
     ``rests``: use these instead of detecting them (e.g. the true rests in a study).
+    ``noise_from_data``: raise the profile's noise densities to the recording's (:func:`adapt_noise`).
     The returned Measurement carries ``details``: ``solution``, ``rest_list``, ``imu``,
     ``filter_cov``, ``sensor_cov``, ``profile``.
     """
@@ -144,8 +202,20 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
         profile = preset("smartphone")
     if shape not in SHAPES:
         raise ShapeError(f"unknown shape {shape!r} (choose from {', '.join(SHAPES)})")
+    noise_warnings = []
+    if noise_from_data:
+        profile, noise_warnings = adapt_noise(imu, profile)
+    rest_warnings = []
     if rests is None:
         rests = detect_rests(imu, config=rest_config, profile=profile)
+        if not _count_fits(rests, shape):
+            retry = _detect_without_velocity_check(imu, rest_config, profile)
+            if _count_fits(retry, shape) and len(retry) > len(rests):
+                rest_warnings.append(
+                    f"{len(retry) - len(rests)} rest(s) were found only without the detector's velocity "
+                    "check (a large accelerometer bias turning with the phone, or a very slow move): "
+                    "check the rest times")
+                rests = retry
     rests = list(rests)
     groups = group_jolts(rests)
     try:
@@ -193,6 +263,7 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
             if shift > JOLT_MAX_SHIFT_M:
                 m.warnings.append(f"the jolt at {gaps} moved the phone by {shift * 1e3:.1f} mm: "
                                   "check that it stayed on its corner")
+    m.warnings.extend(noise_warnings + rest_warnings)
     note = sensor_error_note(profile) if unobservable else None
     if note:
         m.warnings.append(note)

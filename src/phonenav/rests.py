@@ -297,6 +297,12 @@ def _window_var(x: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return var, mean, rho
 
 
+def _median_or_zero(x: np.ndarray) -> float:
+    """Median of the finite values (a lag correlation of noise-free windows is undefined), else 0."""
+    x = x[np.isfinite(x)]
+    return float(np.median(x)) if x.size else 0.0
+
+
 def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None) -> NoiseLevels:
     """Per-sample noise sigmas (from ``profile`` if given, else from the quietest data windows) and gyro bias.
 
@@ -328,8 +334,8 @@ def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None)
     else:
         # resampled (interpolated) streams are low-passed: lower per-sample variance, correlated
         # neighbours, same low-frequency density; (1 + 2 rho_1) restores the white-equivalent level
-        ka = 1.0 + 2.0 * max(0.0, float(np.nanmedian(ra[quiet])) + 1.0 / w)
-        kg = 1.0 + 2.0 * max(0.0, float(np.nanmedian(rg[quiet])) + 1.0 / w)
+        ka = 1.0 + 2.0 * max(0.0, _median_or_zero(ra[quiet]) + 1.0 / w)
+        kg = 1.0 + 2.0 * max(0.0, _median_or_zero(rg[quiet]) + 1.0 / w)
         sa2 = np.quantile(va, q) / corr * ka
         sg2 = np.quantile(vg, q) / corr * kg
         src = "data"

@@ -1,0 +1,102 @@
+"""The measuring chain on recordings that do not match the sensor profile or the protocol exactly:
+a jolt on a corner (a tap on the screen to start or stop the logger) splits a rest; a phone noisier
+than its profile; a large accelerometer bias turning with the phone."""
+
+import dataclasses
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from phonenav.imu import preset, simulate_imu
+from phonenav.motion import realistic
+from phonenav.geometry import ShapeError
+from phonenav.pipeline import JOLT_MAX_S, group_jolts, measure_imu
+from phonenav.recording import ImuData
+
+
+def rest(a, b):
+    return SimpleNamespace(t_start=a, t_end=b)
+
+
+def test_group_jolts_merges_only_short_gaps():
+    rests = [rest(0, 2), rest(2 + JOLT_MAX_S / 2, 3), rest(4.5, 6), rest(6 + 2 * JOLT_MAX_S, 8)]
+    assert group_jolts(rests) == [[0, 1], [2], [3]]
+
+
+def with_tap(imu: ImuData, t0: float, T: float = 0.08, h: float = 5e-4) -> ImuData:
+    """Add a knock: the phone pressed down by ``h`` and back, ``z = -h sin^2(pi u)`` over ``T`` s,
+    with a little roll rate; it ends where it started."""
+    a, w = imu.accel.copy(), imu.gyro.copy()
+    u = (imu.t - t0) / T
+    on = (u >= 0) & (u <= 1)
+    a[on, 2] -= h * 2 * np.pi**2 / T**2 * np.cos(2 * np.pi * u[on])
+    w[on, 0] += 0.05 * np.sin(2 * np.pi * u[on])
+    return ImuData(imu.t, a, w, None, dict(imu.meta))
+
+
+@pytest.fixture(scope="module")
+def run():
+    rng = np.random.default_rng(5)
+    motion = realistic("rectangle", (0.4, 0.3, 0.0), rng)
+    prof = preset("smartphone")
+    imu = simulate_imu(motion, prof, rng)
+    return motion, prof, imu, measure_imu(imu, "rectangle", prof)
+
+
+@pytest.mark.parametrize("where", ["start", "end"])
+def test_tap_on_a_corner_is_one_corner(run, where):
+    motion, prof, imu, clean = run
+    t_tap = 0.9 if where == "start" else motion.rests[-1][1] - 1.2
+    m = measure_imu(with_tap(imu, t_tap), "rectangle", prof)
+    assert len(m.details["rest_list"]) == 6  # the detector sees the split rest ...
+    assert m.n_rests == 5  # ... the measurement uses five corners
+    # the knock costs a little of the rest's information, far less than the reported uncertainty
+    assert np.all(np.abs(np.array(m.sides) - clean.sides) < 0.3 * np.array(clean.sides_sigma))
+    assert any("jolt" in w for w in m.warnings)
+    assert not any("moved the phone" in w for w in m.warnings)
+
+
+def test_matching_profile_is_left_alone(run):
+    _, prof, imu, clean = run
+    assert not any("noisier" in w for w in clean.warnings)
+    assert clean.details["profile"].accel_noise_density == prof.accel_noise_density
+
+
+def test_noisier_phone_than_profile_is_measured_with_its_own_noise():
+    """Accelerometer 2x and gyro 3x noisier than the smartphone profile says: without adapting,
+    no rest is found at all; with it, every run measures, the adapted densities are the true ones
+    within 15 %, and the sigmas stay honest (RMS of error/sigma over 8 boxes x 3 sides < 1.5)."""
+    prof = preset("smartphone")
+    sim = dataclasses.replace(prof, accel_noise_density=2 * prof.accel_noise_density,
+                              gyro_noise_density=3 * prof.gyro_noise_density)
+    z = []
+    for s in range(8):
+        rng = np.random.default_rng(300 + s)
+        motion = realistic("box", (0.4, 0.3, 0.2), rng)
+        imu = simulate_imu(motion, sim, rng)
+        m = measure_imu(imu, "box", prof)
+        used = m.details["profile"]
+        assert used.accel_noise_density == pytest.approx(sim.accel_noise_density, rel=0.15)
+        assert used.gyro_noise_density == pytest.approx(sim.gyro_noise_density, rel=0.15)
+        assert sum("noisier" in w for w in m.warnings) == 2
+        z += [(m.length - 0.4) / m.length_sigma, (m.width - 0.3) / m.width_sigma, (m.height - 0.2) / m.height_sigma]
+    assert np.sqrt(np.mean(np.square(z))) < 1.5
+    with pytest.raises(ShapeError, match="never rests"):
+        measure_imu(imu, "box", prof, noise_from_data=False)
+
+
+def test_large_accelerometer_bias_rest_recovered_without_velocity_check():
+    """A 66 mg accelerometer bias turning with the phone makes the velocity check drop the rest
+    at D (seeded case); the pipeline retries without it and says so."""
+    prof = preset("smartphone")
+    sim = dataclasses.replace(prof, accel_bias_sigma=6 * prof.accel_bias_sigma)
+    rng = np.random.default_rng(202)
+    motion = realistic("box", (0.4, 0.3, 0.2), rng)
+    imu = simulate_imu(motion, sim, rng)
+    m = measure_imu(imu, "box", prof)
+    assert m.n_rests == 6
+    assert any("velocity check" in w for w in m.warnings)
+    np.testing.assert_allclose(np.array(m.rests), motion.rests, atol=0.15)
+    assert abs(m.height - 0.2) < 4 * m.height_sigma
