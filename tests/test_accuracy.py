@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from phonenav import accuracy as acc
-from phonenav.imu import SOURCES, preset, simulate_imu
+from phonenav.imu import SOURCES, simulate_imu
 
 FAST = dict(move_range=(1.0, 1.5), rest_range=(1.4, 2.0))
 

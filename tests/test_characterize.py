@@ -4,7 +4,6 @@ integrated spread, multi-position calibration. Synthetic sequences are generated
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np

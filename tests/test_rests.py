@@ -9,8 +9,7 @@ from scipy import stats
 from phonenav import imu as imum
 from phonenav import motion
 from phonenav.motion import Truth
-from phonenav.recording import ImuData
-from phonenav.rests import (Rest, RestConfig, detect_rests, rest_problems, rest_statistic,
+from phonenav.rests import (RestConfig, detect_rests, rest_problems, rest_statistic,
                             summarize)
 
 PROFILE = imum.preset("smartphone")

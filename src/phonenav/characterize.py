@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import allantools
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 from .frames import GRAVITY
 from .imu import SensorProfile

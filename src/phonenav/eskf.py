@@ -653,7 +653,6 @@ def _backward(ep_Ppost, ep_Pprior, ep_seg, ep_dx, ep_fb, att_b, decay_a, decay_g
     Pr = np.empty((n, n))
     F = np.empty((n, n))
     Phi = np.empty((n, n))
-    Qd = np.empty((n, n))
     W = np.empty((n, n))
     A = np.eye(n)
     _unpack(ep_Ppost[E - 1], Ps)

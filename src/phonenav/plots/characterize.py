@@ -14,17 +14,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
+from .common import save  # noqa: E402
 from ..characterize import AXES, BI_FACTOR, Characterization, model_adev, predicted_spread  # noqa: E402
 
 COLORS = ("tab:red", "tab:green", "tab:blue")
 _SENSORS = (("accel", "accelerometer", "m/s$^2$"), ("gyro", "gyroscope", "rad/s"))
-
-
-def _save(fig, path):
-    if path is not None:
-        os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
-        fig.savefig(path, dpi=120, bbox_inches="tight")
-    return fig
 
 
 def plot_allan(char: Characterization, path=None):
@@ -52,7 +46,7 @@ def plot_allan(char: Characterization, path=None):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
     fig.suptitle(f"Static record, {char.duration_s:.0f} s at {char.rate_hz:.0f} Hz")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def plot_psd(imu, char: Characterization, path=None):
@@ -73,7 +67,7 @@ def plot_psd(imu, char: Characterization, path=None):
         ax.set_title(f"{title}: spectral density (dashed: fitted white noise N)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def _bins(x: np.ndarray, mean: float, n: int = 80):
@@ -104,7 +98,7 @@ def plot_histograms(imu, char: Characterization, path=None):
             ax.set_xlabel(f"deviation from mean ({unit})")
             ax.set_ylabel("density (1/unit)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def plot_integrated_spread(spread: dict, char: Characterization, path=None):
@@ -129,7 +123,7 @@ def plot_integrated_spread(spread: dict, char: Characterization, path=None):
         ax.set_title(f"{lab} from the resting signal: {spread['n_windows']} windows of {spread['window_s']:g} s")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def plot_temperature(imu, char: Characterization, path=None):
@@ -155,7 +149,7 @@ def plot_temperature(imu, char: Characterization, path=None):
             ax.set_xlabel("temperature (deg C)")
             ax.set_ylabel(f"mean over {tf.window_s:.0f} s ({unit})")
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def save_all(imu, char: Characterization, spread: dict | None, outdir) -> list[str]:

@@ -12,16 +12,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-
-def _save(fig, path):
-    if path is not None:
-        fig.savefig(path, dpi=120, bbox_inches="tight")
-    return fig
+from .common import save, shade_rests  # noqa: E402
 
 
-def _shade(ax, t, rests):
-    for a, b in np.asarray(rests, int).reshape(-1, 2):
-        ax.axvspan(t[a], t[max(b - 1, a)], color="0.9", lw=0, zorder=0)
+def _rest_times(sol) -> np.ndarray:
+    """(K, 2) start and end times (s) of a Solution's rests (index pairs, end exclusive)."""
+    r = np.asarray(sol.rests, int).reshape(-1, 2)
+    return np.column_stack([sol.t[r[:, 0]], sol.t[np.maximum(r[:, 1] - 1, r[:, 0])]])
 
 
 def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true path (top view)"):
@@ -38,14 +35,14 @@ def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true p
     ax.grid(True, alpha=0.3)
     ax.legend()
     ax.set_title(title)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
     """Velocity components vs time: smoothed, forward filter, truth; rests shaded."""
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     for k, ax in enumerate(axes):
-        _shade(ax, sol.t, sol.rests)
+        shade_rests(ax, _rest_times(sol), color="0.9", label=None)
         if truth is not None:
             ax.plot(truth.t, truth.v[:, k], "k-", lw=2, alpha=0.4, label="true")
         ax.plot(sol.t, sol.v_filter[:, k], lw=0.8, label="forward filter")
@@ -55,7 +52,7 @@ def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimates, 1-sigma bands"):
@@ -64,7 +61,7 @@ def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimate
     specs = ((sol.ba, sol.std_ba, true_ba, 1e3 / 9.81, "accel bias (mg)"),
              (sol.bg, sol.std_bg, true_bg, 180 / np.pi, "gyro bias (deg/s)"))
     for ax, (b, s, tb, k, lab) in zip(axes, specs):
-        _shade(ax, sol.t, sol.rests)
+        shade_rests(ax, _rest_times(sol), color="0.9", label=None)
         for j in range(3):
             (ln,) = ax.plot(sol.t, b[:, j] * k, lw=1, label="xyz"[j])
             ax.fill_between(sol.t, (b[:, j] - s[:, j]) * k, (b[:, j] + s[:, j]) * k,
@@ -78,4 +75,4 @@ def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimate
         ax.legend(loc="upper right", fontsize=8, ncol=3)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
-    return _save(fig, path)
+    return save(fig, path)

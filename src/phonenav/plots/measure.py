@@ -12,7 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-REST_COLOR = "#cfe8cf"
+from .common import shade_rests  # noqa: E402
+
 
 
 def corner_names(n: int, shape: str) -> list[str]:
@@ -23,11 +24,6 @@ def corner_names(n: int, shape: str) -> list[str]:
     if shape == "box" and n == 6:
         names[4], names[5] = "A", "A'"
     return names
-
-
-def _shade(ax, rests):
-    for a, b in (rests if rests is not None else []):
-        ax.axvspan(a, b, color=REST_COLOR, lw=0, zorder=0)
 
 
 def plot_path(p, corners, sides, sides_sigma, shape: str = "rectangle", fitted=None, title=None):
@@ -84,7 +80,7 @@ def plot_velocity(t, v, rests=None, v_std=None):
     t = np.asarray(t, float)
     v = np.asarray(v, float)
     fig, ax = plt.subplots(figsize=(12, 3.8))
-    _shade(ax, rests)
+    shade_rests(ax, rests, label=None)
     for k, lab in enumerate(("east", "north", "up")):
         ax.plot(t, v[:, k], lw=1, label=lab, color=f"C{k}")
         if v_std is not None:
@@ -105,7 +101,7 @@ def plot_raw(t, accel, gyro, rests=None):
     fig, axs = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
     for ax, x, unit, name in ((axs[0], np.asarray(accel, float), "m/s^2", "accelerometer"),
                               (axs[1], np.degrees(np.asarray(gyro, float)), "deg/s", "gyroscope")):
-        _shade(ax, rests)
+        shade_rests(ax, rests, label=None)
         for k, lab in enumerate("xyz"):
             ax.plot(t, x[:, k], lw=0.8, label=lab, color=f"C{k}")
         ax.set_ylabel(f"{name} [{unit}]")

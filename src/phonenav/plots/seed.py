@@ -6,30 +6,18 @@ Each function takes data (:class:`~phonenav.motion.Truth`, :class:`~phonenav.rec
 
 from __future__ import annotations
 
-import os
-
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .common import save, shade_rests  # noqa: E402
+
 AXES = ("x (east)", "y (north)", "z (up)")
 COLORS = ("tab:red", "tab:green", "tab:blue")
 METHOD_STYLE = {"euler": ("tab:orange", "--", "forward Euler (seed)"),
                 "high": ("tab:purple", "-", "RK4, cubic inputs (order 4)")}
-
-
-def _save(fig, path):
-    if path is not None:
-        os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-    return fig
-
-
-def _shade_rests(ax, rests):
-    for k, (a, b) in enumerate(np.asarray(rests).reshape(-1, 2)):
-        ax.axvspan(a, b, color="0.9", zorder=0, label="rest" if k == 0 else None)
 
 
 def fig_5_1_path(truth, path=None):
@@ -53,12 +41,12 @@ def fig_5_1_path(truth, path=None):
     ax.margins(0.15)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="center")
-    return _save(fig, path)
+    return save(fig, path, dpi=110)
 
 
 def _x_axis(truth, y, ylabel, title, path):
     fig, ax = plt.subplots(figsize=(8, 3.8))
-    _shade_rests(ax, truth.rests)
+    shade_rests(ax, truth.rests, color="0.9")
     ax.plot(truth.t, y, color="tab:red", lw=1.5, label="x (east)")
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(ylabel)
@@ -66,7 +54,7 @@ def _x_axis(truth, y, ylabel, title, path):
     ax.set_xlim(truth.t[0], truth.t[-1])
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save(fig, path, dpi=110)
 
 
 def fig_5_2_position_x(truth, path=None):
@@ -103,7 +91,7 @@ def fig_5_5_specific_force(truth, imu, g, path=None, zoom=(4.0, 5.0)):
     axs[1, 1].set_xlabel(f"time t (s), zoom {zoom[0]:g}-{zoom[1]:g} s")
     fig.suptitle(f"Fig. 5.5  Simulated specific force with noise ({imu.meta.get('profile', 'noisy')}), f = a - g")
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path, dpi=110)
 
 
 def fig_5_6_angular_rate(truth, imu, path=None):
@@ -121,7 +109,7 @@ def fig_5_6_angular_rate(truth, imu, path=None):
         ax.legend(fontsize=7)
     fig.suptitle("Fig. 5.6  Angular rate without and with noise")
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path, dpi=110)
 
 
 def fig_5_7_euler_method(truth, coarse_step, path=None):
@@ -141,7 +129,7 @@ def fig_5_7_euler_method(truth, coarse_step, path=None):
     ax.set_title("Fig. 5.7  Forward Euler: constant rate over each step, first-order error")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save(fig, path, dpi=110)
 
 
 def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
@@ -189,4 +177,4 @@ def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
     ax.legend(fontsize=7)
     fig.suptitle(f"Fig. 5.{7 + k}  Navigation equations, simulation example {k} ({profile} noise), fixed")
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path, dpi=110)
