@@ -100,3 +100,50 @@ def test_large_accelerometer_bias_rest_recovered_without_velocity_check():
     assert any("velocity check" in w for w in m.warnings)
     np.testing.assert_allclose(np.array(m.rests), motion.rests, atol=0.15)
     assert abs(m.height - 0.2) < 4 * m.height_sigma
+
+
+def test_lever_arm_puts_the_imu_off_the_contact_point():
+    """Motion: at rest k the IMU is at ``w_k + R_nb,k r_b``; the contact points are the waypoints."""
+    from phonenav.motion import rectangle
+
+    r_b = np.array([0.03, -0.06, 0.01])
+    m = rectangle(0.4, 0.3, heading_changes=np.radians([5, -8, 3, 4]), lever_arm=r_b)
+    truth = m.sample(m.rests.mean(axis=1))
+    contact = np.array(m.meta["contact_points"])
+    np.testing.assert_allclose(truth.p, contact + truth.R @ r_b, atol=1e-12)
+    np.testing.assert_allclose(contact[:4], [[0, 0, 0], [0.4, 0, 0], [0.4, 0.3, 0], [0, 0.3, 0]], atol=1e-12)
+
+
+def test_contact_points_and_heading_spread_analytic():
+    from phonenav.frames import rot_z
+    from phonenav.pipeline import contact_points, heading_spread
+
+    R = rot_z(np.radians([0.0, 10.0, -4.0]))
+    r_b = np.array([0.05, 0.02, 0.0])
+    p = np.array([[0.0, 0, 0], [1.0, 0, 0], [1.0, 1.0, 0]]) + R @ r_b
+    np.testing.assert_allclose(contact_points(p, R, r_b), [[0, 0, 0], [1, 0, 0], [1, 1, 0]], atol=1e-15)
+    assert heading_spread(R) == pytest.approx(np.radians(10.0))
+
+
+def test_lever_arm_correction_restores_accuracy_and_honest_sigmas():
+    """12 seeded boxes, headings changing by up to 10 deg a move, IMU 6.7 cm from the contact
+    corner: told the lever arm, the errors are those of a centred IMU and error/sigma has RMS ~1;
+    not told, the errors double and the output warns about it."""
+    prof = preset("smartphone")
+    r_b = np.array([0.03, -0.06, 0.0])
+    e_with, e_without, z = [], [], []
+    for s in range(12):
+        rng = np.random.default_rng(400 + s)
+        motion = realistic("box", (0.4, 0.3, 0.2), rng, heading_deg=10.0, lever_arm=r_b)
+        imu = simulate_imu(motion, prof, rng)
+        a = measure_imu(imu, "box", prof, lever_arm=r_b)
+        b = measure_imu(imu, "box", prof)
+        true = np.array([0.4, 0.3, 0.2])
+        e_with.append(np.array([a.length, a.width, a.height]) - true)
+        e_without.append(np.array([b.length, b.width, b.height]) - true)
+        z.append(e_with[-1] / np.array([a.length_sigma, a.width_sigma, a.height_sigma]))
+        assert not any("--lever-arm" in w for w in a.warnings)
+        assert any("--lever-arm" in w for w in b.warnings)
+    rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
+    assert rms(e_with) < 0.7 * rms(e_without)
+    assert rms(z) < 1.4

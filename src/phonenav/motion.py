@@ -238,7 +238,7 @@ class Motion:
 
 def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk",
              heading_changes=None, wobble=None, bulge=None, tilt=None, initial_attitude=None, *,
-             wobble_cycles=0.0, wobble_phase=0.0, rate_hz=100.0, meta=None) -> Motion:
+             wobble_cycles=0.0, wobble_phase=0.0, lever_arm=None, rate_hz=100.0, meta=None) -> Motion:
     """Rest at waypoint 0, move, rest at waypoint 1, ..., rest at waypoint K-1.
 
     Args:
@@ -254,6 +254,10 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
             ``R_tilt = euler_to_dcm([roll, pitch, 0])`` about waypoint 0; n stays level ENU.
         initial_attitude: 321 Euler angles (rad) of the phone on the table at waypoint 0
             (default screen up, body axes = table axes).
+        lever_arm: (3,) m, body frame: from the phone's point that touches each waypoint (say a
+            corner of the phone) to the IMU. The IMU then rests at ``w_k + R_nb,k @ lever_arm``, so a
+            heading change between rests moves it off the waypoint; ``meta["contact_points"]``
+            keeps the waypoints in n and ``corners`` are the IMU's positions.
     """
     W = np.asarray(waypoints, dtype=float)
     if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2:
@@ -274,6 +278,11 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
     R_0 = None if initial_attitude is None else euler_to_dcm(np.asarray(initial_attitude, dtype=float))
     info = {"profile": profile, "waypoints_scene": W.tolist(), "tilt": tilt_rp.tolist(),
             "heading_changes": dpsi.tolist()}
+    if lever_arm is not None:
+        r_b = np.asarray(lever_arm, dtype=float).reshape(3)
+        R_rest = R_tilt @ rot_z(headings) @ (np.eye(3) if R_0 is None else R_0)
+        info.update(contact_points=W_n.tolist(), lever_arm_b=r_b.tolist())
+        W_n = W_n + R_rest @ r_b
     info.update(meta or {})
     return Motion(W_n, move_durations, rest_durations, profile=profile, headings=headings,
                   wobble=wobble, wobble_cycles=wobble_cycles, wobble_phase=wobble_phase,
@@ -348,14 +357,15 @@ def path(points, **kw) -> Motion:
 def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=None,
               move_range=(1.2, 2.8), rest_range=(1.6, 3.0), wobble_deg=(1.0, 5.0),
               wobble_cycles=(0.5, 2.0), heading_deg=5.0, bulge_side_m=(0.003, 0.02),
-              bulge_up_m=(0.0, 0.01), tilt_deg=0.0, rate_hz=100.0) -> Motion:
+              bulge_up_m=(0.0, 0.01), tilt_deg=0.0, lever_arm=None, rate_hz=100.0) -> Motion:
     """A hand-held run of ``shape`` ("rectangle", "box", "polygon", "path"), all drawn from ``rng``.
 
     Minimum-jerk moves of U(move_range) s, rests of U(rest_range) s; per move and axis a wobble of
     amplitude U(wobble_deg) deg (random sign, U(wobble_cycles) cycles, random phase); heading change
     U(-heading_deg, heading_deg) deg per move; bulge U(bulge_side_m) m sideways (random side,
     horizontal and perpendicular to the move) plus U(bulge_up_m) m up (sideways only, in a random
-    horizontal direction, for vertical moves); table tilt roll, pitch U(-tilt_deg, tilt_deg) deg.
+    horizontal direction, for vertical moves); table tilt roll, pitch U(-tilt_deg, tilt_deg) deg;
+    ``lever_arm`` (body frame, m) puts the IMU that far from the phone's contact point (see :func:`scenario`).
     ``size`` is (L, W[, H]) for rectangle/box; ``points`` the corners for polygon/path.
     """
     if rng is None:
@@ -401,4 +411,5 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
             bulge[k] = side[k] * np.array([np.cos(az[k]), np.sin(az[k]), 0.0])
     info.update({"shape": shape, "realistic": True})
     return scenario(W, moves, rests, "minjerk", heading_changes=dpsi, wobble=amp, bulge=bulge,
-                    tilt=tilt, wobble_cycles=cyc, wobble_phase=phase, rate_hz=rate_hz, meta=info)
+                    tilt=tilt, wobble_cycles=cyc, wobble_phase=phase, lever_arm=lever_arm,
+                    rate_hz=rate_hz, meta=info)

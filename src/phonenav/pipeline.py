@@ -66,6 +66,31 @@ def adapt_noise(imu: ImuData, profile):
     return replace(profile, sources=sources, **changes), warnings
 
 
+#: A phone's IMU is typically this far (m) from a corner of the phone (half a diagonal).
+TYPICAL_LEVER_ARM_M = 0.07
+
+#: Warn when an unknown lever arm could move a corner by more than this (m).
+LEVER_ARM_WARN_M = 0.001
+
+
+def contact_points(corners: np.ndarray, R_nb: np.ndarray, lever_arm) -> np.ndarray:
+    """Corners of the object from the IMU's rest positions: ``c_k = p_k - R_nb,k @ r_b``.
+
+    ``r_b`` (body frame, m) points from the phone's point that touches the corners to the IMU.
+    The attitude error (~1 mrad in yaw over a run) moves ``R r_b`` by ~0.1 mm for a 7 cm lever
+    arm, well below the corners' own sigma, so the covariance is left as it is.
+    """
+    r_b = np.asarray(lever_arm, float).reshape(3)
+    return np.asarray(corners, float) - np.einsum("kij,j->ki", np.asarray(R_nb, float), r_b)
+
+
+def heading_spread(R_nb: np.ndarray) -> float:
+    """Largest rotation (rad) about the vertical between any rest attitude and the first one."""
+    x = np.asarray(R_nb, float)[:, :2, 0]
+    yaw = np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
+    return float(np.max(np.abs(yaw - yaw[0]))) if len(yaw) else 0.0
+
+
 def _count_fits(rests, shape: str) -> bool:
     try:
         check_rest_count(len(group_jolts(list(rests))), shape)
@@ -176,7 +201,8 @@ def _attitude(sol, n: int) -> np.ndarray:
 
 def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=None, *,
                 rest_config=None, filter_config=None, rests=None, unobservable: bool = True,
-                rest_margin_s: float = REST_MARGIN_S, noise_from_data: bool = True) -> Measurement:
+                rest_margin_s: float = REST_MARGIN_S, noise_from_data: bool = True,
+                lever_arm=None) -> Measurement:
     """Measure ``shape`` from one recording.
 
     Steps: :func:`phonenav.rests.detect_rests` (with the profile's noise levels), a rest count
@@ -190,6 +216,8 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
 
     ``rests``: use these instead of detecting them (e.g. the true rests in a study).
     ``noise_from_data``: raise the profile's noise densities to the recording's (:func:`adapt_noise`).
+    ``lever_arm``: (3,) m, body frame, from the phone's point that touches the corners to the IMU;
+    each corner becomes ``p_k - R_nb,k @ lever_arm`` (see :func:`contact_points`).
     The returned Measurement carries ``details``: ``solution``, ``rest_list``, ``imu``,
     ``filter_cov``, ``sensor_cov``, ``profile``.
     """
@@ -250,6 +278,10 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
             accel, gyro = imu.accel[j], imu.gyro[j]
             idx = np.clip(np.searchsorted(t, imu.t[np.clip(idx, 0, len(imu.t) - 1)]), 0, n - 1)
         extra = sensor_error_covariance(t, _attitude(sol, n), accel, gyro, idx, profile)
+    R_corner = _attitude(sol, len(sol.t))[np.asarray(sol.corner_index)[pick]]
+    if lever_arm is not None:
+        corners = contact_points(corners, R_corner, lever_arm)
+    turn = heading_spread(R_corner)
     t0 = float(imu.t[0])
     spans = [[rests[g[0]].t_start - t0, rests[g[-1]].t_end - t0] for g in groups]
     m = measure_corners(corners, C, shape, extra_cov=extra, rests=spans)
@@ -264,6 +296,14 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
                 m.warnings.append(f"the jolt at {gaps} moved the phone by {shift * 1e3:.1f} mm: "
                                   "check that it stayed on its corner")
     m.warnings.extend(noise_warnings + rest_warnings)
+    if lever_arm is None:
+        worst = 2.0 * np.sin(turn / 2.0) * TYPICAL_LEVER_ARM_M
+        if worst > LEVER_ARM_WARN_M:
+            m.warnings.append(
+                f"the phone's heading changed by up to {np.degrees(turn):.1f} deg between corners: unless the "
+                f"IMU sits at the phone's point that touches the corners, corners may be off by up to "
+                f"{worst * 1e3:.1f} mm (IMU {TYPICAL_LEVER_ARM_M * 100:.0f} cm away); keep the phone pointing "
+                "the same way, or pass --lever-arm")
     note = sensor_error_note(profile) if unobservable else None
     if note:
         m.warnings.append(note)

@@ -1,12 +1,16 @@
 """``phonenav demo``: simulate a box measured with a smartphone, measure it, compare with the truth.
 
 Writes the simulated recording (phyphox zip), its truth, the measurement JSON and the HTML
-report into ``--out``.
+report into ``--out``. The phone touches the corners with its bottom-left corner while its IMU
+sits ``LEVER_ARM`` from it (as in a real phone); the measurement is told so (``--lever-arm``).
 """
 
 from __future__ import annotations
 
 import os
+
+#: From the phone's bottom-left corner to its IMU, m, phone axes (a 7 x 15 cm phone, IMU mid-width).
+LEVER_ARM = (0.035, 0.05, 0.0)
 
 
 def register(sub) -> None:
@@ -26,14 +30,16 @@ def run(args) -> int:
 
     os.makedirs(args.out, exist_ok=True)
     profile = preset("smartphone")
-    motion, imu = simulate_run("box", args.size, profile, args.seed)
+    motion, imu = simulate_run("box", args.size, profile, args.seed, lever_arm=LEVER_ARM)
     rec = os.path.join(args.out, "box.zip")
     truth_path = write_run(rec, "phyphox", motion, imu, "box", profile, args.seed,
                            os.path.join(args.out, "truth.json"))
     L, W, H = args.size
     print(f"simulated a {L * 100:g} x {W * 100:g} x {H * 100:g} cm box, smartphone IMU, seed {args.seed}: "
           f"{imu.duration:.1f} s -> {rec}")
-    m = measure_file(rec, "box", profile)
+    print(f"IMU {LEVER_ARM[0] * 100:g} cm right and {LEVER_ARM[1] * 100:g} cm up the screen from the phone's "
+          f"corner that touches the box (measured with --lever-arm {' '.join(f'{x:g}' for x in LEVER_ARM)})")
+    m = measure_file(rec, "box", profile, lever_arm=LEVER_ARM)
     truth = truth_dict(motion, "box")
     print("\n".join(summary_lines(m, rec, truth)))
     write_json(os.path.join(args.out, "measurement.json"), m.to_json_dict())

@@ -30,6 +30,9 @@ def register(sub) -> None:
     p.add_argument("--profile", metavar="SENSOR", default="smartphone",
                    help="sensor profile: a JSON file (phonenav characterize) or a preset name (default smartphone)")
     p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
+    p.add_argument("--lever-arm", nargs=3, type=float, metavar=("X", "Y", "Z"),
+                   help="from the phone's point that touches the corners to its IMU, m, phone axes "
+                        "(x right, y up the screen, z out of it); corrects corners for heading changes")
     add_reader_options(p)
     p.set_defaults(func=run)
 
@@ -111,7 +114,7 @@ def summary_lines(m: Measurement, source: str = "", truth: dict | None = None) -
 
 
 def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, progress: bool | None = None,
-                 read_options: dict | None = None):
+                 read_options: dict | None = None, lever_arm=None):
     """Read ``path`` and measure it; ShapeError becomes a RecordingError naming the file."""
     from ..pipeline import measure_imu
     from ..recording import read_recording
@@ -120,7 +123,7 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
     show = progress if progress is not None else (sys.stderr.isatty() and imu.duration > PROGRESS_MIN_S)
     bar = _Progress(show)
     try:
-        return measure_imu(imu, shape, profile, progress=bar if show else None)
+        return measure_imu(imu, shape, profile, progress=bar if show else None, lever_arm=lever_arm)
     except ShapeError as exc:
         raise RecordingError(path, str(exc)) from None
     finally:
@@ -131,7 +134,8 @@ def run(args) -> int:
     from ..recording import write_json
 
     profile = load_profile(args.profile)
-    m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args))
+    m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args),
+                     lever_arm=args.lever_arm)
     print("\n".join(summary_lines(m, args.recording)))
     if args.json:
         write_json(args.json, m.to_json_dict())

@@ -28,6 +28,8 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--format", choices=("phyphox", "sensorlogger", "phonenav"), default="phyphox")
     p.add_argument("--truth", metavar="PATH", help="truth JSON (default: OUT without extension + .truth.json)")
+    p.add_argument("--lever-arm", nargs=3, type=float, metavar=("X", "Y", "Z"),
+                   help="put the IMU this far (m, phone axes) from the phone's point that touches the corners")
     p.set_defaults(func=run)
 
 
@@ -46,7 +48,9 @@ def parse_points(text: str) -> np.ndarray:
 
 def truth_dict(motion, shape: str) -> dict:
     """True corners, sides and dimensions in the keys of the ``measure`` JSON, plus rest times."""
-    C = np.asarray(motion.corners, float)
+    C = np.asarray(motion.meta.get("contact_points", motion.corners), float)
+    if len(C) != len(motion.corners):  # zero-length rests are no corners
+        C = np.asarray(motion.corners, float)
     sides = np.linalg.norm(np.diff(C, axis=0), axis=1)
     d = {"shape": shape, "n_rests": int(len(C)), "corners_m": C.tolist(), "sides_m": sides.tolist(),
          "length_m": None, "width_m": None, "height_m": None, "area_m2": None, "volume_m3": None,
@@ -64,13 +68,13 @@ def truth_dict(motion, shape: str) -> dict:
     return d
 
 
-def simulate_run(shape: str, size, profile, seed: int, points=None):
+def simulate_run(shape: str, size, profile, seed: int, points=None, lever_arm=None):
     """(motion, imu) of one seeded realistic run."""
     from ..imu import simulate_imu
     from ..motion import realistic
 
     rng = np.random.default_rng(seed)
-    motion = realistic(shape, size, rng, points=points)
+    motion = realistic(shape, size, rng, points=points, lever_arm=lever_arm)
     imu = simulate_imu(motion, profile, rng)
     return motion, imu
 
@@ -127,7 +131,7 @@ def run(args) -> int:
         if not args.points:
             raise UsageError(f"the {args.shape} needs --points 'x,y;x,y;...'")
         points = parse_points(args.points)
-    motion, imu = simulate_run(args.shape, size, profile, args.seed, points)
+    motion, imu = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm)
     truth_path = write_run(args.out, args.format, motion, imu, args.shape, profile, args.seed, args.truth)
     print(f"wrote {args.out} ({args.format}, {imu.duration:.1f} s, {len(motion.rests)} rests, "
           f"profile {getattr(profile, 'name', 'custom')}, seed {args.seed}) and {truth_path}")
