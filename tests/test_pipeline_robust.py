@@ -147,3 +147,10 @@ def test_lever_arm_correction_restores_accuracy_and_honest_sigmas():
     rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
     assert rms(e_with) < 0.7 * rms(e_without)
     assert rms(z) < 1.4
+
+
+def test_too_short_recording_says_so():
+    t = np.arange(60) / 100.0
+    imu = ImuData(t, np.tile([0.0, 0.0, 9.81], (60, 1)), np.zeros((60, 3)), None, {"source": "short.csv"})
+    with pytest.raises(ShapeError, match=r"only 0.59 s long: the box needs 6 rests"):
+        measure_imu(imu, "box", preset("smartphone"))

@@ -91,6 +91,20 @@ def heading_spread(R_nb: np.ndarray) -> float:
     return float(np.max(np.abs(yaw - yaw[0]))) if len(yaw) else 0.0
 
 
+#: Shortest rest (s) the protocol can count on; the detector's own minimum is shorter.
+MIN_PROTOCOL_REST_S = 0.5
+
+
+def _check_long_enough(imu: ImuData, shape: str) -> None:
+    """ShapeError when the recording cannot hold the shape's rests at all (a truncated export)."""
+    from .geometry import REQUIRED_RESTS
+
+    need = REQUIRED_RESTS[shape]
+    if imu.duration < need * MIN_PROTOCOL_REST_S:
+        raise ShapeError(f"the recording is only {imu.duration:.2f} s long: the {shape} needs {need} rests "
+                         "of ~2 s and the moves between them (truncated export?)")
+
+
 def _count_fits(rests, shape: str) -> bool:
     try:
         check_rest_count(len(group_jolts(list(rests))), shape)
@@ -230,6 +244,8 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
         profile = preset("smartphone")
     if shape not in SHAPES:
         raise ShapeError(f"unknown shape {shape!r} (choose from {', '.join(SHAPES)})")
+    if rests is None:
+        _check_long_enough(imu, shape)
     noise_warnings = []
     if noise_from_data:
         profile, noise_warnings = adapt_noise(imu, profile)
