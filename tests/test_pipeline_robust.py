@@ -154,3 +154,14 @@ def test_too_short_recording_says_so():
     imu = ImuData(t, np.tile([0.0, 0.0, 9.81], (60, 1)), np.zeros((60, 3)), None, {"source": "short.csv"})
     with pytest.raises(ShapeError, match=r"only 0.59 s long: the box needs 6 rests"):
         measure_imu(imu, "box", preset("smartphone"))
+
+
+def test_placement_sigma_adds_to_each_side_exactly(run):
+    """Independent placement error sigma_p per corner and axis adds 2 sigma_p^2 to the variance of
+    every corner-to-corner distance (u' (s^2 I) u for each end)."""
+    motion, prof, imu, clean = run
+    sp = 0.002
+    m = measure_imu(imu, "rectangle", prof, placement_sigma=sp)
+    np.testing.assert_allclose(m.sides, clean.sides, atol=1e-12)
+    np.testing.assert_allclose(np.square(m.sides_sigma), np.square(clean.sides_sigma) + 2 * sp**2, rtol=1e-9)
+    assert m.area_sigma > clean.area_sigma

@@ -216,7 +216,7 @@ def _attitude(sol, n: int) -> np.ndarray:
 def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=None, *,
                 rest_config=None, filter_config=None, rests=None, unobservable: bool = True,
                 rest_margin_s: float = REST_MARGIN_S, noise_from_data: bool = True,
-                lever_arm=None) -> Measurement:
+                lever_arm=None, placement_sigma: float = 0.0) -> Measurement:
     """Measure ``shape`` from one recording.
 
     Steps: :func:`phonenav.rests.detect_rests` (with the profile's noise levels), a rest count
@@ -232,6 +232,8 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     ``noise_from_data``: raise the profile's noise densities to the recording's (:func:`adapt_noise`).
     ``lever_arm``: (3,) m, body frame, from the phone's point that touches the corners to the IMU;
     each corner becomes ``p_k - R_nb,k @ lever_arm`` (see :func:`contact_points`).
+    ``placement_sigma``: 1-sigma (m, per axis) of putting the phone's point on each corner by
+    hand, independent from corner to corner; added to the corners' covariance.
     The returned Measurement carries ``details``: ``solution``, ``rest_list``, ``imu``,
     ``filter_cov``, ``sensor_cov``, ``profile``.
     """
@@ -298,6 +300,8 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     if lever_arm is not None:
         corners = contact_points(corners, R_corner, lever_arm)
     turn = heading_spread(R_corner)
+    if placement_sigma > 0:
+        C = C + placement_sigma**2 * np.eye(C.shape[0])
     t0 = float(imu.t[0])
     spans = [[rests[g[0]].t_start - t0, rests[g[-1]].t_end - t0] for g in groups]
     m = measure_corners(corners, C, shape, extra_cov=extra, rests=spans)

@@ -33,6 +33,8 @@ def register(sub) -> None:
     p.add_argument("--lever-arm", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="from the phone's point that touches the corners to its IMU, m, phone axes "
                         "(x right, y up the screen, z out of it); corrects corners for heading changes")
+    p.add_argument("--placement-sigma", type=float, default=0.0, metavar="M",
+                   help="1-sigma of placing the phone on each corner by hand, m (default 0; e.g. 0.001)")
     add_reader_options(p)
     p.set_defaults(func=run)
 
@@ -114,7 +116,7 @@ def summary_lines(m: Measurement, source: str = "", truth: dict | None = None) -
 
 
 def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, progress: bool | None = None,
-                 read_options: dict | None = None, lever_arm=None):
+                 read_options: dict | None = None, lever_arm=None, placement_sigma: float = 0.0):
     """Read ``path`` and measure it; ShapeError becomes a RecordingError naming the file."""
     from ..pipeline import measure_imu
     from ..recording import read_recording
@@ -123,7 +125,8 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
     show = progress if progress is not None else (sys.stderr.isatty() and imu.duration > PROGRESS_MIN_S)
     bar = _Progress(show)
     try:
-        return measure_imu(imu, shape, profile, progress=bar if show else None, lever_arm=lever_arm)
+        return measure_imu(imu, shape, profile, progress=bar if show else None, lever_arm=lever_arm,
+                           placement_sigma=placement_sigma)
     except ShapeError as exc:
         raise RecordingError(path, str(exc)) from None
     finally:
@@ -134,8 +137,12 @@ def run(args) -> int:
     from ..recording import write_json
 
     profile = load_profile(args.profile)
+    if not 0.0 <= args.placement_sigma < 0.1:
+        from .main import UsageError
+
+        raise UsageError(f"--placement-sigma {args.placement_sigma:g}: give metres, from 0 to 0.1")
     m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args),
-                     lever_arm=args.lever_arm)
+                     lever_arm=args.lever_arm, placement_sigma=args.placement_sigma)
     print("\n".join(summary_lines(m, args.recording)))
     if args.json:
         write_json(args.json, m.to_json_dict())
