@@ -34,3 +34,15 @@ def test_plain_csv_without_units_is_refused_or_warned(tmp_path, capsys):
     code = main(["measure", str(plain), "--columns", "t,gx,gy,gz,ax,ay,az", "--units", "accel=m/s^2"])
     err = capsys.readouterr().err
     assert code == 2 and "plain.csv" in err and "Traceback" not in err
+
+
+def test_version_and_help_exit_cleanly(capsys):
+    import pytest
+
+    from phonenav import __version__
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"phonenav {__version__}"
+    assert main([]) == 2
+    assert "measure" in capsys.readouterr().out

@@ -25,6 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="phonenav",
         description="Inertial navigation with a smartphone: simulate, filter and measure.",
     )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"phonenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
