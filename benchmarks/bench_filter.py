@@ -51,7 +51,7 @@ def _save(n: int, folder: str) -> str:
 
 def _load(path: str):
     from phonenav.imu import preset
-    from phonenav.recording import ImuData
+    from phonenav.data import ImuData
 
     z = np.load(path)
     return ImuData(z["t"], z["accel"], z["gyro"], meta={"source": path}), z["rests"], preset("smartphone")

@@ -35,7 +35,7 @@ def _timed(n: int, method: str) -> tuple[float, int]:
 
     import numpy as np
 
-    from phonenav.recording import ImuData
+    from phonenav.data import ImuData
     from phonenav.strapdown import mechanise
 
     rng = np.random.default_rng(12345)

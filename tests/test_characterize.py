@@ -12,7 +12,7 @@ from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from phonenav import characterize as C
-from phonenav.recording import ImuData, RecordingError
+from phonenav.data import ImuData, RecordingError
 
 FS = 100.0
 G = 9.81

@@ -15,7 +15,7 @@ from phonenav.eskf import FilterConfig, discretize, error_model, run_filter
 from phonenav.frames import euler_to_dcm, quat_to_dcm, so3_exp, so3_log
 from phonenav.imu import preset, simulate_imu
 from phonenav.motion import box
-from phonenav.recording import ImuData
+from phonenav.data import ImuData
 from phonenav.strapdown import mechanise
 
 PROF = preset("smartphone")

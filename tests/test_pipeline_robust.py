@@ -13,7 +13,7 @@ from phonenav.imu import preset, simulate_imu
 from phonenav.motion import realistic
 from phonenav.geometry import ShapeError
 from phonenav.pipeline import JOLT_MAX_S, group_jolts, measure_imu
-from phonenav.recording import ImuData
+from phonenav.data import ImuData
 
 
 def rest(a, b):

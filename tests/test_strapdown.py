@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from phonenav.frames import euler_to_dcm, orthonormalize, quat_to_dcm, rot_z, skew, so3_exp, so3_log
-from phonenav.recording import ImuData
+from phonenav.data import ImuData
 from phonenav.strapdown import (
     EARTH_RATE,
     NavSolution,

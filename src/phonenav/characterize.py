@@ -36,11 +36,11 @@ from scipy import optimize
 
 from .frames import GRAVITY
 from .imu import SensorProfile
-from .recording import ImuData, RecordingError
+from .data import ImuData, RecordingError
+from .units import EARTH_RATE, G0
 
-G0 = 9.80665  # m/s^2 per g (datasheet "ug", "mg")
 DEG = 180.0 / math.pi
-EARTH_RATE = 7.292115e-5  # rad/s
+"""deg per rad (display factor)."""
 BI_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)  # 0.664
 GM_PEAK = 0.6174  # max of ADEV / sigma for a first-order Gauss-Markov process ...
 GM_PEAK_X = 1.893  # ... reached at tau = 1.893 T

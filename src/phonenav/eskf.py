@@ -101,7 +101,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from .frames import GRAVITY, dcm_to_quat, quat_to_dcm, skew
-from .recording import ImuData
+from .data import ImuData
 from .strapdown import nav_step
 
 NX = 15

@@ -21,7 +21,7 @@ rounding to the LSB.
 
 Accelerometer and gyro run on their own clocks (rates, gyro offset, interval jitter); each is
 sampled from ``motion.sample(t_stream)`` and both are linearly interpolated onto one uniform time
-base by :func:`phonenav.recording.align_streams`. Where the output instants fall between stream
+base by :func:`phonenav.data.align_streams`. Where the output instants fall between stream
 samples, interpolation lowers the white-noise variance by ``(1-u)^2 + u^2`` (``u`` the fraction
 of the interval), just as it does for a resampled phone log; statistics that need the raw
 streams find them in ``imu.meta["streams"]``.
@@ -38,7 +38,7 @@ import numba
 import numpy as np
 
 from .frames import GRAVITY
-from .recording import ImuData, align_streams
+from .data import ImuData, align_streams
 
 # --------------------------------------------------------------------------- unit helpers
 

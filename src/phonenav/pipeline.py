@@ -10,7 +10,7 @@ import numpy as np
 from .frames import quat_to_dcm
 from .geometry import (SHAPES, Measurement, ShapeError, check_rest_count, measure_corners,
                        sensor_error_covariance, sensor_error_note)
-from .recording import ImuData
+from .data import ImuData
 
 #: Rests whose detector confidence is below this get a warning.
 LOW_CONFIDENCE = 0.5

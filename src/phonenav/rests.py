@@ -61,7 +61,7 @@ import numba
 import numpy as np
 from scipy import special, stats
 
-from .recording import ImuData
+from .data import ImuData
 
 #: Plausibility caps for noise estimated from the data (per sqrt(Hz)): above these the quiet
 #: windows are not at rest (a phone that never rests), and the caps are used instead.

@@ -44,10 +44,9 @@ import numba
 import numpy as np
 
 from .frames import GRAVITY, dcm_to_euler, dcm_to_quat, gravity_n, quat_to_dcm
-from .recording import ImuData
+from .data import ImuData
+from .units import EARTH_RATE
 
-EARTH_RATE = 7.292115e-5
-"""Earth's rotation rate w.r.t. inertial space, rad/s (WGS-84)."""
 
 METHODS = ("high", "euler")
 

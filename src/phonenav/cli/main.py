@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from ..recording import RecordingError
+from ..data import RecordingError
 
 COMMANDS = ["seed", "simulate", "measure", "characterize", "calibrate", "accuracy", "demo"]
 

@@ -11,7 +11,7 @@ import os
 import sys
 
 from ..geometry import SHAPES, Measurement, ShapeError
-from ..recording import RecordingError
+from ..data import RecordingError
 from .common import add_reader_options, load_profile, reader_options
 
 #: Show a progress bar for recordings longer than this (s), when stderr is a terminal.

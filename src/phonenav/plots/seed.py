@@ -1,6 +1,6 @@
 """Figures 5.1-5.10 of the seed thesis (Kyllo 2012, ch. 5), redrawn with its bugs fixed.
 
-Each function takes data (:class:`~phonenav.motion.Truth`, :class:`~phonenav.recording.ImuData`,
+Each function takes data (:class:`~phonenav.motion.Truth`, :class:`~phonenav.data.ImuData`,
 :class:`~phonenav.strapdown.NavSolution`), returns the figure and saves it when ``path`` is given.
 """
 
