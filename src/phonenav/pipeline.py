@@ -11,59 +11,22 @@ from .frames import quat_to_dcm
 from .geometry import (SHAPES, Measurement, ShapeError, check_rest_count, measure_corners,
                        sensor_error_covariance, sensor_error_note)
 from .data import ImuData
-
-#: Rests whose detector confidence is below this get a warning.
-LOW_CONFIDENCE = 0.5
-
-#: Zero-velocity updates are applied only this far (s) inside each detected rest (see :func:`trim_rests`).
-REST_MARGIN_S = 0.1
-
-#: Two rests closer than this (s) are one corner with a jolt between them (a tap on the screen to
-#: start or stop the logger, a knock on the table): no hand moves a phone between corners so fast.
-JOLT_MAX_S = 0.35
+from .rests import (JOLT_MAX_S, LOW_CONFIDENCE, REST_MARGIN_S, find_rests, group_jolts,  # noqa: F401
+                    refine_rests, trim_rests)
 
 #: A merged jolt that moved the phone by more than this (m) gets a warning.
 JOLT_MAX_SHIFT_M = 0.005
 
 
-#: The recording's own noise may exceed the profile's by this factor before the profile is adapted.
-NOISE_TOLERANCE = 1.3
-
-
 def adapt_noise(imu: ImuData, profile):
     """The profile, with its white-noise densities raised to this recording's where it is noisier.
 
-    A profile that claims less noise than the phone has would make the rest detector find no rest
-    and the filter report sigmas that are too small. Per sensor, the per-sample sigma ``s`` of the
-    quietest windows (:func:`phonenav.rests.estimate_noise`, white-equivalent) is compared with
-    the profile's ``sqrt(N^2 fs + LSB^2/12)``; above ``NOISE_TOLERANCE`` times it, the density
-    becomes ``N = sqrt((s^2 - LSB^2/12) / fs)``. Returns ``(profile, warnings)``.
+    See :func:`phonenav.rests.adapt_profile`. Returns ``(profile, warnings)`` (message strings).
     """
-    from dataclasses import replace
+    from .rests import adapt_profile, noise_from_data
 
-    from .rests import estimate_noise
-
-    data = estimate_noise(imu)
-    model = estimate_noise(imu, profile=profile)
-    fs = imu.rate_hz
-    changes, warnings = {}, []
-    for which, s_data, s_model in (("accel", data.sigma_accel, model.sigma_accel),
-                                   ("gyro", data.sigma_gyro, model.sigma_gyro)):
-        if s_model <= 0.0:  # a noise-free profile is taken at its word
-            continue
-        ratio = s_data / s_model
-        if ratio > NOISE_TOLERANCE:
-            lsb = getattr(profile, f"{which}_resolution")
-            changes[f"{which}_noise_density"] = float(np.sqrt(max(s_data**2 - lsb**2 / 12.0, 0.0) / fs))
-            label = "accelerometer" if which == "accel" else "gyroscope"
-            warnings.append(f"the {label} is {ratio:.1f} times noisier than the profile '{profile.name}' says: "
-                            "its noise density is taken from the recording's rests (characterise the phone "
-                            "and pass --profile for the rest of its error model)")
-    if not changes:
-        return profile, warnings
-    sources = dict(getattr(profile, "sources", {}) or {})
-    sources.update({k: "measured in the recording's rests" for k in changes})
-    return replace(profile, sources=sources, **changes), warnings
+    profile, notices = adapt_profile(profile, noise_from_data(imu), imu.rate_hz)
+    return profile, [n.message for n in notices]
 
 
 #: A phone's IMU is typically this far (m) from a corner of the phone (half a diagonal).
@@ -105,106 +68,6 @@ def _check_long_enough(imu: ImuData, shape: str) -> None:
                          "of ~2 s and the moves between them (truncated export?)")
 
 
-def _count_fits(rests, shape: str) -> bool:
-    try:
-        check_rest_count(len(group_jolts(list(rests))), shape)
-    except ShapeError:
-        return False
-    return True
-
-
-def _detect_without_velocity_check(imu: ImuData, rest_config, profile):
-    """Rest detection with the velocity/jump check between rests switched off (a fallback)."""
-    from dataclasses import replace
-
-    from .rests import RestConfig, detect_rests
-
-    return detect_rests(imu, config=replace(rest_config or RestConfig(), p_velocity=0.0), profile=profile)
-
-
-def group_jolts(rests, max_gap_s: float = JOLT_MAX_S) -> list[list[int]]:
-    """Consecutive rests separated by less than ``max_gap_s`` of motion, as groups of indices.
-
-    Each group is one corner of the protocol; a group of two or more means the phone was jolted
-    while it lay there (it is still filtered as separate rests, with no ZUPT during the jolt).
-    """
-    groups: list[list[int]] = []
-    for k, r in enumerate(rests):
-        if groups and r.t_start - rests[groups[-1][-1]].t_end < max_gap_s:
-            groups[-1].append(k)
-        else:
-            groups.append([k])
-    return groups
-
-
-def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
-    """Rests shortened by ``margin_s`` at every edge that touches a move (not the recording's ends).
-
-    A detector's window reaches a few tens of ms into the slow ends of a move; a zero-velocity
-    update there pins a phone that still creeps (a minimum-jerk move covers ``~10 eps^3`` of its
-    length in the last fraction ``eps`` of its time) and shortens every side. Each rest keeps at
-    least its middle half.
-    """
-    n = len(t)
-    ns = int(round(margin_s / np.median(np.diff(t)))) if n > 1 else 0
-    out = []
-    for k, r in enumerate(rests):
-        a, b = int(r.i_start), int(r.i_end)
-        keep = max((b - a) // 4, 1)
-        if k > 0:
-            a += min(ns, keep)
-        if k < len(rests) - 1:
-            b -= min(ns, keep)
-        out.append(_with_bounds(r, a, b, t))
-    return out
-
-
-def _with_bounds(r, a: int, b: int, t: np.ndarray):
-    from dataclasses import replace
-
-    n = len(t)
-    a = min(max(a, 0), n - 1)
-    b = min(max(b, a + 1), n)
-    return replace(r, i_start=a, i_end=b, t_start=float(t[a]), t_end=float(t[b - 1]))
-
-
-def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1e-3) -> list:
-    """Rests cut back to where the data agree with the still core (middle half) of each rest.
-
-    Per sample ``d_j = |f_j - f_core|^2 / s_f^2 + |w_j - w_core|^2 / s_w^2`` (core means, per-axis
-    noise variances from the core), averaged over ``window_s``: chi2(6 m)/m for a still phone.
-    Each edge moves inward past the last window above the ``1 - p_false`` quantile, so a rest that
-    a detector let run into the slow end or start of a move is not used for zero-velocity updates
-    there. The core itself is always kept.
-    """
-    from scipy import stats
-
-    t, f, w = imu.t, imu.accel, imu.gyro
-    m = max(int(round(window_s * imu.rate_hz)), 1)
-    thr = stats.chi2.ppf(1.0 - p_false, 6 * m) / m
-    out = []
-    for r in rests:
-        a, b = int(r.i_start), int(r.i_end)
-        q = (b - a) // 4
-        c0, c1 = a + q, b - q
-        if c1 - c0 < 8:
-            out.append(r)
-            continue
-        sf = np.maximum(f[c0:c1].var(axis=0).mean(), 1e-12)
-        sw = np.maximum(w[c0:c1].var(axis=0).mean(), 1e-16)
-        d = (((f[a:b] - f[c0:c1].mean(axis=0)) ** 2).sum(1) / sf
-             + ((w[a:b] - w[c0:c1].mean(axis=0)) ** 2).sum(1) / sw)
-        cs = np.concatenate([[0.0], np.cumsum(d)])
-        win = (cs[m:] - cs[:-m]) / m  # window starting at each sample of the rest
-        bad = win > thr
-        head = np.flatnonzero(bad[: c0 - a])
-        tail = np.flatnonzero(bad[max(c1 - a - m + 1, 0):]) + max(c1 - a - m + 1, 0)
-        a2 = a + (int(head[-1]) + m if head.size else 0)
-        b2 = a + (int(tail[0]) if tail.size else b - a)
-        out.append(_with_bounds(r, min(a2, c0), max(b2, c1), t))
-    return out
-
-
 def _attitude(sol, n: int) -> np.ndarray:
     """(N, 3, 3) smoothed ``R_nb`` of a Solution (from ``R`` or quaternions ``q``)."""
     R = getattr(sol, "R", None)
@@ -238,7 +101,7 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     ``filter_cov``, ``sensor_cov``, ``profile``.
     """
     from .eskf import run_filter
-    from .rests import detect_rests
+    from .geometry import REQUIRED_RESTS
 
     if profile is None:
         from .imu import preset
@@ -248,22 +111,12 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
         raise ShapeError(f"unknown shape {shape!r} (choose from {', '.join(SHAPES)})")
     if rests is None:
         _check_long_enough(imu, shape)
-    noise_warnings = []
-    if noise_from_data:
-        profile, noise_warnings = adapt_noise(imu, profile)
-    rest_warnings = []
-    if rests is None:
-        rests = detect_rests(imu, config=rest_config, profile=profile)
-        if not _count_fits(rests, shape):
-            retry = _detect_without_velocity_check(imu, rest_config, profile)
-            if _count_fits(retry, shape) and len(retry) > len(rests):
-                rest_warnings.append(
-                    f"{len(retry) - len(rests)} rest(s) were found only without the detector's velocity "
-                    "check (a large accelerometer bias turning with the phone, or a very slow move): "
-                    "check the rest times")
-                rests = retry
-    rests = list(rests)
-    groups = group_jolts(rests)
+    found = find_rests(imu, rest_config, profile=profile, n_expected=REQUIRED_RESTS[shape],
+                       exact=shape in ("rectangle", "box"), rests=rests, adapt_noise=noise_from_data,
+                       margin_s=rest_margin_s)
+    profile = found.profile
+    rests = list(found.rests)
+    groups = [list(g) for g in found.groups]
     try:
         check_rest_count(len(groups), shape)
     except ShapeError as exc:
@@ -277,10 +130,10 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
         # the scale/misalignment errors are added below as one correlated draw per recording;
         # the filter's white-noise stand-in for them would count them twice
         filter_config = FilterConfig(unmodelled=not unobservable)
-    zupt_rests = trim_rests(refine_rests(imu, rests), imu.t, rest_margin_s) if rest_margin_s > 0 else rests
+    zupt_rests = list(found.zupt_rests)
     sol = run_filter(imu, zupt_rests, profile, config=filter_config, smooth=True, progress=progress)
     # one corner per group: its longest rest
-    pick = np.array([max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups])
+    pick = np.array(found.corners)
     sel = (3 * pick[:, None] + np.arange(3)).ravel()
     corners = np.asarray(sol.corners, float)[pick]
     C = np.asarray(sol.corner_cov, float)[np.ix_(sel, sel)]
@@ -303,7 +156,7 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     if placement_sigma > 0:
         C = C + placement_sigma**2 * np.eye(C.shape[0])
     t0 = float(imu.t[0])
-    spans = [[rests[g[0]].t_start - t0, rests[g[-1]].t_end - t0] for g in groups]
+    spans = found.spans(t0)
     m = measure_corners(corners, C, shape, extra_cov=extra, rests=spans)
     all_corners = np.asarray(sol.corners, float)
     for g in groups:
@@ -315,7 +168,7 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
             if shift > JOLT_MAX_SHIFT_M:
                 m.warnings.append(f"the jolt at {gaps} moved the phone by {shift * 1e3:.1f} mm: "
                                   "check that it stayed on its corner")
-    m.warnings.extend(noise_warnings + rest_warnings)
+    m.warnings.extend(n.message for n in found.notices if n.code not in ("rest-doubtful", "jolt-merged"))
     if lever_arm is None:
         worst = 2.0 * np.sin(turn / 2.0) * TYPICAL_LEVER_ARM_M
         if worst > LEVER_ARM_WARN_M:
@@ -327,11 +180,9 @@ def measure_imu(imu: ImuData, shape: str = "rectangle", profile=None, progress=N
     note = sensor_error_note(profile) if unobservable else None
     if note:
         m.warnings.append(note)
-    for k, r in enumerate(rests):
-        if r.confidence < LOW_CONFIDENCE:
-            m.warnings.append(f"rest {k + 1} ({r.t_start - t0:.1f}-{r.t_end - t0:.1f} s) is doubtful "
-                              f"(confidence {r.confidence:.2f}): the phone may not have been still")
+    m.warnings.extend(n.message for n in found.notices if n.code == "rest-doubtful")
     for w in imu.meta.get("warnings", []):
         m.warnings.append(str(w))
-    m.details.update(solution=sol, rest_list=rests, imu=imu, filter_cov=C, sensor_cov=extra, profile=profile)
+    m.details.update(solution=sol, rest_list=rests, imu=imu, filter_cov=C, sensor_cov=extra, profile=profile,
+                     rest_result=found)
     return m

@@ -61,112 +61,11 @@ import numba
 import numpy as np
 from scipy import special, stats
 
-from .data import ImuData
-
-#: Plausibility caps for noise estimated from the data (per sqrt(Hz)): above these the quiet
-#: windows are not at rest (a phone that never rests), and the caps are used instead.
-MAX_ACCEL_DENSITY = 2e-3 * 9.81  # 2 mg/sqrt(Hz)
-MAX_GYRO_DENSITY = np.deg2rad(0.1)  # 0.1 deg/s/sqrt(Hz)
-
-
-@dataclass(frozen=True)
-class RestConfig:
-    """Parameters of :func:`detect_rests`. Defaults suit a phone resting ~1-3 s on corners.
-
-    Attributes:
-        window_s: length of the window test's centred window, s.
-        p_false: per-window false-alarm probability under rest of the window test (its threshold).
-        p_seed: stricter probability: a candidate must reach ``T < chi2.isf(p_seed)`` somewhere.
-        ref_window_s: window of the reference test's mean ``Fbar2``, s (0 disables the test).
-        p_ref: false-alarm probability of the reference test per sample.
-        ref_span_s: span of the local reference ``F_ref`` (rest samples around the short window), s.
-        ref_passes: re-estimate passes of the reference test.
-        p_confirm: a motion between rests must reach ``chi2.isf(p_confirm)`` (window or reference
-            test) somewhere, else it is a false alarm and turned back to rest.
-        p_velocity: false-alarm probability of the velocity check between rests (0 disables).
-        attitude_sigma: gyro-integration attitude error over one move assumed by that check, rad.
-        accel_bias_max: largest accelerometer bias that may turn with the phone, m/s^2.
-        ref_samples: samples at each end of a rest used as its reference in the velocity check.
-        refine_s: change-point search reaches this far into the rest, s (0: no refinement).
-        refine_out_s: ... and this far into the motion, s.
-        refine_ref_s: span of rest beyond the search giving the change-point fit's reference, s.
-        refine_max_shift_s: a refined boundary moving farther than this is not trusted (kept), s.
-        refine_passes: refinement passes (each re-centred on the previous result).
-        refine_hold_s: the fitted ramp rises for this long, then holds (0: pure ramp), s.
-        min_rest_s: shorter rests are dropped, s.
-        noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
-        quiet_window_s: window of the noise estimate from data, s.
-        quiet_quantile: quantile of window variances taken as the rest noise.
-    """
-
-    window_s: float = 0.1
-    p_false: float = 1e-4
-    p_seed: float = 0.5
-    ref_window_s: float = 0.25
-    p_ref: float = 1e-4
-    ref_span_s: float = 2.0
-    ref_passes: int = 4
-    p_confirm: float = 1e-9
-    p_velocity: float = 1e-6
-    attitude_sigma: float = 3e-4
-    accel_bias_max: float = 0.3
-    ref_samples: int = 50
-    refine_s: float = 0.15
-    refine_out_s: float = 0.15
-    refine_ref_s: float = 0.5
-    refine_max_shift_s: float = 0.08
-    refine_passes: int = 1
-    refine_hold_s: float = 0.1
-    min_rest_s: float = 0.4
-    noise_scale: float = 1.0
-    quiet_window_s: float = 0.5
-    quiet_quantile: float = 0.1
-
-    @classmethod
-    def phone(cls, **kw) -> "RestConfig":
-        """Defaults for a hand-held phone resting on the corners of an object."""
-        return cls(**kw)
-
-    @classmethod
-    def foot(cls, **kw) -> "RestConfig":
-        """Short stance phases (0.1-0.5 s) of a foot-mounted IMU while walking."""
-        base = dict(window_s=0.03, p_false=1e-3, p_seed=0.5, ref_window_s=0.0, p_velocity=0.0,
-                    min_rest_s=0.04, refine_s=0.03, refine_out_s=0.03, refine_ref_s=0.02,
-                    refine_max_shift_s=0.03, quiet_window_s=0.1, quiet_quantile=0.1)
-        base.update(kw)
-        return cls(**base)
-
-
-@dataclass(frozen=True)
-class Rest:
-    """One detected rest: samples ``imu.t[i_start:i_end]`` (``i_end`` exclusive).
-
-    ``confidence`` in [0, 1] is ``Phi(z_thr - zbar)``: ``zbar`` is the mean over the rest of the
-    Wilson-Hilferty normal scores ``z_k`` of the window statistic ``T_k`` (``z_k ~ N(0, 1)`` under
-    rest) and ``z_thr`` the normal score of ``p_false``. A clean rest scores ~1 (``zbar ~ 0`` vs
-    ``z_thr = 3.7``), a rest whose windows sit at the detection threshold 0.5.
-    """
-
-    t_start: float
-    t_end: float
-    i_start: int
-    i_end: int
-    confidence: float
-
-    @property
-    def duration(self) -> float:
-        return self.t_end - self.t_start
-
-
-@dataclass
-class NoiseLevels:
-    """Per-sample noise sigmas used by the tests and where they came from."""
-
-    sigma_accel: float  # m/s^2
-    sigma_gyro: float  # rad/s
-    gyro_bias: np.ndarray  # (3,) rad/s
-    source: str  # 'profile' or 'data'
-    warnings: list = field(default_factory=list)
+from ..data import ImuData
+from ._windows import (_chi2_isf, _csum, _drop_short, _mask_from, _moving_sum, _samples, _segment_reduce,
+                       _segments, _window_bounds)
+from .config import Rest, RestConfig
+from .noise import NoiseLevels, estimate_noise
 
 
 @dataclass
@@ -182,6 +81,8 @@ class RestStatistic:
         D_threshold: ``chi2.isf(p_ref, 3)``.
         rest_mask: (N,) bool, final rest samples.
         noise: the :class:`NoiseLevels` used.
+        rejected: ``(i_start, i_end, reason)`` of the rest candidates the velocity check dropped
+            (``reason`` ``'velocity'`` or ``'jump'``), sample indices as in :class:`Rest`.
     """
 
     t: np.ndarray
@@ -192,48 +93,13 @@ class RestStatistic:
     D_threshold: float
     rest_mask: np.ndarray
     noise: NoiseLevels
+    rejected: tuple = ()
 
     @property
     def normalized(self) -> np.ndarray:
         """``T_k / dof_k``: about 1 at rest, larger when moving."""
         return self.T / self.dof
 
-
-# ---------------------------------------------------------------------------------------------
-# moving-window sums
-
-
-def _window_bounds(n: int, w: int) -> tuple[np.ndarray, np.ndarray]:
-    """Start (inclusive) and end (exclusive) of the centred ``w``-sample window at each sample."""
-    k = np.arange(n)
-    lo = np.clip(k - w // 2, 0, n)
-    hi = np.clip(k - w // 2 + w, 0, n)
-    return lo, hi
-
-
-def _csum(x: np.ndarray) -> np.ndarray:
-    c = np.zeros((x.shape[0] + 1,) + x.shape[1:])
-    np.cumsum(x, axis=0, out=c[1:])
-    return c
-
-
-def _moving_sum(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``c[hi] - c[lo]`` for centred windows: slices inside, index arrays only at the two ends."""
-    n = lo.shape[0]
-    w = int(hi[n // 2] - lo[n // 2])
-    h = int(n // 2 - lo[n // 2])
-    k0, k1 = h, n - w + h + 1  # samples whose window is whole
-    if k1 <= k0 or w <= 0:
-        return c[hi] - c[lo]
-    out = np.empty((n,) + c.shape[1:])
-    out[k0:k1] = c[w:w + k1 - k0] - c[: k1 - k0]
-    out[:k0] = c[hi[:k0]] - c[lo[:k0]]
-    out[k1:] = c[hi[k1:]] - c[lo[k1:]]
-    return out
-
-
-def _samples(seconds: float, rate: float, minimum: int = 1) -> int:
-    return max(minimum, int(round(seconds * rate)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -278,79 +144,14 @@ def _rotate_to_first(accel, gyro, dt):
 
 
 def gyro_compensated_accel(imu: ImuData, gyro_bias: np.ndarray | None = None) -> np.ndarray:
-    """(N, 3) specific force turned into the body frame of the first sample, ``F_k = C_k f_k``, m/s^2."""
+    """(N, 3) specific force turned into the body frame of the first sample, ``F_k = C_k f_k``, m/s^2.
+
+    Args:
+        imu: the recording.
+        gyro_bias: (3,) gyro bias subtracted before integrating ``C_k``, rad/s (zero if None).
+    """
     b = np.zeros(3) if gyro_bias is None else np.asarray(gyro_bias, float)
     return _rotate_to_first(imu.accel, imu.gyro - b, np.diff(imu.t))
-
-
-def _window_var(x: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-window (non-overlapping, ``w`` samples) pooled variance over the 3 axes, window means,
-    and lag-1 autocorrelation."""
-    m = x.shape[0] // w
-    xb = x[: m * w].reshape(m, w, 3)
-    mean = xb.mean(axis=1)
-    d = xb - mean[:, None, :]
-    ss = (d**2).sum(axis=(1, 2))
-    var = ss / (3 * (w - 1))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rho = (d[:, 1:] * d[:, :-1]).sum(axis=(1, 2)) / ss
-    return var, mean, rho
-
-
-def _median_or_zero(x: np.ndarray) -> float:
-    """Median of the finite values (a lag correlation of noise-free windows is undefined), else 0."""
-    x = x[np.isfinite(x)]
-    return float(np.median(x)) if x.size else 0.0
-
-
-def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None) -> NoiseLevels:
-    """Per-sample noise sigmas (from ``profile`` if given, else from the quietest data windows) and gyro bias.
-
-    From data: ``s^2 = Q_q(var_win) / (chi2.ppf(q, nu)/nu)``, ``nu = 3(w-1)``, over non-overlapping
-    windows of ``quiet_window_s``, times ``1 + 2 rho_1`` (lag-1 autocorrelation of the quiet
-    windows: resampled streams are low-passed, their window means vary like white noise of that
-    level). The gyro bias is the median of the gyro window means over the
-    windows quiet in both sensors (both variances below their ``2q`` quantile).
-    """
-    cfg = config or RestConfig()
-    fs = imu.rate_hz
-    w = min(_samples(cfg.quiet_window_s, fs, 3), max(len(imu) // 4, 3))
-    if len(imu) < 2 * w:
-        w = max(2, len(imu) // 2)
-    va, _, ra = _window_var(imu.accel, w)
-    vg, mg, rg = _window_var(imu.gyro, w)
-    nu = 3 * (w - 1)
-    q = cfg.quiet_quantile
-    corr = stats.chi2.ppf(q, nu) / nu
-    warnings: list[str] = []
-    quiet = (va <= np.quantile(va, min(1.0, 2 * q))) & (vg <= np.quantile(vg, min(1.0, 2 * q)))
-    if not quiet.any():
-        quiet = vg <= np.quantile(vg, min(1.0, 2 * q))
-    bias = np.median(mg[quiet], axis=0)
-    if profile is not None:
-        sa2 = profile.accel_noise_density**2 * fs + profile.accel_resolution**2 / 12.0
-        sg2 = profile.gyro_noise_density**2 * fs + profile.gyro_resolution**2 / 12.0
-        src = "profile"
-    else:
-        # resampled (interpolated) streams are low-passed: lower per-sample variance, correlated
-        # neighbours, same low-frequency density; (1 + 2 rho_1) restores the white-equivalent level
-        ka = 1.0 + 2.0 * max(0.0, _median_or_zero(ra[quiet]) + 1.0 / w)
-        kg = 1.0 + 2.0 * max(0.0, _median_or_zero(rg[quiet]) + 1.0 / w)
-        sa2 = np.quantile(va, q) / corr * ka
-        sg2 = np.quantile(vg, q) / corr * kg
-        src = "data"
-        cap_a, cap_g = MAX_ACCEL_DENSITY**2 * fs, MAX_GYRO_DENSITY**2 * fs
-        if sa2 > cap_a or sg2 > cap_g:
-            warnings.append(
-                "noise estimated from the quietest windows is implausibly high for a resting sensor "
-                f"(accel {np.sqrt(sa2 / fs) / 9.81 * 1e6:.0f} ug/sqrt(Hz), gyro "
-                f"{np.rad2deg(np.sqrt(sg2 / fs)):.3f} deg/s/sqrt(Hz)): the sensor may never rest"
-            )
-            sa2, sg2 = min(sa2, cap_a), min(sg2, cap_g)
-        tiny = 1e-12
-        sa2, sg2 = max(sa2, tiny), max(sg2, tiny)
-    s = cfg.noise_scale
-    return NoiseLevels(float(np.sqrt(sa2)) * s, float(np.sqrt(sg2)) * s, bias, src, warnings)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -371,33 +172,6 @@ def _window_statistic(F, wb, sa, sg, w):
     T = scatter / sa**2 + g2 / sg**2
     return T, 6 * cnt - 3
 
-
-def _chi2_isf(p: float, dof: np.ndarray) -> np.ndarray:
-    """``chi2.isf(p, dof)`` for integer ``dof`` (a table lookup)."""
-    d = np.rint(dof).astype(np.int64)
-    return stats.chi2.isf(p, np.arange(1, d.max() + 1))[d - 1]
-
-
-def _segments(mask: np.ndarray) -> np.ndarray:
-    """(K, 2) ``[start, end)`` of the runs of True in ``mask``."""
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return np.column_stack([np.flatnonzero(d == 1), np.flatnonzero(d == -1)])
-
-
-def _mask_from(seg: np.ndarray, n: int) -> np.ndarray:
-    d = np.zeros(n + 1, int)
-    np.add.at(d, seg[:, 0], 1)
-    np.add.at(d, seg[:, 1], -1)
-    return np.cumsum(d[:-1]) > 0
-
-
-def _drop_short(mask: np.ndarray, t: np.ndarray, min_s: float) -> np.ndarray:
-    seg = _segments(mask)
-    if len(seg) == 0:
-        return mask
-    tt = np.append(t, t[-1] + (t[-1] - t[-2]))
-    keep = (tt[seg[:, 1]] - tt[seg[:, 0]]) >= min_s
-    return _mask_from(seg[keep], len(mask))
 
 
 def _reference_statistic(F, sa, cand_sums, mask, short, long):
@@ -438,7 +212,7 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
     """
     seg = _segments(mask)
     if len(seg) < 2:
-        return mask
+        return mask, ()
     dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
     cF = _csum(F * dt[:, None])
     ct = _csum(t * dt)
@@ -447,6 +221,7 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
     cth = _csum(np.linalg.norm(wb, axis=1) * dt)
     thr = stats.chi2.isf(cfg.p_velocity, 3)
     keep = np.ones(len(seg), bool)
+    rejected = []
     last = 0
     for c in range(1, len(seg)):
         a0, a1 = seg[last]
@@ -467,17 +242,11 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
         Pj = sa**2 * (1 / na + 1 / nb) + (cfg.accel_bias_max * th) ** 2
         if (dv @ dv) / P > thr or (dF @ dF) / Pj > thr:
             keep[c] = False
+            rejected.append((int(b0), int(b1), "velocity" if (dv @ dv) / P > thr else "jump"))
         else:
             last = c
-    return _mask_from(seg[keep], len(mask))
+    return _mask_from(seg[keep], len(mask)), tuple(rejected)
 
-
-def _segment_reduce(ufunc, x, seg):
-    """``ufunc.reduce(x[a:b])`` for each ``[a, b)`` row of ``seg`` (non-empty, ordered, disjoint)."""
-    if len(seg) == 0:
-        return np.zeros(0)
-    xx = np.append(x, x[-1])
-    return ufunc.reduceat(xx, seg.reshape(-1))[::2]
 
 
 def _confirm_gaps(mask, ratio):
@@ -489,14 +258,23 @@ def _confirm_gaps(mask, ratio):
     return mask | _mask_from(gaps[weak], len(mask)) if weak.any() else mask
 
 
-def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None) -> RestStatistic:
+def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
+                   noise: NoiseLevels | None = None) -> RestStatistic:
     """Per-sample window statistic ``T_k``, reference statistic ``D_k``, thresholds and the rest mask.
 
     The gyro bias is estimated twice: from the quiet windows, then as the mean gyro over the window
     test's candidates (the quiet-window median is biased towards a quantisation level).
+
+    Args:
+        imu: the recording.
+        config: detector parameters; defaults if None.
+        profile: sensor profile giving the noise sigmas, or None to estimate them from the data.
+        noise: noise levels already estimated (:func:`~phonenav.rests.noise.estimate_noise`);
+            overrides ``profile``.
     """
     cfg = config or RestConfig()
-    noise = estimate_noise(imu, cfg, profile)
+    if noise is None:
+        noise = estimate_noise(imu, cfg, profile)
     cand = _candidates(imu, cfg, noise)[-1]
     if cand.sum() >= 2:
         noise = replace(noise, gyro_bias=imu.gyro[cand].mean(axis=0))
@@ -525,12 +303,13 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None)
             if np.array_equal(new, mask):
                 break
             mask = new
+    rejected = ()
     if cfg.p_velocity > 0:
         g = float(np.median(np.linalg.norm(imu.accel[::max(1, n // 10000)], axis=1)))
-        mask = _velocity_check(F, wb, t, mask, sa, cfg, g)
+        mask, rejected = _velocity_check(F, wb, t, mask, sa, cfg, g)
     for _ in range(cfg.refine_passes if cfg.refine_s > 0 else 0):
         mask = _refine_boundaries(F, wb, t, mask, sa, noise.sigma_gyro, cfg, fs)
-    return RestStatistic(t, T, dof, thr, D, dthr, mask, noise)
+    return RestStatistic(t, T, dof, thr, D, dthr, mask, noise, rejected)
 
 
 def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
@@ -626,76 +405,33 @@ def _confidence(st: RestStatistic, seg, p_false):
 def detect_rests(imu: ImuData, config: RestConfig | None = None, profile=None) -> list[Rest]:
     """Rest intervals of ``imu`` (see the module docstring for the tests), in time order.
 
-    ``profile`` (a :class:`~phonenav.imu.SensorProfile`) gives the noise levels; without it they
-    are estimated from the quietest windows of the data. ``Rest.t_end`` is the time of the last
-    rest sample (``imu.t[i_end - 1]``).
+    ``Rest.t_end`` is the time of the last rest sample (``imu.t[i_end - 1]``).
+    :func:`phonenav.rests.find_rests` adds everything after detection (jolts, refinement, notices).
+
+    Args:
+        imu: the recording.
+        config: detector parameters; defaults if None.
+        profile: a :class:`~phonenav.imu.SensorProfile` giving the noise levels; without it they
+            are estimated from the quietest windows of the data.
     """
     cfg = config or RestConfig()
-    st = rest_statistic(imu, cfg, profile)
+    return rests_of(imu, rest_statistic(imu, cfg, profile), cfg)
+
+
+def rests_of(imu: ImuData, st: RestStatistic, config: RestConfig) -> list[Rest]:
+    """The :class:`Rest` intervals of a statistic's rest mask, with their confidence.
+
+    Args:
+        imu: the recording the statistic was computed on.
+        st: :func:`rest_statistic` of ``imu``.
+        config: the detector parameters used (``p_false`` sets the confidence scale).
+    """
     seg = _segments(st.rest_mask)
     if len(seg) == 0:
         return []
-    conf = _confidence(st, seg, cfg.p_false)
+    conf = _confidence(st, seg, config.p_false)
     return [
         Rest(float(imu.t[a]), float(imu.t[b - 1]), int(a), int(b), float(c))
         for (a, b), c in zip(seg, conf)
     ]
 
-
-# ---------------------------------------------------------------------------------------------
-# reporting
-
-
-@dataclass
-class RestSummary:
-    """Counts for messages: number of rests, total rest time, longest motion, start/end at rest."""
-
-    n_rests: int
-    rest_time_s: float
-    duration_s: float
-    starts_at_rest: bool
-    ends_at_rest: bool
-    longest_motion_s: float
-    min_confidence: float
-
-    @property
-    def rest_fraction(self) -> float:
-        return self.rest_time_s / self.duration_s if self.duration_s > 0 else 0.0
-
-
-def summarize(imu: ImuData, rests: list[Rest], edge_s: float = 0.5) -> RestSummary:
-    """Counts of ``rests`` in ``imu``; a rest within ``edge_s`` of an end counts as starting/ending there."""
-    t0, t1 = float(imu.t[0]), float(imu.t[-1])
-    bounds = [t0] + [x for r in rests for x in (r.t_start, r.t_end)] + [t1]
-    motions = np.diff(bounds)[::2]
-    return RestSummary(
-        n_rests=len(rests),
-        rest_time_s=float(sum(r.duration for r in rests)),
-        duration_s=t1 - t0,
-        starts_at_rest=bool(rests) and rests[0].t_start - t0 <= edge_s,
-        ends_at_rest=bool(rests) and t1 - rests[-1].t_end <= edge_s,
-        longest_motion_s=float(motions.max()) if len(motions) else t1 - t0,
-        min_confidence=float(min((r.confidence for r in rests), default=0.0)),
-    )
-
-
-def rest_problems(imu: ImuData, rests: list[Rest], expected: int | None = None,
-                  require_ends: bool = False, noise: NoiseLevels | None = None) -> list[str]:
-    """Human-readable problems with the rests found (empty list: none). The CLI raises on them.
-
-    ``expected``: number of rests the protocol needs (e.g. 5 for a rectangle, 6 for a box).
-    ``noise``: the :class:`NoiseLevels` used (``rest_statistic(...).noise``): its warnings are added.
-    """
-    s = summarize(imu, rests)
-    out = list(noise.warnings) if noise is not None else []
-    if s.n_rests == 0:
-        out.insert(0, f"the phone never rests ({s.duration_s:.1f} s of data, 0 rests found)")
-        return out
-    if expected is not None and s.n_rests != expected:
-        out.append(f"found {s.n_rests} rests, the protocol needs {expected}"
-                   f" (rest time {s.rest_time_s:.1f} s of {s.duration_s:.1f} s)")
-    if require_ends and not s.starts_at_rest:
-        out.append(f"the recording does not start at rest (first rest at {rests[0].t_start - imu.t[0]:.1f} s)")
-    if require_ends and not s.ends_at_rest:
-        out.append(f"the recording does not end at rest (last rest ends {imu.t[-1] - rests[-1].t_end:.1f} s before the end)")
-    return out

@@ -1,0 +1,102 @@
+"""Rest detector parameters and the detected rest interval (shared by every part of :mod:`phonenav.rests`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RestConfig:
+    """Parameters of :func:`detect_rests`. Defaults suit a phone resting ~1-3 s on corners.
+
+    Attributes:
+        window_s: length of the window test's centred window, s.
+        p_false: per-window false-alarm probability under rest of the window test (its threshold).
+        p_seed: stricter probability: a candidate must reach ``T < chi2.isf(p_seed)`` somewhere.
+        ref_window_s: window of the reference test's mean ``Fbar2``, s (0 disables the test).
+        p_ref: false-alarm probability of the reference test per sample.
+        ref_span_s: span of the local reference ``F_ref`` (rest samples around the short window), s.
+        ref_passes: re-estimate passes of the reference test.
+        p_confirm: a motion between rests must reach ``chi2.isf(p_confirm)`` (window or reference
+            test) somewhere, else it is a false alarm and turned back to rest.
+        p_velocity: false-alarm probability of the velocity check between rests (0 disables).
+        attitude_sigma: gyro-integration attitude error over one move assumed by that check, rad.
+        accel_bias_max: largest accelerometer bias that may turn with the phone, m/s^2.
+        ref_samples: samples at each end of a rest used as its reference in the velocity check.
+        refine_s: change-point search reaches this far into the rest, s (0: no refinement).
+        refine_out_s: ... and this far into the motion, s.
+        refine_ref_s: span of rest beyond the search giving the change-point fit's reference, s.
+        refine_max_shift_s: a refined boundary moving farther than this is not trusted (kept), s.
+        refine_passes: refinement passes (each re-centred on the previous result).
+        refine_hold_s: the fitted ramp rises for this long, then holds (0: pure ramp), s.
+        min_rest_s: shorter rests are dropped, s.
+        noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
+        quiet_window_s: window of the noise estimate from data, s.
+        quiet_quantile: quantile of window variances taken as the rest noise.
+    """
+
+    window_s: float = 0.1
+    p_false: float = 1e-4
+    p_seed: float = 0.5
+    ref_window_s: float = 0.25
+    p_ref: float = 1e-4
+    ref_span_s: float = 2.0
+    ref_passes: int = 4
+    p_confirm: float = 1e-9
+    p_velocity: float = 1e-6
+    attitude_sigma: float = 3e-4
+    accel_bias_max: float = 0.3
+    ref_samples: int = 50
+    refine_s: float = 0.15
+    refine_out_s: float = 0.15
+    refine_ref_s: float = 0.5
+    refine_max_shift_s: float = 0.08
+    refine_passes: int = 1
+    refine_hold_s: float = 0.1
+    min_rest_s: float = 0.4
+    noise_scale: float = 1.0
+    quiet_window_s: float = 0.5
+    quiet_quantile: float = 0.1
+
+    @classmethod
+    def phone(cls, **kw) -> "RestConfig":
+        """Defaults for a hand-held phone resting on the corners of an object.
+
+        Args:
+            **kw: fields to override.
+        """
+        return cls(**kw)
+
+    @classmethod
+    def foot(cls, **kw) -> "RestConfig":
+        """Short stance phases (0.1-0.5 s) of a foot-mounted IMU while walking.
+
+        Args:
+            **kw: fields to override.
+        """
+        base = dict(window_s=0.03, p_false=1e-3, p_seed=0.5, ref_window_s=0.0, p_velocity=0.0,
+                    min_rest_s=0.04, refine_s=0.03, refine_out_s=0.03, refine_ref_s=0.02,
+                    refine_max_shift_s=0.03, quiet_window_s=0.1, quiet_quantile=0.1)
+        base.update(kw)
+        return cls(**base)
+
+
+@dataclass(frozen=True)
+class Rest:
+    """One detected rest: samples ``imu.t[i_start:i_end]`` (``i_end`` exclusive).
+
+    ``confidence`` in [0, 1] is ``Phi(z_thr - zbar)``: ``zbar`` is the mean over the rest of the
+    Wilson-Hilferty normal scores ``z_k`` of the window statistic ``T_k`` (``z_k ~ N(0, 1)`` under
+    rest) and ``z_thr`` the normal score of ``p_false``. A clean rest scores ~1 (``zbar ~ 0`` vs
+    ``z_thr = 3.7``), a rest whose windows sit at the detection threshold 0.5.
+    """
+
+    t_start: float
+    t_end: float
+    i_start: int
+    i_end: int
+    confidence: float
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start

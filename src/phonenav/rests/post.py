@@ -1,0 +1,128 @@
+"""After detection: which rests are one corner (jolts), and which of their samples a ZUPT may use.
+
+A detector's rest is where the tests cannot tell the phone from still. For zero-velocity updates
+the edges next to a move are cut back (:func:`refine_rests`, :func:`trim_rests`): there a phone
+that still creeps would be pinned, shortening every side. Two rests separated by a very short
+motion are one corner split by a jolt (:func:`group_jolts`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy import stats
+
+from ..data import ImuData
+
+#: Zero-velocity updates are applied only this far (s) inside each detected rest (see :func:`trim_rests`).
+REST_MARGIN_S = 0.1
+
+#: Two rests closer than this (s) are one corner with a jolt between them (a tap on the screen to
+#: start or stop the logger, a knock on the table): no hand moves a phone between corners so fast.
+JOLT_MAX_S = 0.35
+
+#: Rests whose detector confidence is below this get a notice.
+LOW_CONFIDENCE = 0.5
+
+
+def group_jolts(rests, max_gap_s: float = JOLT_MAX_S) -> list[list[int]]:
+    """Consecutive rests separated by less than ``max_gap_s`` of motion, as groups of indices.
+
+    Each group is one corner of the protocol; a group of two or more means the phone was jolted
+    while it lay there (it is still filtered as separate rests, with no ZUPT during the jolt).
+
+    Args:
+        rests: rests in time order (anything with ``t_start``/``t_end`` in s).
+        max_gap_s: longest motion (s) between two rests of one corner.
+    """
+    groups: list[list[int]] = []
+    for k, r in enumerate(rests):
+        if groups and r.t_start - rests[groups[-1][-1]].t_end < max_gap_s:
+            groups[-1].append(k)
+        else:
+            groups.append([k])
+    return groups
+
+
+def with_bounds(r, a: int, b: int, t: np.ndarray):
+    """Rest ``r`` moved to samples ``[a, b)`` of ``t`` (clipped to the record, at least one sample).
+
+    Args:
+        r: a :class:`~phonenav.rests.Rest`.
+        a: first sample index.
+        b: end sample index (exclusive).
+        t: (N,) the recording's time, s.
+    """
+    n = len(t)
+    a = min(max(a, 0), n - 1)
+    b = min(max(b, a + 1), n)
+    return replace(r, i_start=a, i_end=b, t_start=float(t[a]), t_end=float(t[b - 1]))
+
+
+def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
+    """Rests shortened by ``margin_s`` at every edge that touches a move (not the recording's ends).
+
+    A detector's window reaches a few tens of ms into the slow ends of a move; a zero-velocity
+    update there pins a phone that still creeps (a minimum-jerk move covers ``~10 eps^3`` of its
+    length in the last fraction ``eps`` of its time) and shortens every side. Each rest keeps at
+    least its middle half.
+
+    Args:
+        rests: rests in time order.
+        t: (N,) the recording's time, s.
+        margin_s: cut at each inner edge, s.
+    """
+    n = len(t)
+    ns = int(round(margin_s / np.median(np.diff(t)))) if n > 1 else 0
+    out = []
+    for k, r in enumerate(rests):
+        a, b = int(r.i_start), int(r.i_end)
+        keep = max((b - a) // 4, 1)
+        if k > 0:
+            a += min(ns, keep)
+        if k < len(rests) - 1:
+            b -= min(ns, keep)
+        out.append(with_bounds(r, a, b, t))
+    return out
+
+
+def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1e-3) -> list:
+    """Rests cut back to where the data agree with the still core (middle half) of each rest.
+
+    Per sample ``d_j = |f_j - f_core|^2 / s_f^2 + |w_j - w_core|^2 / s_w^2`` (core means, per-axis
+    noise variances from the core), averaged over ``window_s``: chi2(6 m)/m for a still phone.
+    Each edge moves inward past the last window above the ``1 - p_false`` quantile, so a rest that
+    a detector let run into the slow end or start of a move is not used for zero-velocity updates
+    there. The core itself is always kept.
+
+    Args:
+        imu: the recording.
+        rests: rests in time order.
+        window_s: averaging window of ``d_j``, s.
+        p_false: false-alarm probability per window of a still phone.
+    """
+    t, f, w = imu.t, imu.accel, imu.gyro
+    m = max(int(round(window_s * imu.rate_hz)), 1)
+    thr = stats.chi2.ppf(1.0 - p_false, 6 * m) / m
+    out = []
+    for r in rests:
+        a, b = int(r.i_start), int(r.i_end)
+        q = (b - a) // 4
+        c0, c1 = a + q, b - q
+        if c1 - c0 < 8:
+            out.append(r)
+            continue
+        sf = np.maximum(f[c0:c1].var(axis=0).mean(), 1e-12)
+        sw = np.maximum(w[c0:c1].var(axis=0).mean(), 1e-16)
+        d = (((f[a:b] - f[c0:c1].mean(axis=0)) ** 2).sum(1) / sf
+             + ((w[a:b] - w[c0:c1].mean(axis=0)) ** 2).sum(1) / sw)
+        cs = np.concatenate([[0.0], np.cumsum(d)])
+        win = (cs[m:] - cs[:-m]) / m  # window starting at each sample of the rest
+        bad = win > thr
+        head = np.flatnonzero(bad[: c0 - a])
+        tail = np.flatnonzero(bad[max(c1 - a - m + 1, 0):]) + max(c1 - a - m + 1, 0)
+        a2 = a + (int(head[-1]) + m if head.size else 0)
+        b2 = a + (int(tail[0]) if tail.size else b - a)
+        out.append(with_bounds(r, min(a2, c0), max(b2, c1), t))
+    return out

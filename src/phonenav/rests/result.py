@@ -1,0 +1,213 @@
+"""One call for everything about rests: :func:`find_rests` -> :class:`RestResult`.
+
+Detection (:mod:`.detector`), the noise estimate it rests on (:mod:`.noise`, done once), the
+retry without the velocity check when the rests do not fit the protocol, jolt grouping and the
+ZUPT intervals (:mod:`.post`), and every notice about them. A stance detector (foot-mounted IMU)
+can return the same :class:`RestResult`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..data import ImuData, Notice
+from .config import Rest, RestConfig
+from .detector import rest_statistic, rests_of
+from .noise import NoiseLevels, adapt_profile, noise_from_data, noise_from_profile, scaled
+from .post import JOLT_MAX_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
+
+
+@dataclass(frozen=True)
+class RejectedRest:
+    """A still period the detector found but did not accept as a rest.
+
+    Attributes:
+        t_start: first sample's time, s (recording clock).
+        t_end: last sample's time, s.
+        i_start: first sample index.
+        i_end: end sample index (exclusive).
+        reason: ``'velocity'`` (reached with a velocity: a pause of a slow move) or ``'jump'``
+            (the gravity direction jumped more than a turning accelerometer bias explains).
+    """
+
+    t_start: float
+    t_end: float
+    i_start: int
+    i_end: int
+    reason: str
+
+
+@dataclass(frozen=True)
+class Jolt:
+    """A short motion (tap, knock) that split the rest on one corner; its two sides are one corner.
+
+    Attributes:
+        t_start: end of the rest before it, s.
+        t_end: start of the rest after it, s.
+        group: index of the corner (into :attr:`RestResult.groups`).
+    """
+
+    t_start: float
+    t_end: float
+    group: int
+
+
+@dataclass(frozen=True)
+class Impact:
+    """A short violent acceleration (the phone set down with a clack), possibly clipped.
+
+    Attributes:
+        t: time of the peak, s.
+        peak_g: largest ``|f|`` seen, in units of g0 (a lower bound when clipped).
+        clipped: whether the accelerometer hit its range during the impact.
+        i: sample index of the peak.
+    """
+
+    t: float
+    peak_g: float
+    clipped: bool
+    i: int
+
+
+@dataclass(frozen=True)
+class RestResult:
+    """Rests of one recording and everything known about them.
+
+    Attributes:
+        rests: the rests in time order (detector boundaries), each a :class:`Rest`.
+        zupt_rests: the same rests (same order and length) cut back to the samples on which a
+            zero-velocity update is safe (refined and trimmed next to moves).
+        zupt_sigma: per rest (aligned with ``rests``), the velocity sigma (m/s) a ZUPT there
+            should use, or None for the filter's default.
+        groups: indices into ``rests``, one tuple per corner (more than one: a jolt split it).
+        corners: per group, the index of its longest rest (the one that gives the corner).
+        jolts: the jolts merged into corners.
+        rejected: still periods not accepted as rests (:class:`RejectedRest`).
+        impacts: impacts (and clipping) found (:class:`Impact`).
+        noise: the noise levels the detector used (gyro bias refined over the rests).
+        noise_data: the white-equivalent noise estimated from the data alone.
+        profile: the sensor profile used (its noise raised to the data's, if it was quieter),
+            or None when none was given.
+        velocity_check: False when the rests were found only with the velocity check off.
+        notices: warnings about the rests, each a :class:`~phonenav.data.Notice`.
+    """
+
+    rests: tuple
+    zupt_rests: tuple
+    zupt_sigma: tuple
+    groups: tuple
+    corners: tuple
+    jolts: tuple = ()
+    rejected: tuple = ()
+    impacts: tuple = ()
+    noise: NoiseLevels | None = None
+    noise_data: NoiseLevels | None = None
+    profile: object = None
+    velocity_check: bool = True
+    notices: tuple = ()
+
+    @property
+    def n_corners(self) -> int:
+        """Number of corners (jolt groups)."""
+        return len(self.groups)
+
+    def spans(self, t0: float = 0.0) -> list[list[float]]:
+        """``[start, end]`` (s from ``t0``) of each corner: first rest's start to last rest's end.
+
+        Args:
+            t0: time origin, s (the recording's first sample for ``rests_s``).
+        """
+        return [[self.rests[g[0]].t_start - t0, self.rests[g[-1]].t_end - t0] for g in self.groups]
+
+
+def count_fits(n_corners: int, n_expected: int | None, exact: bool) -> bool:
+    """Whether ``n_corners`` suits a protocol of ``n_expected`` rests (exactly, or at least).
+
+    Args:
+        n_corners: corners found.
+        n_expected: rests the protocol needs, or None (anything fits).
+        exact: the protocol needs exactly ``n_expected`` (else at least).
+    """
+    if n_expected is None:
+        return True
+    return n_corners == n_expected if exact else n_corners >= n_expected
+
+
+def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
+               n_expected: int | None = None, exact: bool = False, rests=None,
+               adapt_noise: bool = True, margin_s: float = REST_MARGIN_S,
+               jolt_max_s: float = JOLT_MAX_S) -> RestResult:
+    """Find the rests of ``imu`` and everything a measurement needs to know about them.
+
+    Steps: the noise from the data (once, :func:`~.noise.noise_from_data`); with a ``profile``
+    and ``adapt_noise``, its densities raised to the data's where the data are noisier
+    (:func:`~.noise.adapt_profile`); detection (:func:`~.detector.rest_statistic`); when the
+    corners do not fit ``n_expected``, a retry without the velocity check, kept if it fits and
+    finds more; jolt grouping (:func:`~.post.group_jolts`, gaps below ``jolt_max_s``); the ZUPT
+    intervals (:func:`~.post.refine_rests` then :func:`~.post.trim_rests` by ``margin_s``; none
+    when ``margin_s <= 0``).
+
+    Args:
+        imu: the recording.
+        config: detector parameters; defaults if None.
+        profile: a :class:`~phonenav.imu.SensorProfile` giving the noise levels, or None to
+            estimate them from the data.
+        n_expected: rests (corners) the protocol needs, or None when any number will do.
+        exact: the protocol needs exactly ``n_expected`` (rectangle, box), else at least.
+        rests: use these rests instead of detecting them (e.g. the true ones in a study).
+        adapt_noise: raise the profile's noise densities to the recording's.
+        margin_s: ZUPT intervals keep this far (s) from every move.
+        jolt_max_s: rests closer than this (s) are one corner.
+
+    Returns:
+        A :class:`RestResult`.
+    """
+    cfg = config or RestConfig()
+    fs = imu.rate_hz
+    notices: list[Notice] = []
+    data = noise_from_data(imu, cfg)
+    if profile is not None and adapt_noise:
+        profile, adapted = adapt_profile(profile, data, fs)
+        notices += adapted
+    if profile is not None:
+        noise = scaled(noise_from_profile(profile, fs, data.gyro_bias), cfg.noise_scale)
+    else:
+        noise = scaled(data, cfg.noise_scale)
+        notices += [Notice("noise-implausible", w) for w in data.warnings]
+    rejected: tuple = ()
+    velocity_check = True
+    if rests is None:
+        st = rest_statistic(imu, cfg, noise=noise)
+        found = rests_of(imu, st, cfg)
+        if not count_fits(len(group_jolts(found, jolt_max_s)), n_expected, exact):
+            cfg_off = replace(cfg, p_velocity=0.0)
+            st_off = rest_statistic(imu, cfg_off, noise=noise)
+            retry = rests_of(imu, st_off, cfg_off)
+            if count_fits(len(group_jolts(retry, jolt_max_s)), n_expected, exact) and len(retry) > len(found):
+                notices.append(Notice(
+                    "velocity-check-off",
+                    f"{len(retry) - len(found)} rest(s) were found only without the detector's velocity "
+                    "check (a large accelerometer bias turning with the phone, or a very slow move): "
+                    "check the rest times"))
+                st, found, velocity_check = st_off, retry, False
+        rests = found
+        noise = st.noise
+        t = imu.t
+        rejected = tuple(RejectedRest(float(t[a]), float(t[b - 1]), a, b, why) for a, b, why in st.rejected)
+    rests = tuple(rests)
+    groups = tuple(tuple(g) for g in group_jolts(list(rests), jolt_max_s))
+    corners = tuple(max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups)
+    jolts = tuple(Jolt(rests[k].t_end, rests[k + 1].t_start, gi)
+                  for gi, g in enumerate(groups) for k in g[:-1])
+    zupt = tuple(trim_rests(refine_rests(imu, rests), imu.t, margin_s)) if margin_s > 0 else rests
+    t0 = float(imu.t[0])
+    for k, r in enumerate(rests):
+        if r.confidence < LOW_CONFIDENCE:
+            notices.append(Notice(
+                "rest-doubtful", f"rest {k + 1} ({r.t_start - t0:.1f}-{r.t_end - t0:.1f} s) is doubtful "
+                f"(confidence {r.confidence:.2f}): the phone may not have been still"))
+    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=(None,) * len(rests), groups=groups,
+                      corners=corners, jolts=jolts, rejected=rejected, noise=noise, noise_data=data,
+                      profile=profile, velocity_check=velocity_check, notices=tuple(notices))
