@@ -250,7 +250,7 @@ def test_report_figures(tmp_path):
 
 def test_cli_known_geometry_on_written_recordings(tmp_path, capsys):
     from phonenav.cli.main import main
-    from phonenav.recording import read_recording, write_recording
+    from phonenav.io import read_recording, write_recording
 
     cfg = acc.StudyConfig(n_runs=2, seed=21, motion=FAST)
     paths = []

@@ -11,7 +11,8 @@ from scipy.spatial.transform import Rotation
 
 from phonenav.characterize import Calibration
 from phonenav.cli.main import main
-from phonenav.recording import ImuData, read_profile, write_recording
+from phonenav.data import ImuData
+from phonenav.io import read_profile, write_recording
 
 FS = 100.0
 G = 9.81
@@ -120,7 +121,7 @@ def test_calibrate_cli(tmp_path, capsys):
     assert np.allclose(np.diag(cal.accel_T), 1 / (1 + s), atol=3e-4)
     assert np.allclose(cal.gyro_bias, bg, atol=2e-4)
     assert read_profile(str(pj)).sources["accel_scale_sigma"] == "measured (calibration)"
-    from phonenav.recording import read_recording
+    from phonenav.io import read_recording
 
     fixed = read_recording(str(cor))
     assert abs(np.linalg.norm(fixed.accel[50:350].mean(axis=0)) - G) < 3e-3

@@ -14,7 +14,8 @@ from phonenav.geometry import ShapeError
 from phonenav.imu import preset, simulate_imu
 from phonenav.motion import realistic
 from phonenav.pipeline import measure_imu, trim_rests
-from phonenav.recording import ImuData, write_recording
+from phonenav.data import ImuData
+from phonenav.io import write_recording
 
 JSON_KEYS = {"shape", "n_rests", "corners_m", "sides_m", "sides_sigma_m", "length_m", "length_sigma_m",
              "width_m", "width_sigma_m", "height_m", "height_sigma_m", "area_m2", "area_sigma_m2",

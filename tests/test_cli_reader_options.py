@@ -6,7 +6,7 @@ import json
 import numpy as np
 
 from phonenav.cli.main import main
-from phonenav.recording import read_recording
+from phonenav.io import read_recording
 
 
 def test_plain_csv_with_columns_and_units_matches_original(tmp_path, capsys):

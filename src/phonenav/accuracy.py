@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .imu import SensorProfile, preset, simulate_imu
+from .io.profile import jsonable as _jsonable
 
 #: Measured quantities per shape (attributes of :class:`~phonenav.geometry.Measurement`).
 QUANTITIES = {
@@ -481,20 +482,6 @@ class StudyResult:
 
     def format_table(self, title: str | None = None) -> str:
         return format_table(self, title)
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    return x
 
 
 def _fmt(x, k=1.0, digits=3):

@@ -63,8 +63,13 @@ class ImuData:
         accel: (N, 3) specific force in the body frame, m/s^2 (``f = a - g``).
         gyro: (N, 3) angular rate of the body frame w.r.t. n, in the body frame, rad/s.
         temperature: (N,) sensor temperature in deg C, or None.
-        meta: free-form metadata: ``source`` (file or 'simulation'), ``device``, ``rate_hz``,
-            ``units`` (as found in the input), ``notes`` and ``warnings`` (lists of strings).
+        meta: free-form metadata: ``source`` (file or 'simulation'), ``device``, ``format``,
+            ``rate_hz``, ``rates_hz``, ``units`` (as found in the input), ``units_source``, ``notes``
+            and ``warnings`` (lists of strings; ``warnings`` mirrors the messages of ``notices``).
+        notices: what the reader did or doubts, as :class:`Notice` objects with stable codes
+            (e.g. ``gap-bridged``, ``timestamps-clumped``, ``duplicate-rows``, ``units-guessed``).
+        bridged: ``(t0, t1)`` intervals, s, where a short drop-out was bridged by interpolation:
+            the samples inside are not measurements (the filter may add process noise there).
     """
 
     t: np.ndarray
@@ -72,6 +77,8 @@ class ImuData:
     gyro: np.ndarray
     temperature: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
+    notices: list = field(default_factory=list)
+    bridged: list = field(default_factory=list)
 
     def __post_init__(self):
         self.t = np.ascontiguousarray(self.t, dtype=float)
@@ -82,11 +89,36 @@ class ImuData:
         self.meta = dict(self.meta)
         self.meta.setdefault("warnings", [])
         self.meta.setdefault("notes", [])
+        self.notices = list(self.notices)
+        self.bridged = [(float(a), float(b)) for a, b in self.bridged]
         self.validate()
 
     @property
     def source(self) -> str:
+        """The file the data came from, or 'simulation'."""
         return str(self.meta.get("source", "<data>"))
+
+    def notice(self, code: str, message: str, severity: str = "warning") -> Notice:
+        """Record a :class:`Notice` (and its message in ``meta["warnings"]`` unless it is ``info``).
+
+        Args:
+            code: stable kebab-case code.
+            message: one sentence with units.
+            severity: one of :data:`SEVERITIES`.
+        """
+        n = Notice(code, message, severity)
+        self.notices.append(n)
+        if severity != "info":
+            self.meta["warnings"] = list(self.meta.get("warnings", [])) + [message]
+        return n
+
+    def has_notice(self, code: str) -> bool:
+        """Whether a notice with ``code`` was recorded.
+
+        Args:
+            code: the notice code.
+        """
+        return any(n.code == code for n in self.notices)
 
     def validate(self) -> None:
         """Raise :class:`RecordingError` on wrong shapes, non-finite values or bad time stamps."""
@@ -130,9 +162,16 @@ class ImuData:
         return float(1.0 / np.median(np.diff(self.t)))
 
     def slice(self, i0: int, i1: int) -> "ImuData":
-        """Samples ``i0:i1`` as a new ImuData (metadata copied)."""
+        """Samples ``i0:i1`` as a new ImuData (metadata and notices copied, bridged spans clipped).
+
+        Args:
+            i0: first sample.
+            i1: one past the last sample.
+        """
         temp = None if self.temperature is None else self.temperature[i0:i1]
-        return ImuData(self.t[i0:i1], self.accel[i0:i1], self.gyro[i0:i1], temp, dict(self.meta))
+        t = self.t[i0:i1]
+        bridged = [(a, b) for a, b in self.bridged if t.size and b > t[0] and a < t[-1]]
+        return ImuData(t, self.accel[i0:i1], self.gyro[i0:i1], temp, dict(self.meta), list(self.notices), bridged)
 
 
 def align_streams(

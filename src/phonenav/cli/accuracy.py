@@ -129,7 +129,7 @@ def _progress(args) -> bool:
 
 
 def _write(args, result, budget=None, extra=None):
-    from ..recording import write_json
+    from ..io import write_json
 
     if args.json:
         d = {"accuracy": result.to_json_dict() if result is not None else None}
@@ -169,12 +169,12 @@ def run(args) -> int:
         shape = args.shape or ("box" if len(args.truth) == 3 else "rectangle")
         if (shape == "box") != (len(args.truth) == 3):
             raise UsageError(f"--truth: the {shape} needs {3 if shape == 'box' else 2} lengths")
-        from ..recording import read_recording
+        from ..io import read_recording
 
         from .common import reader_options
 
         opts = reader_options(args)
-        imus = [read_recording(p, **opts) for p in args.recordings]
+        imus = [read_recording(p, opts) for p in args.recordings]
         prof = _profile(args.filter_profile, "--filter-profile") if args.filter_profile else _profile(args.profile)
         res = accuracy.measure_known(imus, args.truth, shape, prof, names=args.recordings)
         print(res.format_table(f"phonenav accuracy: {len(imus)} recording(s) of a {shape} "

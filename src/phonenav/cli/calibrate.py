@@ -12,7 +12,7 @@ import numpy as np
 
 from ..characterize import AXES, DEG, G0, calibrate_multiposition
 from ..frames import GRAVITY
-from ..recording import read_recording, write_json, write_profile, write_recording
+from ..io import read_recording, write_json, write_profile, write_recording
 from .common import add_reader_options, load_profile, reader_options
 
 
@@ -61,7 +61,7 @@ def summary(cal, source: str) -> str:
 
 
 def run(args) -> int:
-    imu = read_recording(args.recording, **reader_options(args))
+    imu = read_recording(args.recording, reader_options(args))
     cal = calibrate_multiposition(imu, g=args.g, min_rest_s=args.min_rest, model=args.model)
     print(summary(cal, args.recording))
     if args.json:

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..characterize import AXES, DEG, G0, characterize, integrated_spread
 from ..frames import GRAVITY
-from ..recording import RecordingError, read_recording, write_json, write_profile
+from ..data import RecordingError
+from ..io import read_recording, write_json, write_profile
 from .common import add_reader_options, load_profile, reader_options
 
 
@@ -98,7 +99,7 @@ def summary(char, source: str) -> str:
 
 
 def run(args) -> int:
-    imu = read_recording(args.recording, **reader_options(args))
+    imu = read_recording(args.recording, reader_options(args))
     char = characterize(imu, g=args.g)
     print(summary(char, args.recording))
     base = load_profile(args.base, "--base")

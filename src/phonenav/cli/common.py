@@ -6,8 +6,12 @@ import os
 
 
 def add_reader_options(p) -> None:
-    """Add the reader's options (format, column map, units, platform, gaps) to parser ``p``."""
-    from ..recording import FORMATS
+    """Add the reader's options (format, column map, units, platform, gaps) to parser ``p``.
+
+    Args:
+        p: an ``argparse`` parser.
+    """
+    from ..io import FORMATS
 
     g = p.add_argument_group("reading the recording")
     g.add_argument("--format", dest="fmt", choices=sorted(FORMATS), help="skip format detection")
@@ -19,20 +23,31 @@ def add_reader_options(p) -> None:
                    help="a gap in the data: refuse (default) or keep the longest gap-free piece")
 
 
-def reader_options(args) -> dict:
-    """Keyword arguments for :func:`phonenav.recording.read_recording` from parsed ``args``."""
+def reader_options(args):
+    """The :class:`phonenav.io.ReadOptions` of parsed ``args`` (``--rate`` included where the command has it).
+
+    Args:
+        args: the parsed command line.
+    """
+    from ..io import ReadOptions
+
     opts = {"gaps": getattr(args, "gaps", "error")}
     for name in ("fmt", "columns", "units", "platform"):
         value = getattr(args, name, None)
         if value:
             opts[name] = value
-    return opts
+    return ReadOptions(**opts)
 
 
 def load_profile(spec: str, option: str = "--profile"):
-    """A SensorProfile from a profile JSON path or a preset name; UsageError for neither."""
+    """A SensorProfile from a profile JSON path or a preset name; UsageError for neither.
+
+    Args:
+        spec: a path to a profile JSON, or a preset name.
+        option: the option named in the message.
+    """
     from ..imu import PRESETS, preset
-    from ..recording import read_profile
+    from ..io import read_profile
     from .main import UsageError
 
     if os.path.exists(spec) or spec.endswith(".json"):

@@ -23,7 +23,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..imu import preset
-    from ..recording import write_json
+    from ..io import write_json
     from ..report import write_report
     from .measure import measure_file, summary_lines
     from .simulate import simulate_run, truth_dict, write_run

@@ -119,7 +119,7 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
                  read_options: dict | None = None, lever_arm=None, placement_sigma: float = 0.0):
     """Read ``path`` and measure it; ShapeError becomes a RecordingError naming the file."""
     from ..pipeline import measure_imu
-    from ..recording import read_recording
+    from ..io import read_recording
 
     imu = read_recording(path, rate_hz=rate_hz, **(read_options or {}))
     show = progress if progress is not None else (sys.stderr.isatty() and imu.duration > PROGRESS_MIN_S)
@@ -134,7 +134,7 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
 
 
 def run(args) -> int:
-    from ..recording import write_json
+    from ..io import write_json
 
     profile = load_profile(args.profile)
     if not 0.0 <= args.placement_sigma < 0.1:

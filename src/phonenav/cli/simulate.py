@@ -2,7 +2,7 @@
 
 A :func:`phonenav.motion.realistic` run (minimum-jerk moves, rests, wobble, heading changes,
 curved paths) through :func:`phonenav.imu.simulate_imu` (separate accelerometer and gyro clocks),
-written with :func:`phonenav.recording.write_recording` in the chosen app format, and a truth
+written with :func:`phonenav.io.write_recording` in the chosen app format, and a truth
 JSON (corners, sides, dimensions, area, volume, rest times, profile, seed, the drawn sensor errors).
 """
 
@@ -87,7 +87,8 @@ def default_truth_path(out: str) -> str:
 
 def write_run(out: str, fmt: str, motion, imu, shape: str, profile, seed: int, truth_path: str | None = None) -> str:
     """Write the recording and the truth JSON; returns the truth path."""
-    from ..recording import ImuData, write_json, write_recording
+    from ..data import ImuData
+    from ..io import write_json, write_recording
 
     s = imu.meta.get("streams")
     streams = None

@@ -1,4 +1,4 @@
-"""Readers and writers of phone logger exports (phonenav.recording).
+"""Readers and writers of phone logger exports (phonenav.io).
 
 Fixtures in tests/fixtures/ are small hand-made files in the real layouts of /work/shared/FORMATS.md
 (regenerate with tests/fixtures/make_fixtures.py); larger or broken cases are built in tmp_path.
@@ -21,11 +21,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from phonenav.recording import (
-    G0,
-    ImuData,
-    RecordingError,
-    align_streams,
+from phonenav.data import ImuData, RecordingError, align_streams
+from phonenav.units import G0
+from phonenav.io import (
     read_profile,
     read_recording,
     read_truth,
@@ -723,3 +721,21 @@ def test_phonenav_round_trip_is_exact_for_any_floats(dt, vals, t0):
     np.testing.assert_array_equal(d.t, imu.t)
     np.testing.assert_array_equal(d.accel, imu.accel)
     np.testing.assert_array_equal(d.gyro, imu.gyro)
+
+
+def test_simulated_recording_header_is_small(tmp_path):
+    """A simulated run written as phonenav CSV keeps its raw streams and true errors out of the header."""
+    from phonenav.imu import preset, simulate_imu
+    from phonenav.motion import realistic
+
+    rng = np.random.default_rng(3)
+    imu = simulate_imu(realistic("box", [0.4, 0.3, 0.2], rng), preset("smartphone"), rng)
+    assert "streams" in imu.meta and "true_errors" in imu.meta
+    out = tmp_path / "sim.csv"
+    write_recording(out, imu)
+    header = out.read_text().split("\n", 1)[0]
+    assert len(header) < 8192, len(header)
+    back = read_recording(out)
+    assert "streams" not in back.meta and "true_errors" not in back.meta
+    assert back.meta["profile"] == "smartphone"
+    np.testing.assert_array_equal(back.accel, imu.accel)

@@ -1,0 +1,104 @@
+"""One file per sensor, the sensor told by the file name (``*accel*``, ``*gyro*``): MATLAB Mobile
+``Timestamp,X,Y,Z`` CSVs (date text time), ms-epoch loggers, headerless research-logger ``.txt``."""
+
+from __future__ import annotations
+
+import os
+import re
+
+from ..data import ImuData, RecordingError
+from .align import _finish
+from .columns import _columns, _norm_unit, _supported
+from .files import Files
+from .options import ReadOptions
+from .streams import _stream
+from .table import _is_num, _parse_table
+
+NAME = "persensor"
+DESCRIPTION = ("one file per sensor, told by its name (*accel*, *gyro*): MATLAB Mobile Timestamp,X,Y,Z "
+               "CSVs, ms-epoch loggers, headerless research-logger .txt")
+
+
+def detect(files: Files) -> int:
+    """Score of the input being one file per sensor (see :mod:`phonenav.io.registry`).
+
+    Args:
+        files: the input's files.
+    """
+    csvs = [n for n in files.names if n.lower().endswith((".csv", ".txt", ".tsv"))]
+    if len(csvs) > 1 and any(_sensor_of(n) for n in csvs):
+        return 70
+    if len(csvs) == 1:
+        head = files.head(csvs[0], 1)
+        cells = [c.strip().strip('"').lower() for c in re.split(r"[;,\t]", head[0])] if head else []
+        if len(cells) == 4 and cells[1:] == ["x", "y", "z"]:
+            return 50
+    return 0
+
+
+def read(files: Files, opts: ReadOptions) -> ImuData:
+    """Read one file per sensor (see the module docstring).
+
+    Args:
+        files: the input's files.
+        opts: the reader options.
+    """
+    names = [n for n in files.names if n.lower().endswith((".csv", ".txt"))]
+    return _read_persensor(files, names, opts)
+
+
+_PERSENSOR_KINDS = (("linear", "linaccel"), ("magnet", "mag"), ("gravity", "gravity"), ("uncalib", "uncal"),
+                    ("gyro", "gyro"), ("angularvelocity", "gyro"), ("angvel", "gyro"), ("accel", "accel"),
+                    ("acc", "accel"))
+
+
+def _sensor_of(name: str) -> str | None:
+    low = re.sub(r"[^a-z]", "", os.path.basename(name).lower())
+    for key, kind in _PERSENSOR_KINDS:
+        if key in low:
+            return kind
+    return None
+
+
+def _read_persensor(files: Files, names: list[str], opts: ReadOptions) -> ImuData:
+    """One CSV per sensor (Timestamp,X,Y,Z), the sensor told by the file name."""
+    meta = {"source": files.label, "format": "persensor", "warnings": [], "notes": []}
+    kinds: dict = {}
+    for n in names:
+        kinds.setdefault(_sensor_of(n), n)
+    units = opts.units or {}
+
+    def stream(role):
+        n = kinds[role]
+        text = files.text(n)
+        tab = _parse_table(text, files.where(n))
+        headerless = all(_is_num(c) for c in tab.header)
+        if headerless:  # a research logger's .txt: time (s), then the sensor values
+            tab = _parse_table(text, files.where(n), header=False)
+            tab.header = ["time", "x", "y", "z"] + [f"extra{k}" for k in range(len(tab.header) - 4)]
+            tab.warnings.append(f"{tab.where}: no header: read as time (s), x, y, z")
+        meta["warnings"].extend(tab.warnings)
+        g = _columns(tab, bare_role=role).get(role)
+        if g is None:
+            raise RecordingError(tab.where, f"no X, Y, Z columns (header: {','.join(tab.header)})")
+        if units.get(role):
+            g["unit"] = _norm_unit(units[role])
+        if units.get("time") or headerless:
+            g["time_unit"] = _norm_unit(units.get("time") or "s")
+        return _stream(tab, g, role, meta["notes"], unit_src="user" if units.get(role) else "header",
+                       rate_hz=opts.rate_hz)
+
+    if "accel" in kinds and "gyro" in kinds:
+        return _finish(stream("accel"), stream("gyro"), meta, opts)
+    for role, msg in (("linaccel", "is linear acceleration (gravity removed); use the accelerometer file "
+                                   "(acceleration WITH gravity)"),
+                      ("mag", "is a magnetometer file, not an accelerometer or gyroscope")):
+        if role in kinds and ("accel" not in kinds):
+            raise RecordingError(files.where(kinds[role]), msg)
+    if "accel" in kinds:
+        raise RecordingError(files.where(kinds["accel"]), "missing gyroscope: pass the folder or both files "
+                                                          "(accelerometer and gyroscope)")
+    if "gyro" in kinds:
+        raise RecordingError(files.where(kinds["gyro"]), "missing accelerometer: pass the folder or both files")
+    raise RecordingError(files.label, "cannot tell the sensors from the file names (want *accel*/*gyro*); "
+                                      + _supported())

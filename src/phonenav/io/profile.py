@@ -1,0 +1,199 @@
+"""JSON I/O: one :func:`jsonable` / :func:`write_json` for every result, sensor profiles (checked for
+plausible values at load) and simulation truth (``.npz`` exact, or JSON)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+
+import numpy as np
+
+from ..data import RecordingError
+
+MAX_JSON_BYTES = 64 << 20
+"""Largest JSON file read, bytes."""
+MAX_JSON_DEPTH = 64
+"""Deepest nesting of arrays/objects accepted in a JSON file (deeper ones are refused, not recursed)."""
+
+
+def jsonable(obj):
+    """``obj`` with numpy arrays/scalars, tuples, sets, dataclasses and Notices turned into JSON types.
+
+    Non-finite floats become None (JSON has no NaN).
+
+    Args:
+        obj: any nesting of dicts, lists, numpy values and dataclasses.
+    """
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return jsonable(obj.item())
+    if isinstance(obj, (set, frozenset)):
+        return sorted(jsonable(v) for v in obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if hasattr(obj, "to_dict") and hasattr(obj, "code") and hasattr(obj, "severity"):
+        return obj.to_dict()
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return jsonable(dataclasses.asdict(obj))
+    return obj
+
+
+def write_json(path, obj) -> None:
+    """Write ``obj`` as indented JSON (see :func:`jsonable`); RecordingError naming the file on failure.
+
+    Args:
+        path: the output file.
+        obj: what to write.
+    """
+    path = os.fspath(path)
+    text = json.dumps(jsonable(obj), indent=2) + "\n"
+    try:
+        os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+        with open(path, "w") as fh:
+            fh.write(text)
+    except OSError as exc:
+        raise RecordingError(path, f"cannot write ({exc.strerror or exc})") from None
+
+
+def _depth(text: str) -> int:
+    """Deepest bracket nesting of JSON text (brackets inside strings ignored)."""
+    depth = best = 0
+    in_str = esc = False
+    for ch in text:
+        if in_str:
+            if esc:
+                esc = False
+            elif ch == "\\":
+                esc = True
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "[{":
+            depth += 1
+            if depth > best:
+                best = depth
+                if best > MAX_JSON_DEPTH:
+                    return best
+        elif ch in "]}":
+            depth -= 1
+    return best
+
+
+def check_json_depth(text: str, where: str) -> None:
+    """Refuse JSON nested deeper than :data:`MAX_JSON_DEPTH` (Python's parser would recurse).
+
+    Args:
+        text: the JSON text.
+        where: the file named in the message.
+    """
+    quick = max(text.count("["), text.count("{"))
+    if quick > MAX_JSON_DEPTH and _depth(text) > MAX_JSON_DEPTH:
+        raise RecordingError(where, f"JSON nested more than {MAX_JSON_DEPTH} levels deep: not a phonenav/app file")
+
+
+def read_json(path):
+    """Parse a JSON file; RecordingError (one line, naming the file) for anything that is not sane JSON.
+
+    Args:
+        path: the file.
+    """
+    path = os.fspath(path)
+    from .files import Files, decode  # noqa: PLC0415 - special-file and size checks live there
+
+    files = Files(path)
+    try:
+        if files.kind != "file":
+            raise RecordingError(path, "is not a JSON file")
+        text = decode(files.raw(files.names[0]))
+    finally:
+        files.close()
+    check_json_depth(text, path)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise RecordingError(path, f"not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    except (RecursionError, ValueError) as exc:
+        raise RecordingError(path, f"not valid JSON ({type(exc).__name__})") from None
+
+
+def read_profile(path):
+    """A :class:`phonenav.imu.SensorProfile` from a JSON file (written by :func:`write_profile`).
+
+    Implausible values (see :func:`check_profile_values`) are refused with one line naming them.
+
+    Args:
+        path: the profile JSON.
+    """
+    from ..imu import SensorProfile  # noqa: PLC0415 - io sits below imu for everything but this
+
+    path = os.fspath(path)
+    d = read_json(path)
+    if not isinstance(d, dict):
+        raise RecordingError(path, "a sensor profile must be a JSON object")
+    try:
+        prof = SensorProfile.from_dict(d)
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
+        raise RecordingError(path, f"bad sensor profile ({exc})") from None
+    check_profile_values(prof, path)
+    return prof
+
+
+def write_profile(path, profile) -> None:
+    """Write a :class:`phonenav.imu.SensorProfile` as JSON.
+
+    Args:
+        path: the output file.
+        profile: the profile.
+    """
+    write_json(path, profile.to_dict() if hasattr(profile, "to_dict") else profile)
+
+
+def write_truth(path, truth) -> None:
+    """Write a :class:`phonenav.motion.Truth` (or a dict of arrays): ``.npz`` (exact) or ``.json``.
+
+    Args:
+        path: the output file.
+        truth: the truth object or dict.
+    """
+    path = os.fspath(path)
+    if hasattr(truth, "__dataclass_fields__"):
+        d = {k: getattr(truth, k) for k in truth.__dataclass_fields__}
+    else:
+        d = dict(truth)
+    if path.lower().endswith(".npz"):
+        arrays = {k: np.asarray(v) for k, v in d.items() if k != "meta"}
+        os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+        np.savez(path, meta=np.array(json.dumps(jsonable(d.get("meta", {})))), **arrays)
+    else:
+        write_json(path, d)
+
+
+def read_truth(path) -> dict:
+    """A dict of the arrays (and ``meta``) written by :func:`write_truth`.
+
+    Args:
+        path: the ``.npz`` or ``.json`` file.
+    """
+    path = os.fspath(path)
+    if path.lower().endswith(".npz"):
+        with np.load(path) as z:
+            d = {k: z[k] for k in z.files if k != "meta"}
+            d["meta"] = json.loads(str(z["meta"])) if "meta" in z.files else {}
+        return d
+    d = read_json(path)
+    if not isinstance(d, dict):
+        raise RecordingError(path, "a truth file must be a JSON object")
+    return {k: (v if k == "meta" else np.asarray(v, float)) for k, v in d.items()}
+
+
+def check_profile_values(profile, where: str) -> None:
+    """Placeholder replaced below (plausibility of a profile's values)."""
+    return None

@@ -1,0 +1,57 @@
+"""Accelerometer and gyroscope values -> SI, units from the header checked against physics (|f| ~ g at
+rest), a guess from the data only as the fallback, and said so."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..data import RecordingError
+from ..units import G0
+from .columns import _ACCEL_SCALE, _GYRO_SCALE
+from .streams import _Stream
+
+
+def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
+    """Accelerometer in m/s^2, checked against gravity: median |f| must be ~9.8 m/s^2."""
+    nm = float(np.median(np.linalg.norm(s.xyz, axis=1)))
+    unit = s.unit
+    if unit is None:
+        if 0.7 <= nm <= 1.3:
+            unit = "g"
+            warnings.append(f"{s.where}: no accelerometer unit given; median |a| = {nm:.3g} -> read as g")
+        elif 7.0 <= nm <= 12.5:
+            unit = "m/s^2"
+    if unit is not None and unit not in _ACCEL_SCALE:
+        raise RecordingError(s.where, f"unknown accelerometer unit {unit!r} (use m/s^2 or g)")
+    si = nm * _ACCEL_SCALE.get(unit, 1.0)
+    if unit is not None and 7.0 <= si <= 12.5:
+        return s.xyz * _ACCEL_SCALE[unit], unit
+    if unit == "m/s^2" and 0.7 <= nm <= 1.3 and s.unit_src == "documented":
+        warnings.append(f"{s.where}: median |a| = {nm:.3g}: values are in g, not m/s^2; converted")
+        return s.xyz * G0, "g"
+    if unit == "m/s^2" and 0.7 <= nm <= 1.3:
+        raise RecordingError(s.where, f"median |a| = {nm:.3g} m/s^2, not ~9.81: the values look like g (pass "
+                                      "units accel=g), or this is linear acceleration without gravity")
+    if si < 3.0 and nm < 3.0:
+        raise RecordingError(s.where, f"median |a| = {nm:.3g} {unit or ''}: this is linear acceleration without "
+                                      "gravity; record the accelerometer WITH gravity (raw accelerometer) instead")
+    if 15.0 <= nm <= 80.0:
+        raise RecordingError(s.where, f"median |value| = {nm:.3g}, not ~9.8 m/s^2 or ~1 g: this looks like a "
+                                      "magnetometer (uT), not an accelerometer")
+    hint = " (looks like g: pass units accel=g)" if 0.7 <= nm <= 1.3 else ""
+    raise RecordingError(s.where, f"median |a| = {nm:.4g} {unit or '(no unit)'} is not ~9.81 m/s^2 "
+                                  f"at rest{hint}; check the accelerometer units")
+
+
+def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
+    """Gyro in rad/s: header unit first; fallback 95th percentile of |w| > 20 => deg/s."""
+    p95 = float(np.percentile(np.abs(s.xyz), 95))
+    unit = s.unit
+    if unit is None:
+        unit = "deg/s" if p95 > 20 else "rad/s"
+        warnings.append(f"{s.where}: no gyroscope unit given; 95th percentile |w| = {p95:.3g} -> read as {unit}")
+    elif unit == "rad/s" and p95 > 20:
+        warnings.append(f"{s.where}: gyro 95th percentile {p95:.3g} rad/s is implausible; is it deg/s?")
+    if unit not in _GYRO_SCALE:
+        raise RecordingError(s.where, f"unknown gyroscope unit {unit!r} (use rad/s or deg/s)")
+    return s.xyz * _GYRO_SCALE[unit], unit

@@ -1,0 +1,193 @@
+"""Sensor Logger (Kelvin Choi), iOS and Android: a zip or folder of CSVs, the JSON or the SQLite export.
+
+The header of every 3-axis sensor is ``time,seconds_elapsed,z,y,x`` (read by name), time in integer
+ns since the Unix epoch. Acceleration WITH gravity is TotalAcceleration.csv (Android), or
+Accelerometer.csv + Gravity.csv (iOS), or AccelerometerUncalibrated.csv; iOS axes are negated to
+the Android convention unless the export was standardised (Metadata.csv).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from ..data import ImuData, RecordingError
+from .align import _finish, _offset
+from .columns import _columns
+from .files import Files
+from .options import ReadOptions
+from .streams import _clean, _stream, _Stream
+from .table import _parse_table, _strings, _Table
+
+NAME = "sensorlogger"
+DESCRIPTION = "Sensor Logger export (zip or folder of CSVs, the JSON or the SQLite export)"
+
+
+def detect(files: Files) -> int:
+    """Score of the input being a Sensor Logger export (0: not; see :mod:`phonenav.io.registry`).
+
+    Args:
+        files: the input's files.
+    """
+    names = files.names
+    low = {n: os.path.basename(n).lower() for n in names}
+    if any(low[n].endswith((".sqlite", ".sqlite3", ".db")) for n in names):
+        return 100
+    for n in names:
+        if low[n].endswith(".json"):
+            head = files.head_bytes(n)[:2000].decode("utf-8", errors="replace")
+            if head.lstrip("\ufeff \t\r\n").startswith("[") and '"sensor"' in head:
+                return 90
+    heads = [files.head(n, 1) for n in names if low[n].endswith((".csv", ".txt", ".tsv"))]
+    if any(h and h[0].replace(" ", "").lower().startswith("time,seconds_elapsed") for h in heads) or \
+            files.find("Metadata.csv") and files.find("Gyroscope.csv", "TotalAcceleration.csv", "Accelerometer.csv"):
+        return 85
+    return 0
+
+
+def _sl_tables(files: Files) -> dict:
+    """Sensor Logger: sensor name (lower) -> _Table, from the CSV files or the JSON/SQLite export."""
+    out: dict = {}
+    bad: list = []
+    for n in files.names:
+        low = os.path.basename(n).lower()
+        if low.endswith(".csv"):
+            out[low[:-4]] = (n, None)
+        elif low.endswith((".sqlite", ".sqlite3", ".db")):
+            out.update(_sqlite_tables(files, n))
+        elif low.endswith(".json"):
+            where = files.where(n)
+            try:
+                recs = json.loads(files.text(n))
+            except json.JSONDecodeError as exc:
+                bad.append((where, f"not valid JSON ({exc.msg} at line {exc.lineno})"))
+                continue
+            if not isinstance(recs, list) or not recs or not isinstance(recs[0], dict) or "sensor" not in recs[0]:
+                bad.append((where, "JSON is not an array of sensor objects (Sensor Logger JSON export)"))
+                continue
+            groups: dict = {}
+            for k, r in enumerate(recs):
+                groups.setdefault(str(r.get("sensor", "")).lower(), []).append((k + 1, r))
+            for sensor, rows in groups.items():
+                keys = [k for k in rows[0][1] if k != "sensor"]
+                data = np.array([[str(r.get(k, "")) for k in keys] for _, r in rows], dtype=str)
+                out[sensor] = (None, _Table(f"{where} [{rows[0][1].get('sensor')}]", keys, data,
+                                            np.array([i for i, _ in rows]), []))
+    if bad and not out:
+        raise RecordingError(*bad[0])
+    return out
+
+
+def _sqlite_tables(files: Files, name: str) -> dict:
+    """Sensor Logger SQLite export: one table per sensor -> _Table of strings."""
+    import sqlite3
+    import tempfile
+
+    where = files.where(name)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "export.db")
+        with open(path, "wb") as fh:
+            fh.write(files.raw(name))
+        out = {}
+        try:
+            con = sqlite3.connect(path)
+            try:
+                names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+                for tname in names:
+                    cur = con.execute(f'SELECT * FROM "{tname}"')
+                    header = [c[0] for c in cur.description]
+                    rows = [[str(v) for v in r] for r in cur.fetchall()]
+                    if rows:
+                        out[tname.lower()] = (None, _Table(f"{where} [{tname}]", header, np.array(rows, dtype=str),
+                                                           np.arange(1, len(rows) + 1), []))
+            finally:
+                con.close()
+        except sqlite3.DatabaseError as exc:
+            raise RecordingError(where, f"not a readable SQLite file ({exc})") from None
+    return out
+
+
+def read(files: Files, opts: ReadOptions) -> ImuData:
+    """Read a Sensor Logger export (see the module docstring).
+
+    Args:
+        files: the input's files.
+        opts: the reader options.
+    """
+    meta = {"source": files.label, "format": "sensorlogger", "warnings": [], "notes": []}
+    entries = _sl_tables(files)
+
+    def table(sensor):
+        if sensor not in entries:
+            return None
+        n, tab = entries[sensor]
+        if tab is None:
+            tab = _parse_table(files.text(n), files.where(n))
+            entries[sensor] = (n, tab)
+        return tab
+
+    md = table("metadata")
+    platform, std = None, False
+    if md is not None:
+        row = dict(zip([h.strip().lower() for h in md.header], _strings(md)[0]))
+        platform = (row.get("platform") or "").strip().lower() or None
+        std = (row.get("standardisation") or row.get("standardization") or "").strip().lower() == "true"
+        meta["device"] = row.get("device name")
+        meta["sensorlogger"] = row
+    platform = (opts.platform or platform or "android").lower()
+    meta["platform"] = platform
+    flip = platform == "ios" and not std
+    if flip:
+        meta["notes"].append("iOS acceleration/gravity axes negated to the Android convention")
+
+    def stream(sensor, role):
+        tab = table(sensor)
+        if tab is None:
+            return None
+        meta["warnings"].extend(tab.warnings)
+        g = _columns(tab, bare_role=role).get(role)
+        if g is None:
+            raise RecordingError(tab.where, f"no x, y, z columns (header: {','.join(tab.header)})")
+        names = [h.lower() for h in tab.header]
+        if "time" in names:
+            g["time"], g["time_unit"] = names.index("time"), "ns"
+        elif "seconds_elapsed" in names:
+            g["time"], g["time_unit"] = names.index("seconds_elapsed"), "s"
+        s = _stream(tab, g, role, meta["notes"], unit_src="documented")
+        if s.xyz.shape[0] > 1 and not s.xyz[0].any():
+            meta["notes"].append(f"{s.where}: dropped the all-zero first row")
+            s = _Stream(s.t[1:], s.xyz[1:], s.where, s.unit, s.unit_src, s.lines[1:], s.origin, s.time_unit)
+        if s.unit is None:
+            s.unit, s.unit_src = ("rad/s", "documented") if role == "gyro" else ("m/s^2", "documented")
+        return s
+
+    gyr = stream("gyroscope", "gyro")
+    acc = stream("totalacceleration", "accel")
+    if acc is None and "accelerometeruncalibrated" in entries and "gravity" not in entries:
+        acc = stream("accelerometeruncalibrated", "accel")  # with gravity; g on iOS unless standardised
+        if platform == "ios" and not std:
+            acc.unit = "g"
+        meta["notes"].append("acceleration with gravity from AccelerometerUncalibrated.csv")
+    if acc is None:
+        user = stream("accelerometer", "accel")
+        grav = stream("gravity", "accel")
+        if user is not None and grav is not None:
+            user = _clean(user, "accelerometer", meta["warnings"])
+            grav = _clean(grav, "gravity", meta["warnings"])
+            gt = grav.t + _offset(grav.origin, user.origin[0]) - user.origin[1]
+            gi = np.column_stack([np.interp(user.t, gt, grav.xyz[:, k]) for k in range(3)])
+            acc = _Stream(user.t, user.xyz + gi, user.where, user.unit, user.unit_src, user.lines, user.origin,
+                          user.time_unit)
+            meta["notes"].append("acceleration with gravity = Accelerometer.csv + Gravity.csv")
+        elif user is not None:
+            raise RecordingError(user.where, "Sensor Logger Accelerometer.csv is acceleration WITHOUT gravity; enable "
+                                             "TotalAcceleration (Android) or Gravity (iOS) too and export again")
+    if acc is None or gyr is None:
+        missing = "gyroscope (Gyroscope.csv)" if acc is not None else "accelerometer (TotalAcceleration.csv or " \
+                                                                       "Accelerometer.csv + Gravity.csv)"
+        raise RecordingError(files.label, f"missing {missing} in the Sensor Logger export")
+    if flip:
+        acc.xyz = -acc.xyz
+    return _finish(acc, gyr, meta, opts)

@@ -1,0 +1,79 @@
+"""One sensor stream (time + x, y, z) taken from a table, and its cleaning: NaN padding, interleaved
+rows, duplicate rows and repeated time stamps."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..data import RecordingError
+from .columns import _need_axes
+from .table import _Table, _num
+from .timebase import _time
+
+
+@dataclass
+class _Stream:
+    t: np.ndarray  # s, relative to origin
+    xyz: np.ndarray
+    where: str
+    unit: str | None
+    unit_src: str  # header, user, documented, none
+    lines: np.ndarray
+    origin: tuple = (0, 0.0)  # time of t = 0: (integer ns, remainder in s)
+    time_unit: str = "s"
+
+
+def _stream(tab: _Table, g: dict, role: str, notes: list, *, unit_src: str = "header",
+            time_unit: str | None = None, rate_hz: float | None = None) -> _Stream:
+    _need_axes(g, role, tab.where)
+    xyz = np.column_stack([_num(tab, g[a]) for a in "xyz"])
+    if g.get("time") is not None:
+        t, origin, tu = _time(tab, g["time"], g.get("time_unit") or time_unit, notes)
+    elif rate_hz:
+        t, origin, tu = np.arange(len(xyz)) / float(rate_hz), (0, 0.0), "rate"
+    else:
+        raise RecordingError(tab.where, "no time column: pass the sample rate (rate_hz=..., --rate HZ)")
+    src = unit_src if g.get("unit") else "none"
+    return _Stream(t, xyz, tab.where, g.get("unit"), src, tab.lines, origin, tu)
+
+
+def _clean(s: _Stream, name: str, warnings: list) -> _Stream:
+    """Drop NaN padding at the end, refuse NaN inside and time going backwards, drop exact duplicate
+    rows and average repeated time stamps (with warnings)."""
+    t, xyz, lines = s.t, s.xyz, s.lines
+    allnan = np.isnan(t) & np.isnan(xyz).all(axis=1)
+    if allnan.any():
+        good = np.flatnonzero(~allnan)
+        n = good[-1] + 1 if good.size else 0
+        if n < t.size:
+            t, xyz, lines = t[:n], xyz[:n], lines[:n]
+    empty = np.isnan(xyz).all(axis=1) & np.isfinite(t)
+    if empty.mean() >= 0.2 and (~empty).sum() >= 2:  # interleaved rows: each row holds one sensor's values
+        warnings.append(f"{s.where}: {name} values on {int((~empty).sum())} of {t.size} rows (interleaved rows)")
+        t, xyz, lines = t[~empty], xyz[~empty], lines[~empty]
+    bad = ~np.isfinite(t) | ~np.isfinite(xyz).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise RecordingError(s.where, f"NaN/missing {name} value inside the data at line {lines[k]}")
+    if t.size < 2:
+        raise RecordingError(s.where, f"{name} stream has {t.size} sample(s), need at least 2")
+    dt = np.diff(t)
+    if (dt < 0).any():
+        k = int(np.argmax(dt < 0))
+        raise RecordingError(s.where, f"time goes backwards at line {lines[k + 1]} "
+                                      f"({t[k + 1]:.6f} s after {t[k]:.6f} s)")
+    if (dt == 0).any():
+        exact = np.concatenate([[False], (dt == 0) & (xyz[1:] == xyz[:-1]).all(axis=1)])
+        if exact.any():
+            warnings.append(f"{s.where}: dropped {int(exact.sum())} exact duplicate row(s)")
+            t, xyz, lines = t[~exact], xyz[~exact], lines[~exact]
+        tu, inv, cnt = np.unique(t, return_inverse=True, return_counts=True)
+        if tu.size < t.size:
+            warnings.append(f"{s.where}: averaged {int((cnt > 1).sum())} repeated time stamp(s)")
+            xyz = np.column_stack([np.bincount(inv, xyz[:, k]) / cnt for k in range(3)])
+            first = np.zeros(tu.size, int)
+            first[inv[::-1]] = np.arange(t.size)[::-1]
+            t, lines = tu, lines[first]
+    return _Stream(t, xyz, s.where, s.unit, s.unit_src, lines, s.origin, s.time_unit)

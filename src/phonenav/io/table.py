@@ -1,0 +1,165 @@
+"""Delimited text tables: sniff the delimiter and the decimal mark, skip preambles and comments,
+parse numbers fast (``np.loadtxt``) with a string fallback that names the bad cell."""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..data import RecordingError
+
+
+@dataclass
+class _Table:
+    """A parsed delimited text file: stripped header names and a (rows, cols) array of strings."""
+
+    where: str
+    header: list
+    data: np.ndarray | None  # strings (slow path), or None when ``floats`` holds the numbers
+    lines: np.ndarray  # 1-based line number of each data row
+    warnings: list
+    floats: np.ndarray | None = None
+    text: str = ""
+    delim: str = ","
+    comma: bool = False
+
+
+def _sniff(lines: list[str]) -> str:
+    sample = lines[1:6] if len(lines) > 1 else lines
+    for d in (";", "\t", ","):
+        counts = {ln.count(d) for ln in sample}
+        if len(counts) == 1 and counts.pop() >= 1:
+            return d
+    for d in (";", "\t", ","):
+        if lines[0].count(d) >= 1:
+            return d
+    return " " if len(lines[0].split()) > 1 else ","
+
+
+def _is_num(s: str) -> bool:
+    try:
+        float(s.strip().replace(",", "."))
+        return True
+    except ValueError:
+        return False
+
+
+def _split_rows(lines: list[str], d: str) -> list[list[str]]:
+    rows = [ln.split() for ln in lines] if d == " " else csv.reader(lines, delimiter=d, quotechar='"')
+    return [[c.strip().strip('"').strip() for c in r] for r in rows]
+
+
+_DECIMAL_COMMA = re.compile(r"^-?\d*,\d")
+
+
+def _parse_table(text: str, where: str, header: bool = True) -> _Table:
+    """Parse delimited text: sniff the delimiter and decimal mark, skip a preamble and comment lines,
+    drop a truncated final row (with a warning). All-numeric bodies take a fast path (np.loadtxt)."""
+    all_lines = text.splitlines()
+    keep = [(i + 1, ln) for i, ln in enumerate(all_lines) if ln.strip() and not ln.lstrip().startswith("#")]
+    if not keep:
+        raise RecordingError(where, "file is empty")
+    nums, lines = [k for k, _ in keep], [ln for _, ln in keep]
+    d = _sniff(lines)
+    first = _split_rows(lines[:3], d)
+    warnings: list[str] = []
+    h: list[str] = []
+    start = 0
+    if header:
+        # the header is the line (of the first three) with the most text fields: AndroSensor writes
+        # one preamble line before it
+        words = [sum(1 for c in r if c and not _is_num(c)) for r in first]
+        start = int(np.argmax(words))
+        h = first[start]
+        start += 1
+        while h and not h[-1]:
+            h = h[:-1]
+        ncol = len(h)
+    else:
+        ncol = max(len(r) for r in first)
+    body, bnums = lines[start:], nums[start:]
+    if not body:
+        raise RecordingError(where, "no data rows (header only)")
+    tail = _split_rows(body[-2:], d)
+    last = tail[-1][:ncol] if len(tail[-1]) > ncol and not any(tail[-1][ncol:]) else tail[-1]
+    if len(last) < ncol or (len(tail) > 1 and "" in last and "" not in tail[0]):
+        warnings.append(f"{where}: dropped a truncated final row (line {bnums[-1]})")
+        body, bnums = body[:-1], bnums[:-1]
+        if not body:
+            raise RecordingError(where, "no complete data rows")
+    comma = d != "," and any(_DECIMAL_COMMA.match(c) for r in _split_rows(body[:5], d) for c in r)
+    tab = _Table(where, h, None, np.asarray(bnums), warnings)
+    src = "\n".join(body)
+    try:
+        f = np.loadtxt(io.StringIO(src.replace(",", ".") if comma else src), delimiter=None if d == " " else d,
+                       dtype=float, ndmin=2, quotechar='"', comments=None)
+    except ValueError:
+        f = None
+    if f is not None and f.shape[1] == ncol:
+        tab.floats, tab.text, tab.delim, tab.comma = f, src, d, comma
+        if not header:
+            tab.header = [str(j) for j in range(ncol)]
+        return tab
+    rows = _split_rows(body, d)
+    for k, r in enumerate(rows):
+        if len(r) > ncol and not any(r[ncol:]):
+            rows[k] = r[:ncol]
+    lens = np.fromiter((len(r) for r in rows), int, len(rows))
+    if (lens != ncol).any():
+        k = int(np.argmax(lens != ncol))
+        raise RecordingError(where, f"line {bnums[k]} has {lens[k]} fields, expected {ncol}")
+    data = np.array(rows, dtype=str)
+    if comma:
+        data = np.char.replace(data, ",", ".")
+    tab.data = data
+    if not header:
+        tab.header = [str(j) for j in range(ncol)]
+    return tab
+
+
+def _num(tab: _Table, j: int) -> np.ndarray:
+    """Column ``j`` as float (empty cells -> NaN); a clear error on non-numeric junk."""
+    if tab.floats is not None:
+        return tab.floats[:, j]
+    col = tab.data[:, j]
+    col = np.where(col == "", "nan", col)
+    try:
+        return col.astype(float)
+    except ValueError:
+        for k, v in enumerate(col):
+            try:
+                float(v)
+            except ValueError:
+                raise RecordingError(
+                    tab.where, f"non-numeric value {v!r} in column {tab.header[j]!r} at line {tab.lines[k]}"
+                ) from None
+        raise
+
+
+def _strings(tab: _Table) -> np.ndarray:
+    """The cells as strings (also after the fast numeric path)."""
+    if tab.data is None:
+        tab.data = np.array(_split_rows(tab.text.split("\n"), tab.delim), dtype=str)
+        if tab.comma:
+            tab.data = np.char.replace(tab.data, ",", ".")
+    return tab.data
+
+
+def _ints(tab: _Table, j: int) -> np.ndarray | None:
+    """Column ``j`` as exact int64 when it holds integers (ns epoch time does not fit a float), else None."""
+    if tab.floats is not None:
+        f = tab.floats[:, j]
+        if not (np.isfinite(f).all() and (f == np.round(f)).all()):
+            return None
+        if np.abs(f).max() < 2.0**53:
+            return f.astype(np.int64)
+        return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j,
+                          dtype=np.int64, quotechar='"', comments=None, ndmin=1)
+    col = tab.data[:, j]
+    if np.char.isdigit(np.char.lstrip(col, "-")).all():
+        return col.astype(np.int64)
+    return None
