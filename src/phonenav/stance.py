@@ -21,8 +21,14 @@ bimodal, a low mode (stance) and a high mode (swing), decades apart; the thresho
 valley between them, found by Otsu's criterion (the split that maximises the between-class
 variance of ``log10 T``) over the samples of the walk (long stand-stills, which form a third,
 even lower mode, are left out so that they do not pull the split down), then moved
-``threshold_shift`` decades towards the low mode (stance boundaries: the valley itself lies in
-the roll of heel strike and heel-off, where the foot is not still). Only the *ratio*
+``threshold_shift`` = -0.5 decades towards the low mode (the valley itself lies in the roll of
+heel strike and heel-off, where the foot is not still). Measured (``benchmarks/bench_track.py``,
+same filter, level-floor aid on): x-io long walk final displacement 0.29 / 0.12 / 0.09 m for
+shifts 0 / -0.5 / -1 (SHOE), 0.22 / 0.07 / 0.09 m (angular-rate energy), 3.0 / 4.5 / 0.30 m
+(acceleration moving variance), 1.3 / 0.96 / 0.22 m (magnitude); on 20 simulated 10-stride walks
+at 200 Hz (SHOE) every stance found at all three shifts, worst boundary error 12 / 20 / 27 ms
+(-1 splits real stances in two on x-io: 55 stances for ~40 strides). SHOE at -0.5 is the
+default: it needs both sensors quiet, so it is the least sensitive to the one that is not. Only the *ratio*
 ``s_a / s_w`` of the SHOE weights matters then (a common scale shifts ``log10 T`` uniformly):
 it is fixed, 5.7 m/s^2 per rad/s (0.01 m/s^2 to 0.1 deg/s, as in the SHOE/pyshoe literature),
 not measured per file.
@@ -74,7 +80,7 @@ class StanceConfig:
     detector: str = "shoe"
     window_s: float = 0.03
     threshold: float | None = None
-    threshold_shift: float = 0.0
+    threshold_shift: float = -0.5
     seed_decades: float = 1.0
     min_stance_s: float = 0.05
     merge_gap_s: float = 0.02
@@ -193,7 +199,8 @@ def _runs(mask: np.ndarray) -> np.ndarray:
 
 
 def otsu_split(x: np.ndarray, bins: int = 256) -> tuple[float, float, float]:
-    """Otsu's split of the values ``x``: the cut maximising the between-class variance.
+    """Otsu's split of the values ``x``: the cut maximising the between-class variance (the middle
+    of the empty bins between well-separated modes, where that maximum is flat).
 
     Args:
         x: (M,) values (here ``log10 T``).
@@ -216,8 +223,9 @@ def otsu_split(x: np.ndarray, bins: int = 256) -> tuple[float, float, float]:
     with np.errstate(divide="ignore", invalid="ignore"):
         between = (mt * w0 - m0) ** 2 / (w0 * (1.0 - w0))
     between[~np.isfinite(between)] = -1.0
-    k = int(np.argmax(between))
-    split = float(edges[k + 1])
+    best = np.flatnonzero(between >= between.max() * (1.0 - 1e-9))  # a plateau over empty bins
+    k0, k1 = int(best[0]), int(best[-1])
+    split = float(0.5 * (edges[k0 + 1] + edges[k1 + 1]))
     lo, hi = x[x <= split], x[x > split]
     return split, float(lo.mean()) if lo.size else split, float(hi.mean()) if hi.size else split
 

@@ -13,7 +13,7 @@ import sys
 
 from ..data import RecordingError
 
-COMMANDS = ["seed", "simulate", "measure", "characterize", "calibrate", "accuracy", "demo"]
+COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo"]
 
 
 class UsageError(Exception):

@@ -1,0 +1,134 @@
+"""``phonenav track RECORDING --mount foot|hand|table``: the whole trajectory of a walk or a path.
+
+Reads the recording (folder, .zip or CSV; format detected), finds the stances (foot) or rests
+(hand, table), runs the filter and smoother (:func:`phonenav.track.track`), prints a summary and
+optionally writes the JSON, the smoothed trajectory as CSV and the report figures.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..data import RecordingError
+from .common import add_reader_options, load_profile, reader_options
+
+#: Drop-outs up to this long (s) are integrated across (a walk's IMU loses a few samples now and then).
+TRACK_MAX_GAP_S = 0.05
+
+CSV_COLUMNS = [("t", "s"), ("x", "m"), ("y", "m"), ("z", "m"), ("vx", "m/s"), ("vy", "m/s"), ("vz", "m/s"),
+               ("roll", "deg"), ("pitch", "deg"), ("yaw", "deg"),
+               ("sigma_x", "m"), ("sigma_y", "m"), ("sigma_z", "m"),
+               ("sigma_vx", "m/s"), ("sigma_vy", "m/s"), ("sigma_vz", "m/s"),
+               ("sigma_roll", "deg"), ("sigma_pitch", "deg"), ("sigma_yaw", "deg")]
+
+
+def register(sub) -> None:
+    p = sub.add_parser("track", help="track a walk (IMU on a foot) or a path with stops (phone in hand / on a table)",
+                       description="Navigate a whole recording: distance walked, final displacement (a loop's "
+                                   "closure error) +- sigma, the smoothed trajectory. Axes: x = the sensor's right "
+                                   "at the first rest, z up (no magnetometer: not east/north).")
+    p.add_argument("recording", metavar="RECORDING", help="IMU export: folder, .zip or CSV file")
+    p.add_argument("--mount", choices=["foot", "hand", "table"], required=True,
+                   help="foot: IMU on a shoe (stances); hand: phone carried with stops; table: slid with stops")
+    p.add_argument("--json", metavar="OUT", help="write the result as JSON")
+    p.add_argument("--csv", metavar="OUT", help="write the smoothed trajectory (one row per sample) as CSV")
+    p.add_argument("--report", metavar="DIR", help="write the figures (PNG) to DIR")
+    p.add_argument("--profile", metavar="SENSOR", default="smartphone",
+                   help="sensor profile: a JSON file (phonenav characterize) or a preset name (default smartphone)")
+    p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
+    p.add_argument("--level-floor", choices=["auto", "on", "off"], default="auto",
+                   help="hold every stance at the first one's height: auto (foot: when the walk is level), on, off")
+    p.add_argument("--heading-hold", action="store_true", help="hold the heading within each stance (off by default)")
+    add_reader_options(p)
+    p.set_defaults(func=run)
+
+
+def _check_outputs(args) -> None:
+    from .main import UsageError
+
+    src = os.path.realpath(args.recording)
+    for opt in ("json", "csv"):
+        out = getattr(args, opt)
+        if out and os.path.realpath(out) == src:
+            raise UsageError(f"--{opt} {out}: that is the recording being read; choose another file")
+
+
+def trajectory_table(res) -> np.ndarray:
+    """(N, 19) columns of :data:`CSV_COLUMNS` (angles in degrees) from a TrackResult.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult`.
+    """
+    return np.column_stack([res.t, res.p, res.v, np.degrees(res.euler), res.std_p, res.std_v,
+                            np.degrees(res.std_euler)])
+
+
+def write_csv(path: str, res) -> None:
+    """The smoothed trajectory as CSV with a ``name (unit)`` header.
+
+    Args:
+        path: output file.
+        res: a :class:`~phonenav.track.TrackResult`.
+    """
+    os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
+    header = ",".join(f"{n} ({u})" for n, u in CSV_COLUMNS)
+    np.savetxt(path, trajectory_table(res), delimiter=",", header=header, comments="", fmt="%.6f")
+
+
+def summary_lines(res, source: str = "") -> list[str]:
+    """The human summary of a TrackResult.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult`.
+        source: the recording's name for the first line.
+    """
+    d = res.final_displacement
+    lines = [f"{source}: {res.mount}, {res.duration_s:.1f} s, {len(res.rests)} "
+             f"{'stances' if res.mount == 'foot' else 'rests'}",
+             f"  distance (horizontal)  {res.distance_m:9.2f} m",
+             f"  final displacement     {np.linalg.norm(d):9.3f} m  +- {res.final_sigma:.3f} m  "
+             f"(x {d[0]:+.3f}, y {d[1]:+.3f}, z {d[2]:+.3f} m)",
+             f"  stance velocity sigma  {res.zupt_sigma * 100:9.2f} cm/s",
+             "  axes: x = the sensor's right at the first rest, z up (no magnetometer: not east/north)"]
+    if res.warnings:
+        lines.append("notices:")
+        lines += [f"  - [{w.code}] {w.message}" for w in res.warnings]
+    return lines
+
+
+def run(args) -> int:
+    from ..recording import read_recording, write_json
+    from ..track import TrackConfig, track
+
+    _check_outputs(args)
+    profile = load_profile(args.profile)
+    opts = reader_options(args)
+    opts.setdefault("max_gap", TRACK_MAX_GAP_S)
+    try:
+        imu = read_recording(args.recording, rate_hz=args.rate, **opts)
+    except TypeError:  # a reader without max_gap (it bridges drop-outs itself)
+        opts.pop("max_gap")
+        imu = read_recording(args.recording, rate_hz=args.rate, **opts)
+    cfg = TrackConfig(level_floor=args.level_floor, heading_hold=args.heading_hold)
+    try:
+        res = track(imu, args.mount, profile, cfg)
+    except RecordingError as exc:
+        raise RecordingError(args.recording, exc.problem) from None
+    print("\n".join(summary_lines(res, args.recording)))
+    if args.json:
+        write_json(args.json, res.to_json_dict())
+        print(f"wrote {args.json}")
+    if args.csv:
+        write_csv(args.csv, res)
+        print(f"wrote {args.csv}")
+    if args.report:
+        from ..plots.track import write_figures
+
+        for p in write_figures(res, args.report):
+            print(f"wrote {p}")
+    return 0
+
+
+__all__ = ["register", "run", "write_csv", "trajectory_table", "summary_lines"]

@@ -1,0 +1,155 @@
+"""Figures of a tracked walk or path (:class:`phonenav.track.TrackResult`).
+
+Top view with the stance points and the 1-sigma ellipse of the end point, height profile,
+speed with the stances shaded, the stance detector's statistic with its threshold, and the ZUPT
+innovations with their 1-sigma. Axes: x = the sensor's right at the first rest, z up (no
+magnetometer: never east/north).
+"""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .common import save, shade_rests  # noqa: E402
+
+AXES_NOTE = "x = sensor's right at the first rest"
+
+
+def _spans(res) -> np.ndarray:
+    t0 = res.t0_abs
+    return np.array([[r.t_start - t0, r.t_end - t0] for r in res.rests], float).reshape(-1, 2)
+
+
+def _mids(res) -> np.ndarray:
+    return np.array([(r.i_start + r.i_end - 1) // 2 for r in res.rests], int)
+
+
+def plot_top_view(res, path=None):
+    """x-y path, the stance points, and the 1-sigma ellipse of the end position.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult`.
+        path: save the figure here when given.
+    """
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.plot(res.p[:, 0], res.p[:, 1], "-", lw=1, color="C0", label="smoothed path")
+    k = _mids(res)
+    ax.plot(res.p[k, 0], res.p[k, 1], "o", ms=3, color="C1", label="stances / rests")
+    ax.plot(res.p[0, 0], res.p[0, 1], "k^", ms=8, label="start")
+    C = np.asarray(res.final_cov, float)[:2, :2]
+    w, V = np.linalg.eigh(C)
+    a = np.linspace(0, 2 * np.pi, 100)
+    e = (V @ (np.sqrt(np.maximum(w, 0.0))[:, None] * np.vstack([np.cos(a), np.sin(a)]))).T + res.p[-1, :2]
+    ax.plot(e[:, 0], e[:, 1], "r-", lw=1.5, label="end, 1-sigma")
+    ax.plot(res.p[-1, 0], res.p[-1, 1], "rx", ms=8)
+    d = np.linalg.norm(res.final_displacement)
+    ax.set_title(f"top view: {res.distance_m:.1f} m walked, end {d:.3f} m from start "
+                 f"(+- {res.final_sigma:.3f} m)")
+    ax.set_xlabel(f"x (m), {AXES_NOTE}")
+    ax.set_ylabel("y (m), z up")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return save(fig, path)
+
+
+def plot_height(res, path=None):
+    """Height z(t) with its 1-sigma band, stances shaded.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult`.
+        path: save the figure here when given.
+    """
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    shade_rests(ax, _spans(res), label="stance / rest")
+    ax.plot(res.t, res.p[:, 2], lw=1, label="z")
+    ax.fill_between(res.t, res.p[:, 2] - res.std_p[:, 2], res.p[:, 2] + res.std_p[:, 2], alpha=0.3, label="1-sigma")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("z up (m)")
+    ax.set_title("height profile" + (" (level-floor aid on)" if res.level_floor else ""))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_speed(res, path=None):
+    """Speed |v| with the stances shaded.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult`.
+        path: save the figure here when given.
+    """
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    shade_rests(ax, _spans(res), label="stance / rest")
+    ax.plot(res.t, np.linalg.norm(res.v, axis=1), lw=0.8, label="|v|")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("speed (m/s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_statistic(res, path=None):
+    """The stance detector's statistic (log scale) with its threshold (foot only).
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult` with a ``statistic``.
+        path: save the figure here when given.
+    """
+    st = res.statistic
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    if st is None:
+        ax.text(0.5, 0.5, "no stance statistic (hand/table: phone rest detector)", ha="center",
+                transform=ax.transAxes)
+        return save(fig, path)
+    shade_rests(ax, _spans(res), label="stance")
+    ax.semilogy(res.t, np.maximum(st.T, 1e-12), lw=0.6, label=f"{st.detector} statistic")
+    ax.axhline(st.threshold, color="r", lw=1, label=f"threshold (from the walk: {np.log10(st.threshold):.2f} decades)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("T")
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_innovations(res, path=None):
+    """ZUPT innovations per axis (m/s) with their +-1-sigma.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult` (its ``solution``).
+        path: save the figure here when given.
+    """
+    sol = res.solution
+    fig, axs = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    t = np.asarray(sol.zupt_t) - res.t0_abs
+    for k, ax in enumerate(axs):
+        ax.plot(t, sol.zupt_innovations[:, k], ".", ms=2)
+        ax.plot(t, sol.zupt_std[:, k], "k-", lw=0.5)
+        ax.plot(t, -sol.zupt_std[:, k], "k-", lw=0.5)
+        ax.set_ylabel(f"{'xyz'[k]} (m/s)")
+        ax.grid(True, alpha=0.3)
+    axs[0].set_title("ZUPT innovations and 1-sigma")
+    axs[-1].set_xlabel("t (s)")
+    return save(fig, path)
+
+
+def write_figures(res, folder: str) -> list[str]:
+    """All five figures as PNG files in ``folder``; returns their paths.
+
+    Args:
+        res: a :class:`~phonenav.track.TrackResult`.
+        folder: output folder (made if missing).
+    """
+    out = []
+    for name, fn in (("top_view", plot_top_view), ("height", plot_height), ("speed", plot_speed),
+                     ("statistic", plot_statistic), ("innovations", plot_innovations)):
+        p = os.path.join(folder, f"{name}.png")
+        plt.close(fn(res, p))
+        out.append(p)
+    return out
