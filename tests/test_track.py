@@ -7,7 +7,7 @@ import pytest
 
 from phonenav.cli.main import main
 from phonenav.data import ImuData
-from phonenav.recording import write_recording
+from phonenav.io import write_recording
 from phonenav.track import horizontal_distance, track
 from phonenav.walk import simulate_walk
 

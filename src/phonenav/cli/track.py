@@ -14,7 +14,8 @@ import numpy as np
 from ..data import RecordingError
 from .common import add_reader_options, load_profile, reader_options
 
-#: Drop-outs up to this long (s) are integrated across (a walk's IMU loses a few samples now and then).
+#: Time steps up to this long (s) are not gaps for a walk: the filter integrates across them
+#: (an 18 ms drop-out moves a foot by < 3 cm, within the stride's own uncertainty).
 TRACK_MAX_GAP_S = 0.05
 
 CSV_COLUMNS = [("t", "s"), ("x", "m"), ("y", "m"), ("z", "m"), ("vx", "m/s"), ("vy", "m/s"), ("vz", "m/s"),
@@ -99,18 +100,17 @@ def summary_lines(res, source: str = "") -> list[str]:
 
 
 def run(args) -> int:
-    from ..recording import read_recording, write_json
+    from ..io import read_recording, write_json
     from ..track import TrackConfig, track
 
     _check_outputs(args)
     profile = load_profile(args.profile)
     opts = reader_options(args)
-    opts.setdefault("max_gap", TRACK_MAX_GAP_S)
-    try:
-        imu = read_recording(args.recording, rate_hz=args.rate, **opts)
-    except TypeError:  # a reader without max_gap (it bridges drop-outs itself)
-        opts.pop("max_gap")
-        imu = read_recording(args.recording, rate_hz=args.rate, **opts)
+    if args.rate:
+        opts = opts.with_(rate_hz=args.rate)
+    if opts.max_gap is None:
+        opts = opts.with_(max_gap=TRACK_MAX_GAP_S)
+    imu = read_recording(args.recording, opts)  # duplicated rows dropped, short drop-outs bridged
     cfg = TrackConfig(level_floor=args.level_floor, heading_hold=args.heading_hold)
     try:
         res = track(imu, args.mount, profile, cfg)
