@@ -87,9 +87,10 @@ def test_noisier_phone_than_profile_is_measured_with_its_own_noise():
         measure_imu(imu, "box", prof, noise_from_data=False)
 
 
-def test_large_accelerometer_bias_rest_recovered_without_velocity_check():
-    """A 66 mg accelerometer bias turning with the phone makes the velocity check drop the rest
-    at D (seeded case); the pipeline retries without it and says so."""
+def test_large_accelerometer_bias_rest_kept_by_the_local_velocity_check():
+    """A 66 mg accelerometer bias turning with the phone made the velocity check drop the rest
+    at D (seeded case) when it compared each rest with the last accepted one; the local check
+    keeps it (D agrees with its other neighbour), so nothing is dropped or retried."""
     prof = preset("smartphone")
     sim = dataclasses.replace(prof, accel_bias_sigma=6 * prof.accel_bias_sigma)
     rng = np.random.default_rng(202)
@@ -97,7 +98,8 @@ def test_large_accelerometer_bias_rest_recovered_without_velocity_check():
     imu = simulate_imu(motion, sim, rng)
     m = measure_imu(imu, "box", prof)
     assert m.n_rests == 6
-    assert any("velocity check" in w for w in m.warnings)
+    found = m.details["rest_result"]
+    assert found.velocity_check and not found.rejected
     np.testing.assert_allclose(np.array(m.rests), motion.rests, atol=0.15)
     assert abs(m.height - 0.2) < 4 * m.height_sigma
 

@@ -81,8 +81,9 @@ class RestStatistic:
         D_threshold: ``chi2.isf(p_ref, 3)``.
         rest_mask: (N,) bool, final rest samples.
         noise: the :class:`NoiseLevels` used.
-        rejected: ``(i_start, i_end, reason)`` of the rest candidates the velocity check dropped
-            (``reason`` ``'velocity'`` or ``'jump'``), sample indices as in :class:`Rest`.
+        rejected: ``(i_start, i_end, reason, dropped)`` of the rest candidates the velocity check
+            dropped (``dropped`` True) or found doubtful but kept (False); ``reason`` ``'velocity'``
+            or ``'jump'``; sample indices as in :class:`Rest` (before boundary refinement).
     """
 
     t: np.ndarray
@@ -198,17 +199,27 @@ def _reference_statistic(F, sa, cand_sums, mask, short, long):
 def _velocity_check(F, wb, t, mask, sa, cfg, g):
     """Drop rests reached with a velocity or with an unexplained jump of the reference ``F``.
 
-    Between the last accepted rest (mean ``F_1`` over its last ``ref_samples``) and the next
-    candidate (``F_2``, first ``ref_samples``): the jump ``dF = F_2 - F_1`` can only come from the
+    The test between two rests ``i < j`` (means ``F_1`` over the last ``ref_samples`` of ``i``,
+    ``F_2`` over the first of ``j``): the jump ``dF = F_2 - F_1`` can only come from the
     accelerometer bias turning with the phone, ``|dF| <= accel_bias_max * theta`` with ``theta =
     sum |w_j - b_w| dt_j`` the gyro's turn angle over the gap (bound), so
     ``dF^T dF / (s_a^2 (1/n_1 + 1/n_2) + (accel_bias_max theta)^2) > chi2.isf(p_velocity, 3)``
-    means the candidate still accelerates (a plateau of a slow move). The velocity change is
+    means one of them still accelerates (a plateau of a slow move). The velocity change is
     ``dv = sum_gap (F_j - F_ref(t_j)) dt_j``,
     ``F_ref`` interpolated linearly in time between ``F_1`` and ``F_2``; under rest-to-rest
     ``dv ~ N(0, P)`` with ``P = s_a^2 sum dt^2 + (s_a^2/n_1 + s_a^2/n_2) (T_gap/2)^2 + (g s_th T_gap)^2``
-    (``s_th`` = ``attitude_sigma``); a rest with ``dv^T P^-1 dv > chi2.isf(p_velocity, 3)`` was
-    a pause of the acceleration at speed (mid-move of a slow move), not a rest.
+    (``s_th`` = ``attitude_sigma``); ``dv^T P^-1 dv > chi2.isf(p_velocity, 3)`` means one of them
+    was a pause of the acceleration at speed (mid-move of a slow move), not a rest.
+
+    The decision is local, so one rejection never drags the next rests with it: consecutive
+    candidates that pass the test are chained (a chain shares one velocity: zero, unless two pauses
+    of one move had the same speed). The first chain holds the recording's first rest and stays. A
+    later chain is dropped when the rests on either side of it pass the test with each other (it is
+    the odd one out: one or more pauses of one move). A single rest that fails with both neighbours
+    (or with its only one, at the end) while they fail with each other too is kept but reported:
+    the test cannot tell which is wrong (a large accelerometer bias turning with the phone does
+    this). Returns ``(mask, flagged)``, ``flagged`` the ``(i_start, i_end, reason, dropped)`` of the
+    dropped and the doubtful candidates.
     """
     seg = _segments(mask)
     if len(seg) < 2:
@@ -220,12 +231,10 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
     cdt2 = _csum(dt**2)
     cth = _csum(np.linalg.norm(wb, axis=1) * dt)
     thr = stats.chi2.isf(cfg.p_velocity, 3)
-    keep = np.ones(len(seg), bool)
-    rejected = []
-    last = 0
-    for c in range(1, len(seg)):
-        a0, a1 = seg[last]
-        b0, b1 = seg[c]
+
+    def fails(i, j):
+        a0, a1 = seg[i]
+        b0, b1 = seg[j]
         na, nb = min(a1 - a0, cfg.ref_samples), min(b1 - b0, cfg.ref_samples)
         ga = F[a1 - na:a1].mean(axis=0)
         gb = F[b0:b0 + nb].mean(axis=0)
@@ -240,13 +249,34 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
         dF = gb - ga
         th = cth[b0] - cth[a1]
         Pj = sa**2 * (1 / na + 1 / nb) + (cfg.accel_bias_max * th) ** 2
-        if (dv @ dv) / P > thr or (dF @ dF) / Pj > thr:
-            keep[c] = False
-            rejected.append((int(b0), int(b1), "velocity" if (dv @ dv) / P > thr else "jump"))
-        else:
-            last = c
-    return _mask_from(seg[keep], len(mask)), tuple(rejected)
+        if (dv @ dv) / P > thr:
+            return "velocity"
+        if (dF @ dF) / Pj > thr:
+            return "jump"
+        return None
 
+    link = [fails(c - 1, c) for c in range(1, len(seg))]
+    chains = [[0]]
+    for c in range(1, len(seg)):
+        if link[c - 1] is None:
+            chains[-1].append(c)
+        else:
+            chains.append([c])
+    keep = np.ones(len(seg), bool)
+    rejected = []
+    for x in range(1, len(chains)):
+        chain = chains[x]
+        reason = link[chain[0] - 1]
+        if x + 1 < len(chains) and fails(chains[x - 1][-1], chains[x + 1][0]) is None:
+            drop = True  # its neighbours agree with each other: it is the odd one out
+        elif len(chain) == 1:
+            drop = None  # it disagrees with its neighbours, and they with each other
+        else:
+            continue
+        if drop:
+            keep[chain] = False
+        rejected += [(int(seg[c][0]), int(seg[c][1]), reason, bool(drop)) for c in chain]
+    return _mask_from(seg[keep], len(mask)), tuple(rejected)
 
 
 def _confirm_gaps(mask, ratio):

@@ -22,6 +22,14 @@ REST_MARGIN_S = 0.1
 #: start or stop the logger, a knock on the table): no hand moves a phone between corners so fast.
 JOLT_MAX_S = 0.35
 
+#: :func:`refine_rests` may cut at most this much (s) of a rest's edge; each edge is compared
+#: with the next ``2 REFINE_EDGE_S`` of the rest (rests up to ``4 REFINE_EDGE_S``: the middle half).
+REFINE_EDGE_S = 1.0
+
+#: A still period (accelerometer and gyro both at noise level) this long (s) is a rest even when
+#: the velocity check drops it, where no rest count can decide (path, polygon).
+STILL_EVIDENCE_S = 1.0
+
 #: Rests whose detector confidence is below this get a notice.
 LOW_CONFIDENCE = 0.5
 
@@ -87,42 +95,64 @@ def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S) -> list:
     return out
 
 
-def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1e-3) -> list:
-    """Rests cut back to where the data agree with the still core (middle half) of each rest.
+def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1e-3,
+                 edge_s: float = REFINE_EDGE_S) -> list:
+    """Rests cut back to where the data agree with the still core of each rest next to each edge.
 
-    Per sample ``d_j = |f_j - f_core|^2 / s_f^2 + |w_j - w_core|^2 / s_w^2`` (core means, per-axis
-    noise variances from the core), averaged over ``window_s``: chi2(6 m)/m for a still phone.
-    Each edge moves inward past the last window above the ``1 - p_false`` quantile, so a rest that
-    a detector let run into the slow end or start of a move is not used for zero-velocity updates
-    there. The core itself is always kept.
+    Each edge is searched over the outer quarter of the rest, at most ``edge_s``; its reference
+    (the core) is the next ``2 edge_s`` of the rest inward from that (for rests up to
+    ``4 edge_s`` long: the middle half, one core for both edges). Per sample
+    ``d_j = |f_j - f_core|^2 / s_f^2 + |w_j - w_core|^2 / s_w^2`` (core means, per-axis noise
+    variances from the core), averaged over ``window_s``: chi2(6 m)/m for a still phone. The edge
+    moves inward past the last window above the ``1 - p_false`` quantile, so a rest that a detector
+    let run into the slow end or start of a move is not used for zero-velocity updates there. The
+    core is always kept, an edge at the recording's start or end is not cut (no move there), and
+    a long rest (a user who forgot to stop) keeps the part next to the
+    move: a core far from the edge would disagree with it only through the slow bias wander.
 
     Args:
         imu: the recording.
         rests: rests in time order.
         window_s: averaging window of ``d_j``, s.
         p_false: false-alarm probability per window of a still phone.
+        edge_s: longest stretch of a rest's edge that may be cut, s.
     """
     t, f, w = imu.t, imu.accel, imu.gyro
+    n = len(t)
     m = max(int(round(window_s * imu.rate_hz)), 1)
+    qmax = max(int(round(edge_s * imu.rate_hz)), 1)
     thr = stats.chi2.ppf(1.0 - p_false, 6 * m) / m
     out = []
     for r in rests:
         a, b = int(r.i_start), int(r.i_end)
-        q = (b - a) // 4
+        q = min((b - a) // 4, qmax)
         c0, c1 = a + q, b - q
         if c1 - c0 < 8:
             out.append(r)
             continue
-        sf = np.maximum(f[c0:c1].var(axis=0).mean(), 1e-12)
-        sw = np.maximum(w[c0:c1].var(axis=0).mean(), 1e-16)
-        d = (((f[a:b] - f[c0:c1].mean(axis=0)) ** 2).sum(1) / sf
-             + ((w[a:b] - w[c0:c1].mean(axis=0)) ** 2).sum(1) / sw)
-        cs = np.concatenate([[0.0], np.cumsum(d)])
-        win = (cs[m:] - cs[:-m]) / m  # window starting at each sample of the rest
-        bad = win > thr
-        head = np.flatnonzero(bad[: c0 - a])
-        tail = np.flatnonzero(bad[max(c1 - a - m + 1, 0):]) + max(c1 - a - m + 1, 0)
-        a2 = a + (int(head[-1]) + m if head.size else 0)
-        b2 = a + (int(tail[0]) if tail.size else b - a)
+        a2 = a + _edge_cut(f, w, a, c0, c0, min(c1, c0 + 2 * qmax), m, thr, head=True) if a > 0 else a
+        b2 = b - _edge_cut(f, w, c1, b, max(c0, c1 - 2 * qmax), c1, m, thr, head=False) if b < n else b
         out.append(with_bounds(r, min(a2, c0), max(b2, c1), t))
     return out
+
+
+def _edge_cut(f, w, e0, e1, k0, k1, m, thr, head: bool) -> int:
+    """Samples to cut from the edge ``[e0, e1)`` of a rest whose adjacent core is ``[k0, k1)``.
+
+    The windowed statistic runs over the edge and the core (head: edge first); the cut reaches
+    past the last window (head) / up to the first window (tail) above ``thr`` that starts in the
+    edge.
+    """
+    lo, hi = (e0, k1) if head else (k0, e1)
+    sf = np.maximum(f[k0:k1].var(axis=0).mean(), 1e-12)
+    sw = np.maximum(w[k0:k1].var(axis=0).mean(), 1e-16)
+    d = (((f[lo:hi] - f[k0:k1].mean(axis=0)) ** 2).sum(1) / sf
+         + ((w[lo:hi] - w[k0:k1].mean(axis=0)) ** 2).sum(1) / sw)
+    cs = np.concatenate([[0.0], np.cumsum(d)])
+    bad = (cs[m:] - cs[:-m]) / m > thr  # window starting at each sample
+    if head:
+        idx = np.flatnonzero(bad[: e1 - e0])
+        return int(idx[-1]) + m if idx.size else 0
+    start = max(e0 - lo - m + 1, 0)
+    idx = np.flatnonzero(bad[start:]) + start
+    return (hi - lo) - int(idx[0]) if idx.size else 0

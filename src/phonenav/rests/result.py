@@ -16,7 +16,7 @@ from ..data import ImuData, Notice
 from .config import Rest, RestConfig
 from .detector import rest_statistic, rests_of
 from .noise import NoiseLevels, adapt_profile, noise_from_data, noise_from_profile, scaled
-from .post import JOLT_MAX_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
+from .post import JOLT_MAX_S, STILL_EVIDENCE_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
 
 
 @dataclass(frozen=True)
@@ -122,6 +122,11 @@ class RestResult:
         return [[self.rests[g[0]].t_start - t0, self.rests[g[-1]].t_end - t0] for g in self.groups]
 
 
+def _overlaps(rest, spans) -> bool:
+    """Whether ``rest`` shares a sample with any ``(i_start, i_end)`` of ``spans``."""
+    return any(rest.i_start < b and rest.i_end > a for a, b in spans)
+
+
 def count_fits(n_corners: int, n_expected: int | None, exact: bool) -> bool:
     """Whether ``n_corners`` suits a protocol of ``n_expected`` rests (exactly, or at least).
 
@@ -138,14 +143,16 @@ def count_fits(n_corners: int, n_expected: int | None, exact: bool) -> bool:
 def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
                n_expected: int | None = None, exact: bool = False, rests=None,
                adapt_noise: bool = True, margin_s: float = REST_MARGIN_S,
-               jolt_max_s: float = JOLT_MAX_S) -> RestResult:
+               jolt_max_s: float = JOLT_MAX_S, still_s: float = STILL_EVIDENCE_S) -> RestResult:
     """Find the rests of ``imu`` and everything a measurement needs to know about them.
 
     Steps: the noise from the data (once, :func:`~.noise.noise_from_data`); with a ``profile``
     and ``adapt_noise``, its densities raised to the data's where the data are noisier
-    (:func:`~.noise.adapt_profile`); detection (:func:`~.detector.rest_statistic`); when the
-    corners do not fit ``n_expected``, a retry without the velocity check, kept if it fits and
-    finds more; jolt grouping (:func:`~.post.group_jolts`, gaps below ``jolt_max_s``); the ZUPT
+    (:func:`~.noise.adapt_profile`); detection (:func:`~.detector.rest_statistic`). When the
+    velocity check dropped still periods: with an exact count (``exact``) that the corners do not
+    fit, a retry without the check, kept if it fits and finds more; without one, each dropped
+    period lasting ``still_s`` or more is used as a rest (notice ``rest-restored``). Still periods
+    dropped in the end are reported (``rejected``, notice ``rest-rejected``). Then jolt grouping (:func:`~.post.group_jolts`, gaps below ``jolt_max_s``); the ZUPT
     intervals (:func:`~.post.refine_rests` then :func:`~.post.trim_rests` by ``margin_s``; none
     when ``margin_s <= 0``).
 
@@ -160,6 +167,8 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
         adapt_noise: raise the profile's noise densities to the recording's.
         margin_s: ZUPT intervals keep this far (s) from every move.
         jolt_max_s: rests closer than this (s) are one corner.
+        still_s: without an exact count, a still period the velocity check dropped is used as a
+            rest when it lasts at least this long, s.
 
     Returns:
         A :class:`RestResult`.
@@ -181,21 +190,54 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     if rests is None:
         st = rest_statistic(imu, cfg, noise=noise)
         found = rests_of(imu, st, cfg)
-        if not count_fits(len(group_jolts(found, jolt_max_s)), n_expected, exact):
+        flagged = st.rejected
+        t = imu.t
+        dropped = [(a, b, why) for a, b, why, gone in flagged if gone]
+        fits = count_fits(len(group_jolts(found, jolt_max_s)), n_expected, exact)
+        if dropped and (not fits or not exact):
             cfg_off = replace(cfg, p_velocity=0.0)
             st_off = rest_statistic(imu, cfg_off, noise=noise)
             retry = rests_of(imu, st_off, cfg_off)
-            if count_fits(len(group_jolts(retry, jolt_max_s)), n_expected, exact) and len(retry) > len(found):
-                notices.append(Notice(
-                    "velocity-check-off",
-                    f"{len(retry) - len(found)} rest(s) were found only without the detector's velocity "
-                    "check (a large accelerometer bias turning with the phone, or a very slow move): "
-                    "check the rest times"))
-                st, found, velocity_check = st_off, retry, False
+            if exact:
+                if count_fits(len(group_jolts(retry, jolt_max_s)), n_expected, exact) and len(retry) > len(found):
+                    notices.append(Notice(
+                        "velocity-check-off",
+                        f"{len(retry) - len(found)} rest(s) were found only without the detector's velocity "
+                        "check (a large accelerometer bias turning with the phone, or a very slow move): "
+                        "check the rest times"))
+                    st, found, velocity_check = st_off, retry, False
+                    dropped = []
+            else:
+                # no count to check: a dropped still period comes back on its own evidence
+                still = [(a, b, why) for a, b, why in dropped if t[b - 1] - t[a] >= still_s]
+                back = [r for r in retry if _overlaps(r, [(a, b) for a, b, _ in still])]
+                if back:
+                    t0 = float(t[0])
+                    when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s" for r in back)
+                    notices.append(Notice(
+                        "rest-restored",
+                        f"{len(back)} rest(s) failed the detector's velocity check but the phone was clearly "
+                        f"still there for >= {still_s:.1f} s ({when}): used as rests; check the rest times"))
+                    found = sorted([r for r in retry if _overlaps(r, [(x.i_start, x.i_end) for x in found])] + back,
+                                   key=lambda r: r.i_start)
+                    dropped = [d for d in dropped if d not in still]
         rests = found
         noise = st.noise
-        t = imu.t
-        rejected = tuple(RejectedRest(float(t[a]), float(t[b - 1]), a, b, why) for a, b, why in st.rejected)
+        rejected = tuple(RejectedRest(float(t[a]), float(t[b - 1]), a, b, why) for a, b, why in dropped)
+        t0 = float(t[0])
+        if rejected:
+            when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s ({r.reason})" for r in rejected[:12])
+            notices.append(Notice(
+                "rest-rejected",
+                f"{len(rejected)} still period(s) were not used as rests because the phone was still moving "
+                f"by the velocity check: {when}{', ...' if len(rejected) > 12 else ''}"))
+        doubt = [(a, b, why) for a, b, why, gone in flagged if not gone]
+        if doubt and velocity_check:
+            when = ", ".join(f"{t[a] - t0:.1f}-{t[b - 1] - t0:.1f} s" for a, b, _ in doubt[:12])
+            notices.append(Notice(
+                "velocity-check-inconclusive",
+                f"the detector's velocity check could not decide whether {len(doubt)} rest(s) were still "
+                f"({when}; a large accelerometer bias turning with the phone?): used as rests"))
     rests = tuple(rests)
     groups = tuple(tuple(g) for g in group_jolts(list(rests), jolt_max_s))
     corners = tuple(max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups)
