@@ -13,7 +13,8 @@ import sys
 
 from ..data import RecordingError
 
-COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo"]
+COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo",
+            "record", "phyphox_experiment"]
 
 
 class UsageError(Exception):
