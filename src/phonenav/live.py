@@ -3,15 +3,15 @@
 :class:`RestTracker` is fed the growing accelerometer and gyro streams (as they arrive from the
 phone) and returns :class:`LiveEvent` s: a rest began on a corner, it lasted long enough (move on),
 it ended (the rest is counted, with its duration), the shape's rests are complete. It counts rests
-with the detector ``measure`` uses (:func:`phonenav.rests.detect_rests` with the profile's noise
-raised to the recording's, :func:`phonenav.pipeline.adapt_noise`, and jolts merged into one corner,
-:func:`phonenav.pipeline.group_jolts`), but runs it only on a trailing window: from just before the
+with the detector ``measure`` uses (:func:`phonenav.rests.find_rests`: the profile's noise raised
+to the recording's, the window and reference tests, the velocity check, jolts merged into one
+corner), but runs it only on a trailing window: from just before the
 last counted rest to the newest sample. The cost of an update is therefore bounded by one rest, one
 move and the current rest (~1000 samples at 100 Hz, a few ms), whatever the recording's length; the
 final measurement re-runs everything on the whole saved recording.
 
 A rest counts (is "settled") once the phone has moved for ``settle_s`` after it, longer than a jolt
-(:data:`phonenav.pipeline.JOLT_MAX_S`), so a tap on the screen does not split a corner in two.
+(:data:`phonenav.rests.JOLT_MAX_S`), so a tap on the screen does not split a corner in two.
 No I/O here.
 """
 
@@ -29,9 +29,6 @@ TARGET_REST_S = 2.0
 
 #: The window starts this long before the last counted rest, s.
 WINDOW_MARGIN_S = 0.5
-
-#: Re-estimate the noise levels from the data at most this often, s of recording.
-NOISE_EVERY_S = 5.0
 
 
 def corner_labels(shape: str, n: int) -> list[str]:
@@ -97,14 +94,13 @@ class RestTracker:
 
     def __init__(self, shape: str, profile=None, n_rests: int | None = None, rest_config=None,
                  target_rest_s: float = TARGET_REST_S):
-        from .pipeline import JOLT_MAX_S
+        from .rests import JOLT_MAX_S
 
         if profile is None:
             from .imu import preset
 
             profile = preset("smartphone")
         self.shape = shape
-        self.base_profile = profile
         self.profile = profile
         self.rest_config = rest_config
         self.needed = rests_needed(shape, n_rests)
@@ -114,10 +110,18 @@ class RestTracker:
         self.current: tuple[float, float] | None = None  # the rest the phone is in now
         self._said_start = False
         self._said_enough = False
-        self._noise_at = -np.inf
         self.t0: float | None = None
         self.complete = False
         self.updates = 0
+
+    def warm_up(self) -> None:
+        """Run the detector once on 3 s of a still phone, so the first live update does not pay
+        for compiling its numba kernels (~1 s when the cache is cold)."""
+        from .rests import find_rests
+
+        t = np.arange(300) * 0.01
+        still = ImuData(t, np.tile([0.0, 0.0, 9.81], (300, 1)), np.zeros((300, 3)), meta={"source": "warm-up"})
+        find_rests(still, self.rest_config, profile=self.profile, margin_s=0.0)
 
     def _labels(self, k: int) -> str:
         return corner_labels(self.shape, k + 1)[k]
@@ -146,8 +150,7 @@ class RestTracker:
         Returns:
             The new events, in time order (empty when nothing changed).
         """
-        from .pipeline import adapt_noise, group_jolts
-        from .rests import detect_rests
+        from .rests import find_rests
 
         if len(t_accel) < 10 or len(t_gyro) < 10 or self.complete:
             return []
@@ -158,11 +161,10 @@ class RestTracker:
             return []
         self.updates += 1
         t_now = float(imu.t[-1]) - self.t0
-        if t_now >= 1.5 and t_now - self._noise_at >= NOISE_EVERY_S:
-            self.profile, _ = adapt_noise(imu, self.base_profile)
-            self._noise_at = t_now
-        rests = detect_rests(imu, config=self.rest_config, profile=self.profile)
-        spans = [(rests[g[0]].t_start - self.t0, rests[g[-1]].t_end - self.t0) for g in group_jolts(rests)]
+        found = find_rests(imu, self.rest_config, profile=self.profile, margin_s=0.0,
+                           jolt_max_s=self.settle_s - 0.1)
+        rests = found.rests
+        spans = [(rests[g[0]].t_start - self.t0, rests[g[-1]].t_end - self.t0) for g in found.groups]
         last_end = self.counted[-1][1] if self.counted else -np.inf
         spans = [s for s in spans if s[0] > last_end + 0.05]
         events: list[LiveEvent] = []

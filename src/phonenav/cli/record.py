@@ -143,6 +143,7 @@ class Recorder:
         device = " ".join(p for p in (self.meta.get("deviceBrand"), self.meta.get("deviceModel")) if p)
         self.say(f"connected to {self.client.label}: '{title}'" + (f" on {device}" if device else ""))
         self.reader = StreamReader(self.client, specs)
+        self.tracker.warm_up()
         self._retry(lambda: self.client.control("clear"), "clearing")
         ok = self._retry(lambda: self.client.control("start"), "starting")
         if not ok:
