@@ -17,7 +17,7 @@ from phyphox_fakeserver import FakePhone, FakePhyphoxServer, as_received, simula
 from phonenav.cli.main import main  # noqa: E402
 from phonenav.data import ImuData  # noqa: E402
 from phonenav.live import RestTracker, corner_labels  # noqa: E402
-from phonenav.recording import write_recording  # noqa: E402
+from phonenav.io import write_recording  # noqa: E402
 from phonenav.rests import find_rests  # noqa: E402
 
 

@@ -12,7 +12,7 @@ import pytest
 
 from phonenav.cli.main import main
 from phonenav.phyphox_experiment import ACCEL_BUFFERS, EXPORT_COLUMNS, GYRO_BUFFERS, experiment_xml
-from phonenav.recording import read_recording
+from phonenav.io import read_recording
 
 
 def test_experiment_structure_and_references():

@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from phyphox_fakeserver import FakePhone, FakePhyphoxServer, as_received, java_format, nudge  # noqa: E402
 
 from phonenav.data import RecordingError  # noqa: E402
-from phonenav.phyphox_remote import (PhoneUnreachable, PhyphoxClient, StreamReader, find_streams,  # noqa: E402
+from phonenav.io.phyphox_remote import (PhoneUnreachable, PhyphoxClient, StreamReader, find_streams,  # noqa: E402
                                      parse_address)
 
 

@@ -61,7 +61,7 @@ def run(args) -> int:
     import segno
 
     from ..phyphox_experiment import experiment_xml
-    from ..phyphox_remote import lan_address, serve_files
+    from ..io.phyphox_remote import lan_address, serve_files
     from .main import UsageError
 
     try:

@@ -98,7 +98,7 @@ class Recorder:
 
     def _retry(self, what, label: str):
         """Call ``what()`` until it answers; messages on trouble; None after ``give_up_s``."""
-        from ..phyphox_remote import PhoneUnreachable
+        from ..io.phyphox_remote import PhoneUnreachable
 
         first, wait, said = None, 0.25, False
         while True:
@@ -126,7 +126,7 @@ class Recorder:
 
     def connect(self):
         """Check the experiment's buffers, read the device, clear and start the measurement."""
-        from ..phyphox_remote import StreamReader, find_streams
+        from ..io.phyphox_remote import StreamReader, find_streams
 
         config = self._retry(self.client.config, "connecting")
         if config is None:
@@ -227,7 +227,7 @@ def save_segment(path: str, segment, start_unix: float | None, meta: dict) -> fl
         meta: the phone's ``/meta`` answer (device model and brand).
     """
     from ..data import ImuData, RecordingError, align_streams
-    from ..recording import write_recording
+    from ..io import write_recording
 
     (ta, a), (tg, w) = (segment.streams[r].arrays() for r in ("accel", "gyro"))
     if len(ta) < 2 or len(tg) < 2:
@@ -243,8 +243,8 @@ def save_segment(path: str, segment, start_unix: float | None, meta: dict) -> fl
 
 
 def run(args) -> int:
-    from ..phyphox_remote import PhyphoxClient, parse_address
-    from ..recording import write_json
+    from ..io.phyphox_remote import PhyphoxClient, parse_address
+    from ..io import write_json
     from .common import load_profile
     from .main import UsageError
     from .measure import measure_file, summary_lines

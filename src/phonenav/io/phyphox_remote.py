@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .data import RecordingError
+from ..data import RecordingError
 
 #: phyphox's default remote-access port on Android (iOS serves on 80).
 DEFAULT_PORT = 8080
