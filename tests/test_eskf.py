@@ -12,6 +12,7 @@ from scipy.stats import chi2
 
 from phonenav import eskf
 from phonenav.eskf import FilterConfig, discretize, error_model, run_filter
+from phonenav.eskf.discrete import build_F, discrete, transition
 from phonenav.frames import euler_to_dcm, quat_to_dcm, so3_exp, so3_log
 from phonenav.imu import preset, simulate_imu
 from phonenav.motion import box
@@ -92,11 +93,74 @@ def test_kernel_discretisation_matches_van_loan(attitude):
     qc = np.diag(G @ Q @ G.T).copy()
     Phi = np.empty((15, 15))
     Qd = np.empty((15, 15))
-    eskf._discrete(F, qc, T, 3, Phi, Qd)
+    discrete(F, qc, T, 3, Phi, Qd)
     tol = 1e-12 if attitude == "n" else 1e-4  # n frame + random walk: F nilpotent, series exact
     assert np.max(np.abs(Phi - Phi_ref)) < tol
     scale = np.sqrt(np.outer(np.diag(Qd_ref), np.diag(Qd_ref)))
     assert np.max(np.abs(Qd - Qd_ref) / scale) < 2e-3
+
+
+@pytest.mark.parametrize("attitude", ["n", "b"])
+@pytest.mark.parametrize("bias_model", ["random_walk", "gauss_markov"])
+def test_kernel_F_is_the_reference_error_model(attitude, bias_model):
+    """The forward kernel's F (built from the segment means it accumulates over an epoch) equals
+    ``error_model`` at those means, and its Phi equals Van Loan's to the series' order.
+
+    Inputs constant over the epoch (no rotation: w = 0 in the n-frame case keeps R~ constant, so
+    the interval means are exact); in the b frame a constant rate turns R~, so the kernel's mean
+    R~ is compared with the mean of the nominal's R~ over the samples.
+    """
+    from phonenav.eskf.state import IE, SEG_R, SEG_T, SEG_W
+
+    rng = np.random.default_rng(31)
+    fs, n = 100.0, 11
+    t = np.arange(n) / fs
+    R0 = euler_to_dcm([0.1, -0.2, 0.3])
+    f = np.tile(np.array([0.0, 0.0, 9.81]) @ R0 + rng.normal(0, 0.5, 3), (n, 1))
+    w = np.tile(rng.normal(0, 0.3, 3) if attitude == "b" else np.zeros(3), (n, 1))
+    cfg = FilterConfig(attitude=attitude, bias_model=bias_model, R0=R0, cov_step=n - 1,
+                       zupt=False, zaru=False)
+    sol = run_filter(ImuData(t, f, w), [], PROF, cfg, smooth=False, store_covariances=True)
+    assert list(sol.epoch_index) == [0, n - 1]
+    # the kernel's own segment means, recomputed here from the nominal trajectory
+    Rs = quat_to_dcm(sol.q[:-1])
+    seg = np.zeros(22)
+    seg[SEG_R:SEG_R + 9] = Rs.mean(axis=0).ravel()
+    if attitude == "n":
+        seg[9:18] = -np.mean([eskf.model.skew(Rk @ f[0]) for Rk in Rs], axis=0).ravel()
+    else:
+        seg[9:18] = -np.mean([Rk @ eskf.model.skew(f[0]) for Rk in Rs], axis=0).ravel()
+        seg[SEG_W:SEG_W + 3] = w[0]
+    seg[SEG_T] = t[-1]
+    gm = bias_model == "gauss_markov"
+    F = np.empty((15, 15))
+    build_F(seg, attitude == "b", 1 / PROF.accel_bias_tau if gm else 0.0,
+            1 / PROF.gyro_bias_tau if gm else 0.0, F)
+    Fref, G, Q = error_model(Rs.mean(axis=0), f[0], w[0], PROF, attitude, bias_model)
+    if attitude == "n":  # R~ constant: F is the reference's exactly
+        assert np.max(np.abs(F - Fref)) < 1e-12
+    else:  # mean of R~ S(f) = (mean R~) S(f): linear in R~
+        assert np.max(np.abs(F - Fref)) < 1e-12 * np.max(np.abs(Fref))
+    assert F[IE, IE + 1] == (w[0, 2] if attitude == "b" else 0.0)
+    # the covariance the kernel propagated over the epoch = Phi P0 Phi' + Qd of the reference
+    T = t[-1]
+    Phi_ref, Qd_ref = discretize(Fref, G, Q, T)
+    Phi = np.empty((15, 15))
+    transition(F, T, 3, Phi)
+    FT = Fref * T
+    series = np.eye(15) + FT + FT @ FT / 2 + FT @ FT @ FT / 6
+    assert np.max(np.abs(Phi - series)) < 1e-12
+    # the series' truncation: |expm(FT) - series| <= |FT|^4 / 4! e^|FT| (exact if F^4 = 0)
+    a = np.linalg.norm(FT, 2)
+    assert np.linalg.norm(Phi - Phi_ref, 2) <= a**4 / 24 * np.exp(a) + 1e-12
+    P0 = sol.meta["P0"]
+    P1 = sol.meta["epoch_P_filter"][1]
+    trap = np.ones(15)
+    trap[3:6] = 1 - 0.5 / (n - 1)  # the trapezoidal end-sample weighting of the white accel noise
+    Qd_ref = np.diag(np.sqrt(trap)) @ Qd_ref @ np.diag(np.sqrt(trap))
+    P1_ref = Phi_ref @ P0 @ Phi_ref.T + Qd_ref
+    scale = np.sqrt(np.outer(np.diag(P1_ref), np.diag(P1_ref)))
+    assert np.max(np.abs(P1 - P1_ref) / scale) < 2e-3
 
 
 @pytest.mark.parametrize("attitude", ["n", "b"])

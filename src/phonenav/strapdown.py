@@ -45,6 +45,7 @@ import numpy as np
 
 from .frames import GRAVITY, dcm_to_euler, dcm_to_quat, gravity_n, quat_to_dcm
 from .data import ImuData
+from .quat import body_rate_derivative, dcm_to_quat_rows, nav_rate_derivative, normalized, rotate_vector
 from .units import EARTH_RATE
 
 
@@ -103,24 +104,17 @@ class NavSolution:
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _deriv(qx, qy, qz, qw, vx, vy, vz, wx, wy, wz, fx, fy, fz, gx, gy, gz, ex, ey, ez, earth):
     """Right-hand side: ``dq = q (x) w/2 - e (x) q/2``, ``dv = R(q) f + g - 2 e x v`` (e terms if ``earth``)."""
-    # q (x) (w, 0)
-    dqx = 0.5 * (qw * wx + qy * wz - qz * wy)
-    dqy = 0.5 * (qw * wy + qz * wx - qx * wz)
-    dqz = 0.5 * (qw * wz + qx * wy - qy * wx)
-    dqw = -0.5 * (qx * wx + qy * wy + qz * wz)
-    # R(q) f = f + 2 qw (u x f) + 2 u x (u x f), u = (qx, qy, qz)
-    tx = 2.0 * (qy * fz - qz * fy)
-    ty = 2.0 * (qz * fx - qx * fz)
-    tz = 2.0 * (qx * fy - qy * fx)
-    dvx = fx + qw * tx + qy * tz - qz * ty + gx
-    dvy = fy + qw * ty + qz * tx - qx * tz + gy
-    dvz = fz + qw * tz + qx * ty - qy * tx + gz
+    dqx, dqy, dqz, dqw = body_rate_derivative(qx, qy, qz, qw, wx, wy, wz)
+    rfx, rfy, rfz = rotate_vector(qx, qy, qz, qw, fx, fy, fz)
+    dvx = rfx + gx
+    dvy = rfy + gy
+    dvz = rfz + gz
     if earth:
-        # - (e, 0) (x) q / 2 and the Coriolis term
-        dqx -= 0.5 * (qw * ex + ey * qz - ez * qy)
-        dqy -= 0.5 * (qw * ey + ez * qx - ex * qz)
-        dqz -= 0.5 * (qw * ez + ex * qy - ey * qx)
-        dqw += 0.5 * (ex * qx + ey * qy + ez * qz)
+        ndx, ndy, ndz, ndw = nav_rate_derivative(qx, qy, qz, qw, ex, ey, ez)
+        dqx -= ndx
+        dqy -= ndy
+        dqz -= ndz
+        dqw -= ndw
         dvx -= 2.0 * (ey * vz - ez * vy)
         dvy -= 2.0 * (ez * vx - ex * vz)
         dvz -= 2.0 * (ex * vy - ey * vx)
@@ -157,8 +151,7 @@ def _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, e):
     nqy = qy + s * (a1[1] + 2.0 * a2[1] + 2.0 * a3[1] + a4[1])
     nqz = qz + s * (a1[2] + 2.0 * a2[2] + 2.0 * a3[2] + a4[2])
     nqw = qw + s * (a1[3] + 2.0 * a2[3] + 2.0 * a3[3] + a4[3])
-    inv = 1.0 / np.sqrt(nqx * nqx + nqy * nqy + nqz * nqz + nqw * nqw)
-    q[0], q[1], q[2], q[3] = nqx * inv, nqy * inv, nqz * inv, nqw * inv
+    q[0], q[1], q[2], q[3] = normalized(nqx, nqy, nqz, nqw)
     p[0] += s * (p1x + 2.0 * v2x + 2.0 * v3x + v4x)
     p[1] += s * (p1y + 2.0 * v2y + 2.0 * v3y + v4y)
     p[2] += s * (p1z + 2.0 * v2z + 2.0 * v3z + v4z)
@@ -243,32 +236,6 @@ def _orthonormalize_inplace(R):
             U[i, 2] = -U[i, 2]
         M = U @ Vt
     R[:, :] = M
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _dcm_to_quat_rows(R, q_out):
-    """Shepperd's method per row, normalised, ``w >= 0``: DCM stack (N,3,3) -> (N,4) ``[x,y,z,w]``."""
-    for k in range(R.shape[0]):
-        m00, m01, m02 = R[k, 0, 0], R[k, 0, 1], R[k, 0, 2]
-        m10, m11, m12 = R[k, 1, 0], R[k, 1, 1], R[k, 1, 2]
-        m20, m21, m22 = R[k, 2, 0], R[k, 2, 1], R[k, 2, 2]
-        tr = m00 + m11 + m22
-        if tr >= m00 and tr >= m11 and tr >= m22:
-            w = 1.0 + tr
-            x, y, z = m21 - m12, m02 - m20, m10 - m01
-        elif m00 >= m11 and m00 >= m22:
-            x = 1.0 + m00 - m11 - m22
-            y, z, w = m01 + m10, m02 + m20, m21 - m12
-        elif m11 >= m22:
-            y = 1.0 + m11 - m00 - m22
-            x, z, w = m01 + m10, m12 + m21, m02 - m20
-        else:
-            z = 1.0 + m22 - m00 - m11
-            x, y, w = m02 + m20, m12 + m21, m10 - m01
-        inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
-        if w < 0.0:
-            inv = -inv
-        q_out[k, 0], q_out[k, 1], q_out[k, 2], q_out[k, 3] = x * inv, y * inv, z * inv, w * inv
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -433,7 +400,7 @@ def mechanise(
         _mechanise_euler(t, imu.gyro, imu.accel, np.ascontiguousarray(R0m), v0, p0, g_n, e,
                          bool(orthonormalize), R_out, v_out, p_out)
         q_out = np.empty((n, 4))
-        _dcm_to_quat_rows(R_out, q_out)
+        dcm_to_quat_rows(R_out, q_out)
         return NavSolution(t, p_out, v_out, q_out, dcm=R_out, meta=meta)
     q_out = np.empty((n, 4))
     _mechanise_high(t, imu.gyro, imu.accel, q0, v0, p0, g_n, e, q_out, v_out, p_out, float(ENO_RATIO))

@@ -62,6 +62,7 @@ import numpy as np
 from scipy import special, stats
 
 from ..data import ImuData
+from ..quat import normalized, quat_mul, rotate_vector, rotvec_to_quat
 from ._windows import (_chi2_isf, _csum, _drop_short, _mask_from, _moving_sum, _samples, _segment_reduce,
                        _segments, _window_bounds)
 from .config import Rest, RestConfig
@@ -112,35 +113,16 @@ def _rotate_to_first(accel, gyro, dt):
     """``F_k = C_k f_k`` with ``C_{k+1} = C_k Exp(w dt)`` (w = mean of samples k, k+1), via quaternions."""
     n = accel.shape[0]
     out = np.empty_like(accel)
-    qw, qx, qy, qz = 1.0, 0.0, 0.0, 0.0
+    qx, qy, qz, qw = 0.0, 0.0, 0.0, 1.0
     for k in range(n):
-        # rotate f_k by q = C_k
-        vx, vy, vz = accel[k, 0], accel[k, 1], accel[k, 2]
-        tx = 2.0 * (qy * vz - qz * vy)
-        ty = 2.0 * (qz * vx - qx * vz)
-        tz = 2.0 * (qx * vy - qy * vx)
-        out[k, 0] = vx + qw * tx + (qy * tz - qz * ty)
-        out[k, 1] = vy + qw * ty + (qz * tx - qx * tz)
-        out[k, 2] = vz + qw * tz + (qx * ty - qy * tx)
+        out[k, 0], out[k, 1], out[k, 2] = rotate_vector(qx, qy, qz, qw, accel[k, 0], accel[k, 1], accel[k, 2])
         if k == n - 1:
             break
-        ax = 0.5 * (gyro[k, 0] + gyro[k + 1, 0]) * dt[k]
-        ay = 0.5 * (gyro[k, 1] + gyro[k + 1, 1]) * dt[k]
-        az = 0.5 * (gyro[k, 2] + gyro[k + 1, 2]) * dt[k]
-        ang = np.sqrt(ax * ax + ay * ay + az * az)
-        if ang > 1e-12:
-            s = np.sin(0.5 * ang) / ang
-            dw, dx, dy, dz = np.cos(0.5 * ang), ax * s, ay * s, az * s
-        else:
-            dw, dx, dy, dz = 1.0, 0.5 * ax, 0.5 * ay, 0.5 * az
-        qw, qx, qy, qz = (
-            qw * dw - qx * dx - qy * dy - qz * dz,
-            qw * dx + qx * dw + qy * dz - qz * dy,
-            qw * dy - qx * dz + qy * dw + qz * dx,
-            qw * dz + qx * dy - qy * dx + qz * dw,
-        )
-        nq = np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        qw, qx, qy, qz = qw / nq, qx / nq, qy / nq, qz / nq
+        dx, dy, dz, dw = rotvec_to_quat(0.5 * (gyro[k, 0] + gyro[k + 1, 0]) * dt[k],
+                                        0.5 * (gyro[k, 1] + gyro[k + 1, 1]) * dt[k],
+                                        0.5 * (gyro[k, 2] + gyro[k + 1, 2]) * dt[k], True)
+        qx, qy, qz, qw = quat_mul(qx, qy, qz, qw, dx, dy, dz, dw)
+        qx, qy, qz, qw = normalized(qx, qy, qz, qw)
     return out
 
 

@@ -1,0 +1,147 @@
+"""The NamedTuples the numba kernels take (instead of long positional argument lists).
+
+numba compiles a NamedTuple argument as a typed tuple: fields are read at no cost. Arrays are
+float64 and C-contiguous unless said otherwise; indices are int64.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Inputs(NamedTuple):
+    """The recording: ``t`` (N,) s, ``accel`` (N,3) m/s^2, ``gyro`` (N,3) rad/s, body frame."""
+
+    t: np.ndarray
+    accel: np.ndarray
+    gyro: np.ndarray
+
+
+class KernelModel(NamedTuple):
+    """The error model as the kernels use it.
+
+    Attributes:
+        g_n: (3,) gravity in n, m/s^2.
+        qc: (15,) diagonal of ``G Q G'`` (squared densities per error state).
+        accel_bias_decay: ``1/tau`` of the accelerometer bias (0: random walk), 1/s.
+        gyro_bias_decay: ``1/tau`` of the gyro bias, 1/s.
+        attitude_body: attitude error referred to the body (else to n).
+        order: 3 (third-order Van Loan series) or 1 (first order).
+        unmodelled2: acceleration-proportional white noise, squared relative density, 1/Hz.
+    """
+
+    g_n: np.ndarray
+    qc: np.ndarray
+    accel_bias_decay: float
+    gyro_bias_decay: float
+    attitude_body: bool
+    order: int
+    unmodelled2: float
+
+
+class Measurements(NamedTuple):
+    """Measurement noise and the aiding rows.
+
+    Attributes:
+        zupt_var: (3,) ZUPT variance per axis, (m/s)^2.
+        zaru_var: (3,) ZARU variance per axis, (rad/s)^2.
+        heading_rate_var: heading-hold variance growth, rad^2/s.
+        heading_floor_var: heading-hold variance floor, rad^2.
+        aid_k: (M,) sample index of each whitened aiding row, sorted.
+        aid_h: (M,15) its row ``h``.
+        aid_z: (M,) its measurement.
+        aid_r: (M,) its variance (1 after whitening).
+    """
+
+    zupt_var: np.ndarray
+    zaru_var: np.ndarray
+    heading_rate_var: float
+    heading_floor_var: float
+    aid_k: np.ndarray
+    aid_h: np.ndarray
+    aid_z: np.ndarray
+    aid_r: np.ndarray
+
+
+class Schedule(NamedTuple):
+    """Covariance epochs: ``index`` (E,) sample index of each, ``flag`` (E,) its
+    :class:`phonenav.eskf.state.EpochFlag` bits."""
+
+    index: np.ndarray
+    flag: np.ndarray
+
+
+class InitialState(NamedTuple):
+    """Nominal state and covariance at the first epoch: ``q`` (4,) ``R_nb`` ``[x,y,z,w]``,
+    ``v``, ``p`` (3,) in n, ``ba``, ``bg`` (3,) bias estimates, ``P`` (15,15)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    ba: np.ndarray
+    bg: np.ndarray
+    P: np.ndarray
+
+
+class Nominal(NamedTuple):
+    """Per-sample nominal trajectory, filled by the forward pass: ``q`` (N,4), ``v``, ``p`` (N,3)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+
+
+class EpochStore(NamedTuple):
+    """What the forward pass keeps per epoch (E rows) for the smoother and the output.
+
+    Attributes:
+        P_post: (E,120) packed covariance after the updates.
+        P_prior: (E,120) packed covariance after the time update.
+        seg: (E,22) segment means ``F`` is built from (:data:`phonenav.eskf.state.NSEG`).
+        dx: (E,15) error estimate after the updates (0 after feedback).
+        dx_prior: (E,15) error estimate after the time update.
+        fed_back: (E,15) what was fed back into the nominal at the epoch.
+        bias: (E,6) nominal ``[b_a^, b_g^]`` after the epoch.
+        innovation: (E,3) ZUPT innovations.
+        innovation_var: (E,3) their predicted variances.
+    """
+
+    P_post: np.ndarray
+    P_prior: np.ndarray
+    seg: np.ndarray
+    dx: np.ndarray
+    dx_prior: np.ndarray
+    fed_back: np.ndarray
+    bias: np.ndarray
+    innovation: np.ndarray
+    innovation_var: np.ndarray
+
+
+class Smoothed(NamedTuple):
+    """What the backward pass fills.
+
+    Attributes:
+        dx: (E,15) smoothed error per epoch, relative to the nominal after feedback.
+        std: (E,15) its 1-sigma.
+        corner_P: (K,15,15) smoothed covariance at the corner epochs.
+        chain: (K,15,15) ``C_{c_m} ... C_{c_{m+1}-1}`` between consecutive corners.
+    """
+
+    dx: np.ndarray
+    std: np.ndarray
+    corner_P: np.ndarray
+    chain: np.ndarray
+
+
+class Trajectory(NamedTuple):
+    """Per-sample output of :func:`phonenav.eskf.smoother.apply_errors`; a (0, ...) array
+    skips that quantity. ``q`` (N,4), ``v``, ``p``, ``ba``, ``bg`` (N,3), ``std`` (N,15)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    ba: np.ndarray
+    bg: np.ndarray
+    std: np.ndarray

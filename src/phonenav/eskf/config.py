@@ -1,0 +1,146 @@
+"""Filter settings (:class:`FilterConfig`) and output (:class:`Solution`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..frames import GRAVITY, quat_to_dcm
+from .model import ATTITUDE_FRAMES, BIAS_MODELS, DISCRETIZATIONS
+from .state import NX
+
+MODES = ("feedback", "linearized", "extended")
+REST_UPDATES = ("all", "start")
+
+
+@dataclass
+class FilterConfig:
+    """Filter settings.
+
+    Attributes:
+        attitude: attitude error referred to ``"n"`` or ``"b"`` (appendix A).
+        mode: ``"feedback"`` (TKF), ``"linearized"`` (LKF) or ``"extended"`` (EKF).
+        discretization: ``"van_loan"`` (third-order exact series of the Van Loan integral; exact
+            ``Phi`` for the n-frame model with random-walk biases) or ``"first_order"``.
+        bias_model: ``"random_walk"`` or ``"gauss_markov"``.
+        cov_step: covariance propagation every this many samples (plus all rest/aiding epochs).
+        rest_step: measurement updates every this many samples inside a rest (decimation).
+        rest_update: ``"all"`` epochs of a rest, or only its ``"start"`` (the seed's pseudocode).
+        zupt, zaru, heading_hold: measurement switches.
+        rest_velocity_sigma: 1-sigma of the true velocity of a "resting" phone, m/s (table or
+            hand micro-motion; 0 for a perfectly still phone, e.g. simulated true rests).
+        heading_floor_sigma: rad, floor of the heading-hold sigma.
+        unmodelled: cover accelerometer scale/misalignment by acceleration-proportional white
+            noise in the filter. Off by default: :func:`phonenav.geometry.sensor_error_covariance`
+            adds their (unobservable, common to all sides) covariance to the corners exactly;
+            both together would count them twice.
+        init_gyro_bias_from_rest: start ``b_g^`` at the first rest's mean rate.
+        sigma_p0, sigma_yaw0: initial position (m) and yaw (rad) 1-sigma (both 0 by definition
+            of the n frame; tiny, to keep P positive definite).
+        sigma_v0: initial velocity 1-sigma, m/s (None: the ZUPT sigma).
+        sigma_att0: initial attitude 1-sigma per axis, rad, uncorrelated (None: from leveling,
+            correlated with the accelerometer bias, yaw ``sigma_yaw0``; with ``R0``: 1 deg tilt).
+        R0: initial ``R_nb`` (3,3) instead of leveling at the first rest.
+        g: gravity, m/s^2.
+        max_joint_corners: the joint corner covariance is computed eagerly up to this many rests.
+    """
+
+    attitude: str = "n"
+    mode: str = "feedback"
+    discretization: str = "van_loan"
+    bias_model: str = "random_walk"
+    cov_step: int = 20
+    rest_step: int = 10
+    rest_update: str = "all"
+    zupt: bool = True
+    zaru: bool = True
+    heading_hold: bool = False
+    rest_velocity_sigma: float = 0.0
+    heading_floor_sigma: float = 1e-5
+    unmodelled: bool = False
+    init_gyro_bias_from_rest: bool = False
+    sigma_p0: float = 1e-6
+    sigma_yaw0: float = 1e-6
+    sigma_v0: float | None = None
+    sigma_att0: float | None = None
+    R0: np.ndarray | None = None
+    g: float = GRAVITY
+    max_joint_corners: int = 1000
+
+    def validate(self):
+        """Raise ValueError naming the first field outside its allowed values."""
+        for name, allowed in (("attitude", ATTITUDE_FRAMES), ("mode", MODES),
+                              ("discretization", DISCRETIZATIONS), ("bias_model", BIAS_MODELS),
+                              ("rest_update", REST_UPDATES)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"FilterConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if int(self.cov_step) < 1 or int(self.rest_step) < 1:
+            raise ValueError("FilterConfig.cov_step and rest_step must be >= 1")
+
+
+@dataclass
+class Solution:
+    """Filter + smoother output. Arrays are per sample unless said otherwise.
+
+    ``p, v, q, ba, bg`` are smoothed (forward filter when ``smooth=False``); ``std_*`` their
+    1-sigma (float32; attitude in the filter's attitude frame, rad); ``p_filter``, ``v_filter`` forward
+    only. ``corner_index`` (K,) middle sample of each rest, ``corners`` (K,3) positions there,
+    ``corner_cov`` (3K,3K) their joint covariance (None if K > ``max_joint_corners``),
+    ``corner_state_cov`` (K,15,15) the full smoothed covariance at those epochs (forward
+    filter's when not smoothed), ``corners_filter`` (K,3) and ``corner_cov_filter`` (K,3,3) the
+    forward filter's corners and their (marginal) covariances. ZUPT
+    innovations at each ZUPT epoch: ``zupt_t`` (M,), ``zupt_innovations`` (M,3), ``zupt_std`` (M,3).
+    """
+
+    t: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+    q: np.ndarray
+    ba: np.ndarray
+    bg: np.ndarray
+    std_p: np.ndarray
+    std_v: np.ndarray
+    std_att: np.ndarray
+    std_ba: np.ndarray
+    std_bg: np.ndarray
+    p_filter: np.ndarray
+    v_filter: np.ndarray
+    rests: np.ndarray
+    corner_index: np.ndarray
+    corners: np.ndarray
+    corner_cov: np.ndarray | None
+    corner_state_cov: np.ndarray
+    corners_filter: np.ndarray
+    corner_cov_filter: np.ndarray  # (K, 3, 3)
+    zupt_t: np.ndarray
+    zupt_innovations: np.ndarray
+    zupt_std: np.ndarray
+    epoch_index: np.ndarray
+    epoch_std_filter: np.ndarray
+    epoch_std_smoothed: np.ndarray | None
+    chain: np.ndarray | None = None
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def R(self) -> np.ndarray:
+        """(N,3,3) ``R_nb``."""
+        return quat_to_dcm(self.q)
+
+    def rest_cross_cov(self, i: int, j: int) -> np.ndarray:
+        """Smoothed 15x15 ``Cov(dx at rest i, dx at rest j)`` (middle samples), ``Cov(x_i, x_j)``.
+
+        Args:
+            i: first rest (index into ``corner_index``).
+            j: second rest.
+        """
+        if self.chain is None:
+            raise ValueError("cross-covariances need the smoother (smooth=True)")
+        if i == j:
+            return self.corner_state_cov[i].copy()
+        lo, hi = min(i, j), max(i, j)
+        A = np.eye(NX)
+        for m in range(lo, hi):
+            A = A @ self.chain[m]
+        C = A @ self.corner_state_cov[hi]
+        return C if i < j else C.T

@@ -1,0 +1,173 @@
+"""``run_filter``: the error-state filter and RTS smoother over a recording, one call."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..data import ImuData
+from .bundles import EpochStore, Inputs, KernelModel, Measurements, Nominal, Schedule, Smoothed, Trajectory
+from .config import MODES, FilterConfig, Solution
+from .forward import forward
+from .initial import initial_state
+from .linalg import packed_diagonal, unpack
+from .noise import noise_model
+from .schedule import aiding_rows, epochs, rest_flags, rest_pairs
+from .smoother import apply_errors, backward, corner_position_cov
+from .state import IBA, IBG, IE, IV, NPACKED, NSEG, NX, ZUPT, Mode
+
+#: ZUPT variance floor, as a fraction of the end-sample variance q_a^2/(4 fs) (numerical only).
+ZUPT_FLOOR = 0.01
+
+
+def _kernel_model(noise, cfg: FilterConfig) -> KernelModel:
+    qc = np.zeros(NX)
+    qc[IV:IV + 3] = noise.accel_white**2
+    qc[IE:IE + 3] = noise.gyro_white**2
+    qc[IBA:IBA + 3] = noise.accel_bias_drive**2
+    qc[IBG:IBG + 3] = noise.gyro_bias_drive**2
+    return KernelModel(
+        g_n=np.array([0.0, 0.0, -float(cfg.g)]), qc=qc,
+        accel_bias_decay=noise.accel_bias_decay, gyro_bias_decay=noise.gyro_bias_decay,
+        attitude_body=cfg.attitude == "b", order=3 if cfg.discretization == "van_loan" else 1,
+        unmodelled2=noise.unmodelled2)
+
+
+def _epoch_store(E: int) -> EpochStore:
+    return EpochStore(
+        P_post=np.empty((E, NPACKED)), P_prior=np.empty((E, NPACKED)), seg=np.zeros((E, NSEG)),
+        dx=np.zeros((E, NX)), dx_prior=np.zeros((E, NX)), fed_back=np.zeros((E, NX)),
+        bias=np.zeros((E, 6)), innovation=np.zeros((E, 3)), innovation_var=np.ones((E, 3)))
+
+
+def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None, smooth: bool = True,
+               progress=None, aiding=None, store_covariances: bool = False) -> Solution:
+    """Error-state filter (+ RTS smoother) over ``imu`` with ZUPT/ZARU in ``rests``.
+
+    Args:
+        imu: the recording (accel m/s^2, gyro rad/s, one time base).
+        rests: sequence of :class:`phonenav.rests.Rest` or ``(i_start, i_end)`` (end exclusive).
+        profile: :class:`phonenav.imu.SensorProfile` (noise densities, biases, ...).
+        config: :class:`FilterConfig`.
+        smooth: run the RTS smoother (else the output is the forward filter).
+        progress: optional callable ``progress(stage: str, fraction: float)``.
+        aiding: list of ``(sample_index, H (m,15), y (m,), R (m,m))``: ``y = H s + w`` with
+            ``s = [p, v, 0, b_a, b_g]``; the filter uses ``y - H s~ = H dx + w``.
+        store_covariances: keep the forward filter's (E,15,15) covariance at every epoch in
+            ``meta["epoch_P_filter"]`` (memory: 1.8 kB per epoch).
+    """
+    cfg = config or FilterConfig()
+    cfg.validate()
+    n = len(imu)
+    t, acc, gyr = imu.t, imu.accel, imu.gyro
+    rp = rest_pairs(rests, n)
+    mode = Mode(MODES.index(cfg.mode))
+    fs = imu.rate_hz
+    if progress:
+        progress("setup", 0.0)
+
+    noise = noise_model(profile, cfg.bias_model == "gauss_markov", cfg.unmodelled)
+    qa, qg = noise.accel_white, noise.gyro_white
+    model = _kernel_model(noise, cfg)
+    # ZUPT: the velocity of a resting phone (rest_velocity_sigma); the accelerometer white noise
+    # is all in the process noise ((m - 1/2) q^2 dt per interval, see forward), plus a floor.
+    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + ZUPT_FLOOR * qa * qa / (4.0 * fs))
+    # ZARU: one gyro sample at fs (white noise incl. quantisation)
+    aid_k, aid_h, aid_z, aid_r = aiding_rows(aiding, n)
+    meas = Measurements(zupt_var=np.full(3, sig_zupt**2), zaru_var=np.full(3, qg * qg * fs),
+                        heading_rate_var=qg * qg, heading_floor_var=cfg.heading_floor_sigma**2,
+                        aid_k=aid_k, aid_h=aid_h, aid_z=aid_z, aid_r=aid_r)
+    init, R0 = initial_state(acc, gyr, rp, fs, cfg, noise, sig_zupt)
+
+    ep_idx, ep_flag, mids, _ = epochs(n, rp, cfg.cov_step, cfg.rest_step,
+                                      rest_flags(cfg.zupt, cfg.zaru, cfg.heading_hold),
+                                      cfg.rest_update == "start", aid_k)
+    E = ep_idx.size
+    store = _epoch_store(E)
+    nominal = Nominal(np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)))
+    if progress:
+        progress("filter", 0.0)
+    tic = time.perf_counter()
+    cpu = time.process_time()
+    P_final = forward(Inputs(t, acc, gyr), model, meas, Schedule(ep_idx, ep_flag), init,
+                      mode != Mode.LINEARIZED, mode == Mode.EXTENDED, nominal, store)
+    ep_sd_f = np.sqrt(np.maximum(packed_diagonal(store.P_post, NX), 0.0))
+    extra = {"P_final": P_final}
+    if store_covariances:
+        Pall = np.empty((E, NX, NX))
+        for e in range(E):
+            unpack(store.P_post[e], Pall[e])
+        extra["epoch_P_filter"] = Pall
+    p_f = np.empty((n, 3))
+    v_f = np.empty((n, 3))
+    empty3 = np.zeros((0, 3))
+    apply_errors(ep_idx, store.dx, store.dx_prior, ep_sd_f, store.bias, model.attitude_body, nominal,
+                 Trajectory(np.zeros((0, 4)), v_f, p_f, empty3, empty3, np.zeros((0, NX))))
+    corner_ep = np.searchsorted(ep_idx, mids).astype(np.int64)
+    t_filter = time.perf_counter() - tic
+    c_filter = time.process_time() - cpu
+    tic = time.perf_counter()
+    cpu = time.process_time()
+    K = mids.size
+    Pf = np.empty((K, NX, NX))
+    for m in range(K):
+        unpack(store.P_post[corner_ep[m]], Pf[m])
+    corners_f = p_f[mids] if K else np.zeros((0, 3))
+    cov_f = np.ascontiguousarray(Pf[:, :3, :3])
+    if progress:
+        progress("smoother", 0.0)
+
+    chain = None
+    ep_sd_s = None
+    if smooth:
+        sm = Smoothed(np.zeros((E, NX)), np.zeros((E, NX)), np.zeros((K, NX, NX)), np.zeros((K, NX, NX)))
+        backward(store, model, corner_ep, sm)
+        Pc, chain, ep_sd_s = sm.corner_P, sm.chain, sm.std
+        err0, err1, sd_src = sm.dx, sm.dx + store.fed_back, sm.std
+        del sm
+    else:
+        Pc = Pf
+        err0, err1, sd_src = store.dx, store.dx_prior, ep_sd_f
+    ep_bias, ep_innov, ep_ivar = store.bias, store.innovation, store.innovation_var
+    del store  # the packed covariances are the bulk of the memory
+    ba = np.empty((n, 3))
+    bg = np.empty((n, 3))
+    sd = np.empty((n, NX), np.float32)
+    out = Trajectory(nominal.q, nominal.v, nominal.p, ba, bg, sd)  # in place over the nominal
+    apply_errors(ep_idx, err0, err1, sd_src, ep_bias, model.attitude_body, nominal, out)
+    q, v, p = out.q, out.v, out.p
+    corners = p[mids] if K else np.zeros((0, 3))
+    corner_cov = None
+    if smooth and K <= cfg.max_joint_corners:
+        corner_cov = np.zeros((3 * K, 3 * K))
+        if K:
+            corner_position_cov(chain, Pc, corner_cov)
+    elif not smooth and K <= cfg.max_joint_corners:
+        corner_cov = np.zeros((3 * K, 3 * K))
+        for m in range(K):
+            corner_cov[3 * m:3 * m + 3, 3 * m:3 * m + 3] = cov_f[m]
+    zsel = (ep_flag & ZUPT) > 0
+    t_smooth = time.perf_counter() - tic
+    c_smooth = time.process_time() - cpu
+    if progress:
+        progress("done", 1.0)
+    return Solution(
+        t=t, p=p, v=v, q=q, ba=ba, bg=bg,
+        std_p=sd[:, 0:3], std_v=sd[:, 3:6], std_att=sd[:, 6:9], std_ba=sd[:, 9:12], std_bg=sd[:, 12:15],
+        p_filter=p_f, v_filter=v_f, rests=rp, corner_index=mids, corners=corners,
+        corner_cov=corner_cov, corner_state_cov=Pc, corners_filter=corners_f, corner_cov_filter=cov_f,
+        zupt_t=t[ep_idx[zsel]], zupt_innovations=ep_innov[zsel], zupt_std=np.sqrt(ep_ivar[zsel]),
+        epoch_index=ep_idx, epoch_std_filter=ep_sd_f, epoch_std_smoothed=ep_sd_s, chain=chain,
+        meta={"config": cfg, "n_epochs": int(E), "smoothed": bool(smooth),
+              "sigma_zupt": sig_zupt, "sigma_zaru": math.sqrt(meas.zaru_var[0]),
+              "q_accel": qa, "q_gyro": qg, "q_bias_accel": noise.accel_bias_drive,
+              "q_bias_gyro": noise.gyro_bias_drive,
+              "k_unmodelled": math.sqrt(noise.unmodelled2), "P0": init.P, "R0": R0,
+              "attitude_std_frame": cfg.attitude,
+              "timing": {"filter_s": t_filter, "smoother_s": t_smooth,
+                         "filter_cpu_s": c_filter, "smoother_cpu_s": c_smooth},
+              **extra,
+              "initialised_at_rest": bool(len(rp) and rp[0, 0] <= 1)},
+    )

@@ -1,0 +1,216 @@
+"""The forward pass (numba): mechanisation at every sample, covariance and updates per epoch.
+
+Between epochs ``k0 -> k1`` the nominal state is mechanised sample by sample
+(:func:`phonenav.strapdown.nav_step`, RK4) with the bias-corrected inputs, and the interval
+means ``F`` is built from are accumulated (weight ``dt``). At ``k1``: ``P <- Phi P Phi' + Qd``,
+``dx <- Phi dx``, then the epoch's measurements (:class:`phonenav.eskf.state.EpochFlag`) as
+scalar Joseph updates, then (feedback modes) the error estimate is fed back into the nominal
+and reset to 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..quat import apply_rotation_error, quat_to_dcm_into, yaw_of
+from ..strapdown import nav_step
+from .discrete import build_F, discrete
+from .linalg import joseph_update, pack
+from .state import (HEADING_HOLD, HEADING_REFERENCE, IBA, IBG, IE, IP, IV, NSEG, NX, SEG_A,
+                    SEG_R, SEG_T, SEG_W, ZARU, ZUPT)
+
+
+@numba.njit(cache=True)
+def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset, nominal, store):
+    """Run the forward filter; fills ``nominal`` (:class:`~phonenav.eskf.bundles.Nominal`) and
+    ``store`` (:class:`~phonenav.eskf.bundles.EpochStore`); returns the final covariance.
+
+    ``feedback``: feed the error estimate back at every updated epoch (feedback/extended
+    modes); else it accumulates (linearized). ``exact_attitude_reset``: feed the attitude back
+    as ``exp(S(eps))`` instead of the first-order ``[eps/2, 1]``.
+    """
+    t, acc, gyr = inputs.t, inputs.accel, inputs.gyro
+    g_n = model.g_n
+    qc = model.qc
+    att_b = model.attitude_body
+    ep_idx, ep_flag = schedule.index, schedule.flag
+    q_out, v_out, p_out = nominal.q, nominal.v, nominal.p
+    E = ep_idx.shape[0]
+    q = init.q.copy()
+    v = init.v.copy()
+    p = init.p.copy()
+    ba = init.ba.copy()
+    bg = init.bg.copy()
+    P = init.P.copy()
+    dx = np.zeros(NX)
+    R = np.empty((3, 3))
+    F = np.empty((NX, NX))
+    Phi = np.empty((NX, NX))
+    Qd = np.empty((NX, NX))
+    W = np.empty((NX, NX))
+    P2 = np.empty((NX, NX))
+    seg = np.zeros(NSEG)
+    h = np.zeros(NX)
+    f0 = np.empty(3)
+    f1 = np.empty(3)
+    w0 = np.empty(3)
+    w1 = np.empty(3)
+    s_nom = np.zeros(NX)
+    qs = qc.copy()
+    yaw_ref = 0.0
+    t_ref = t[0]
+    na = 0
+    n_aid = meas.aid_k.shape[0]
+    i0 = ep_idx[0]
+    q_out[i0, :] = q
+    v_out[i0, :] = v
+    p_out[i0, :] = p
+    pack(P, store.P_post[0])
+    pack(P, store.P_prior[0])
+    store.dx[0, :] = 0.0
+    store.fed_back[0, :] = 0.0
+    store.bias[0, 0:3] = ba
+    store.bias[0, 3:6] = bg
+    while na < n_aid and meas.aid_k[na] <= i0:
+        na += 1
+    for e in range(1, E):
+        k0 = ep_idx[e - 1]
+        k1 = ep_idx[e]
+        seg[:] = 0.0
+        ax_ = 0.0
+        ay_ = 0.0
+        az_ = 0.0
+        for i in range(k0, k1):
+            dt = t[i + 1] - t[i]
+            for j in range(3):
+                f0[j] = acc[i, j] - ba[j]
+                f1[j] = acc[i + 1, j] - ba[j]
+                w0[j] = gyr[i, j] - bg[j]
+                w1[j] = gyr[i + 1, j] - bg[j]
+            quat_to_dcm_into(q, R)
+            # interval means of R, -S(R f) (n) or -R S(f) (b), w; weight dt
+            fm0 = 0.5 * (f0[0] + f1[0])
+            fm1 = 0.5 * (f0[1] + f1[1])
+            fm2 = 0.5 * (f0[2] + f1[2])
+            for a in range(3):
+                for b in range(3):
+                    seg[SEG_R + 3 * a + b] += dt * R[a, b]
+            if att_b:
+                for a in range(3):
+                    # -(R S(f))[a, :] = -[R[a,1] f2 - R[a,2] f1, R[a,2] f0 - R[a,0] f2, R[a,0] f1 - R[a,1] f0]
+                    seg[SEG_A + 3 * a + 0] -= dt * (R[a, 1] * fm2 - R[a, 2] * fm1)
+                    seg[SEG_A + 3 * a + 1] -= dt * (R[a, 2] * fm0 - R[a, 0] * fm2)
+                    seg[SEG_A + 3 * a + 2] -= dt * (R[a, 0] * fm1 - R[a, 1] * fm0)
+                seg[SEG_W] += dt * 0.5 * (w0[0] + w1[0])
+                seg[SEG_W + 1] += dt * 0.5 * (w0[1] + w1[1])
+                seg[SEG_W + 2] += dt * 0.5 * (w0[2] + w1[2])
+            rf0 = R[0, 0] * fm0 + R[0, 1] * fm1 + R[0, 2] * fm2
+            rf1 = R[1, 0] * fm0 + R[1, 1] * fm1 + R[1, 2] * fm2
+            rf2 = R[2, 0] * fm0 + R[2, 1] * fm1 + R[2, 2] * fm2
+            ax_ += dt * (rf0 + g_n[0]) ** 2
+            ay_ += dt * (rf1 + g_n[1]) ** 2
+            az_ += dt * (rf2 + g_n[2]) ** 2
+            if not att_b:
+                # -S(R f), row-major
+                seg[SEG_A + 1] += dt * rf2
+                seg[SEG_A + 2] -= dt * rf1
+                seg[SEG_A + 3] -= dt * rf2
+                seg[SEG_A + 5] += dt * rf0
+                seg[SEG_A + 6] += dt * rf1
+                seg[SEG_A + 7] -= dt * rf0
+            nav_step(q, v, p, w0, w1, f0, f1, dt, g_n)
+            if i + 1 < k1:
+                q_out[i + 1, :] = q
+                v_out[i + 1, :] = v
+                p_out[i + 1, :] = p
+        T = t[k1] - t[k0]
+        for j in range(SEG_T):
+            seg[j] /= T
+        seg[SEG_T] = T
+        store.seg[e, :] = seg
+        build_F(seg, att_b, model.accel_bias_decay, model.gyro_bias_decay, F)
+        a2 = (ax_ + ay_ + az_) / T
+        # trapezoidal integration of white samples: the two end samples weigh dt/2, so the
+        # velocity increment over m samples has variance (m - 1/2) q^2 dt, not m q^2 dt
+        trap = 1.0 - 0.5 / (k1 - k0)
+        for j in range(3):
+            qs[IV + j] = qc[IV + j] * trap + model.unmodelled2 * a2
+        discrete(F, qs, T, model.order, Phi, Qd)
+        np.dot(Phi, P, W)
+        np.dot(W, Phi.T, P2)
+        for i in range(NX):
+            P[i, i] = P2[i, i] + Qd[i, i]
+            for j in range(i + 1, NX):
+                a = 0.5 * (P2[i, j] + P2[j, i]) + 0.5 * (Qd[i, j] + Qd[j, i])
+                P[i, j] = a
+                P[j, i] = a
+        dx = np.dot(Phi, dx)
+        store.dx_prior[e, :] = dx
+        pack(P, store.P_prior[e])
+        flag = ep_flag[e]
+        updated = False
+        if flag & ZUPT:
+            for j in range(3):
+                store.innovation[e, j] = -v[j] - dx[IV + j]
+                store.innovation_var[e, j] = P[IV + j, IV + j] + meas.zupt_var[j]
+            for j in range(3):
+                h[:] = 0.0
+                h[IV + j] = 1.0
+                joseph_update(P, dx, h, -v[j], meas.zupt_var[j])
+            updated = True
+        if flag & ZARU:
+            for j in range(3):
+                h[:] = 0.0
+                h[IBG + j] = 1.0
+                joseph_update(P, dx, h, gyr[k1, j] - bg[j], meas.zaru_var[j])
+            updated = True
+        if flag & HEADING_REFERENCE:
+            yaw_ref = yaw_of(q)
+            t_ref = t[k1]
+        elif flag & HEADING_HOLD:
+            h[:] = 0.0
+            if att_b:
+                quat_to_dcm_into(q, R)
+                for j in range(3):
+                    h[IE + j] = R[2, j]
+            else:
+                h[IE + 2] = 1.0
+            d = yaw_ref - yaw_of(q)
+            d = (d + math.pi) % (2.0 * math.pi) - math.pi
+            joseph_update(P, dx, h, d, meas.heading_rate_var * (t[k1] - t_ref) + meas.heading_floor_var)
+            updated = True
+        while na < n_aid and meas.aid_k[na] == k1:
+            for j in range(3):
+                s_nom[IP + j] = p[j]
+                s_nom[IV + j] = v[j]
+                s_nom[IE + j] = 0.0
+                s_nom[IBA + j] = ba[j]
+                s_nom[IBG + j] = bg[j]
+            pred = 0.0
+            for j in range(NX):
+                pred += meas.aid_h[na, j] * s_nom[j]
+            joseph_update(P, dx, meas.aid_h[na], meas.aid_z[na] - pred, meas.aid_r[na])
+            updated = True
+            na += 1
+        if updated and feedback:
+            for j in range(3):
+                p[j] += dx[IP + j]
+                v[j] += dx[IV + j]
+                ba[j] += dx[IBA + j]
+                bg[j] += dx[IBG + j]
+            apply_rotation_error(q, dx[IE:IE + 3], not att_b, exact_attitude_reset)
+            store.fed_back[e, :] = dx
+            dx[:] = 0.0
+        else:
+            store.fed_back[e, :] = 0.0
+        store.dx[e, :] = dx
+        pack(P, store.P_post[e])
+        store.bias[e, 0:3] = ba
+        store.bias[e, 3:6] = bg
+        q_out[k1, :] = q
+        v_out[k1, :] = v
+        p_out[k1, :] = p
+    return P

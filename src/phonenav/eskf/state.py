@@ -1,0 +1,50 @@
+"""Names of the error state, the noise vector, the epoch flags and the filter modes.
+
+Error state ``dx = [dp, dv, eps, db_a, db_g]`` (15), each block 3 long, at the offsets below;
+driving noise ``w = [n_a, n_g, w_ba, w_bg]`` (12). The numba kernels use the plain-int
+constants (numba freezes module globals at compile time); Python code may use the enums.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum, IntFlag
+
+#: Error-state dimension and its blocks: position, velocity, attitude, accel bias, gyro bias.
+NX = 15
+IP, IV, IE, IBA, IBG = 0, 3, 6, 9, 12
+#: Driving-noise dimension and its blocks: accel white, gyro white, accel bias, gyro bias drive.
+NW = 12
+WA, WG, WBA, WBG = 0, 3, 6, 9
+#: Length of a packed upper-triangular NX x NX covariance.
+NPACKED = NX * (NX + 1) // 2
+
+#: Segment means stored per epoch (what ``F`` is built from): mean ``R~`` (row-major 3x3),
+#: mean velocity/attitude block ``A`` of ``F`` (row-major 3x3), mean corrected rate ``w^``,
+#: then the epoch interval ``T`` (s).
+SEG_R, SEG_A, SEG_W, SEG_T = 0, 9, 18, 21
+NSEG = 22
+
+
+class Mode(IntEnum):
+    """Filter mode (Hallingstad's feedback matrix ``S*``): see :mod:`phonenav.eskf`."""
+
+    FEEDBACK = 0
+    LINEARIZED = 1
+    EXTENDED = 2
+
+
+class EpochFlag(IntFlag):
+    """What happens at a covariance epoch besides the time update."""
+
+    ZUPT = 1
+    ZARU = 2
+    HEADING_HOLD = 4
+    #: the rest's first epoch: the heading-hold reference yaw is taken here
+    HEADING_REFERENCE = 8
+
+
+# plain ints for the numba kernels
+ZUPT = int(EpochFlag.ZUPT)
+ZARU = int(EpochFlag.ZARU)
+HEADING_HOLD = int(EpochFlag.HEADING_HOLD)
+HEADING_REFERENCE = int(EpochFlag.HEADING_REFERENCE)
