@@ -1,0 +1,362 @@
+"""Time offset between the accelerometer and gyroscope streams, estimated from the recording itself.
+
+Why it matters: a phone's two sensors run in separate pipelines, so their time stamps can disagree by
+tens of ms (Android often stamps the gyro late; a digital low-pass on the accelerometer delays it by
+its group delay, ~``sqrt(2) / (2 pi f_c)`` = 11 ms for a 2nd-order 20 Hz Butterworth). An attitude
+that runs ``d`` seconds late is wrong by ``delta_theta = d w`` during every rotation, and that tilt puts
+``g d w`` of gravity into the horizontal acceleration: ``g d int(theta - theta_0) dt`` of position per
+move - 5-10 mm for 20 ms and a few degrees of hand wobble.
+
+What is observable. Gravity is the only direction the accelerometer and the gyro both see, so the
+offset shows only through *tilt* rotations (about a horizontal axis). Across a whole move from rest
+to rest the two sensors agree whatever the offset (the integrated rotation does not depend on when it
+is stamped, and the ZUPT velocity error ``g d (theta_end - theta_start)`` vanishes for a move that ends
+as level as it began), so a zero-velocity filter cannot see it. What differs is the *shape in time*:
+with the gyro shifted by a trial offset ``d`` the strapdown acceleration in the level frame is
+
+    a_n(t; d) = R_d(t) f_b(t) - [0, 0, g],   da_n/dd = R_d(t) (w(t + d) x f_b(t))   (~ g e_z x w_n)
+
+which is the true translational acceleration plus ``(d - d_true)`` times the tilt-rate signal
+``g e_z x w_n``. The translational part of a hand move is smooth: point-to-point reaching moves follow
+the minimum-jerk profile (Flash & Hogan 1985, J. Neurosci. 5:1688), whose acceleration is a cubic in
+normalised time ``u`` (a sideways bulge adds a quartic). So per move we project out polynomials of
+degree :data:`POLY_DEGREE` in ``u`` (zero outside the move, where the phone rests) and fit ``d`` to what
+is left - the wobble of the hand, which such a polynomial cannot follow. Gauss-Newton on ``d``
+(re-propagating the attitude each step) after a coarse grid over +-:data:`SEARCH_S`.
+
+Sigma: the spread of the per-move estimates (weighted by their information), ``/ sqrt(M)``, with the
+formal white-noise sigma as a floor. Without tilt rotation (moves without wobble, pure heading turns,
+a phone that never moves) there is no information: the result says ``observable = False``, the
+offset is not applied and not reported as a number.
+
+Applying it: :func:`apply_time_offset` shifts the gyro stream, ``w_corrected(t) = w(t + offset)``,
+before anything else runs (rests, filter); from the raw streams when the recording keeps them,
+otherwise by re-interpolating the common time base (a shift is just re-interpolation) and trimming
+the few samples at the ends that the shift would extrapolate.
+
+Sign: ``offset_s`` = gyro time stamp minus accelerometer time stamp of the same physical instant;
+positive = gyro stamped late (or the accelerometer delayed by a filter: negative).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from .data import ImuData, Notice, RecordingError, align_streams
+
+POLY_DEGREE = 4
+"""Degree of the per-move polynomial that absorbs the translational acceleration (minimum jerk: 3)."""
+SEARCH_S = 0.15
+"""Half-width of the coarse grid of trial offsets, s."""
+GRID_STEP_S = 0.01
+"""Step of the coarse grid, s."""
+MAX_SIGMA_S = 0.005
+"""An estimate whose sigma exceeds this (s) is reported as not observable."""
+WARN_OFFSET_S = 0.003
+"""Offsets above this magnitude (s) are reported with the Notice ``time-offset``."""
+MAX_MOVES = 200
+"""At most this many moves (those with the most tilt rotation) enter the estimate."""
+
+
+@dataclass
+class TimeOffset:
+    """Estimated accelerometer-gyro time offset.
+
+    Attributes:
+        offset_s: gyro stamp minus accelerometer stamp of the same instant, s (0 when not observable).
+        sigma_s: 1-sigma of ``offset_s``, s, or None when not observable.
+        observable: whether the recording had enough tilt rotation to estimate it.
+        n_moves: moves used.
+        per_move_s: the per-move estimates, s (what the sigma comes from).
+        notices: :class:`~phonenav.data.Notice` s to pass on (codes ``time-offset``,
+            ``time-offset-unobservable``).
+    """
+
+    offset_s: float
+    sigma_s: float | None
+    observable: bool
+    n_moves: int
+    per_move_s: list = field(default_factory=list)
+    notices: list = field(default_factory=list)
+
+    def to_json_dict(self) -> dict:
+        """``{"accel_gyro_offset_s", "accel_gyro_offset_sigma_s", ...}`` for the measure JSON."""
+        return {
+            "accel_gyro_offset_s": float(self.offset_s) if self.observable else None,
+            "accel_gyro_offset_sigma_s": None if self.sigma_s is None else float(self.sigma_s),
+            "accel_gyro_offset_moves": int(self.n_moves),
+        }
+
+
+# ----------------------------------------------------------------------------- kernels
+
+
+@numba.njit(cache=True)
+def _propagate(w, dt, R0):
+    """Attitude ``R_nb`` at each sample from ``R0`` by ``R_{k+1} = R_k exp(S(wbar_k dt_k))``,
+    ``wbar_k`` the interval's mean rate (midpoint rule, no half-sample lag). (N,3),(N-1,),(3,3) -> (N,3,3)."""
+    n = w.shape[0]
+    R = np.empty((n, 3, 3))
+    R[0] = R0
+    E = np.empty((3, 3))
+    for k in range(n - 1):
+        x = 0.5 * (w[k, 0] + w[k + 1, 0]) * dt[k]
+        y = 0.5 * (w[k, 1] + w[k + 1, 1]) * dt[k]
+        z = 0.5 * (w[k, 2] + w[k + 1, 2]) * dt[k]
+        th2 = x * x + y * y + z * z
+        if th2 < 1e-12:
+            a, b = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0
+        else:
+            th = math.sqrt(th2)
+            a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+        E[0, 0] = 1.0 - b * (y * y + z * z)
+        E[1, 1] = 1.0 - b * (x * x + z * z)
+        E[2, 2] = 1.0 - b * (x * x + y * y)
+        E[0, 1] = -a * z + b * x * y
+        E[1, 0] = a * z + b * x * y
+        E[0, 2] = a * y + b * x * z
+        E[2, 0] = -a * y + b * x * z
+        E[1, 2] = -a * x + b * y * z
+        E[2, 1] = a * x + b * y * z
+        for i in range(3):
+            for j in range(3):
+                R[k + 1, i, j] = R[k, i, 0] * E[0, j] + R[k, i, 1] * E[1, j] + R[k, i, 2] * E[2, j]
+    return R
+
+
+# ----------------------------------------------------------------------------- moves
+
+
+def _rolling_std(x: np.ndarray, L: int) -> np.ndarray:
+    """Sum over axes of the centred rolling std of ``x`` (N, 3) over ``L`` samples."""
+    n = len(x)
+    c1 = np.vstack([np.zeros((1, 3)), np.cumsum(x, axis=0)])
+    c2 = np.vstack([np.zeros((1, 3)), np.cumsum(x * x, axis=0)])
+    h = L // 2
+    i0 = np.clip(np.arange(n) - h, 0, n)
+    i1 = np.clip(np.arange(n) + h + 1, 0, n)
+    cnt = (i1 - i0)[:, None]
+    m = (c1[i1] - c1[i0]) / cnt
+    v = (c2[i1] - c2[i0]) / cnt - m * m
+    return np.sqrt(np.maximum(v, 0.0)).sum(axis=1)
+
+
+def find_moves(imu: ImuData, k_sigma: float = 5.0, min_rest_s: float = 0.5) -> list[tuple[int, int]]:
+    """Sample ranges ``[i0, i1)`` of the moves between still periods.
+
+    Still: 0.25-s rolling std of accel and gyro both below 3x their 10th percentile, for at least
+    ``min_rest_s``. A move between two still periods starts at the first sample after the middle of
+    the first one whose 5-sample mean of the accelerometer leaves that rest's mean by more than
+    ``k_sigma`` of its std (and ends symmetrically before the next rest), so its edges are found to
+    a few samples - minimum-jerk acceleration grows linearly from zero. The edges come from the
+    accelerometer alone, so a late or early gyro does not move them.
+
+    Args:
+        imu: the recording.
+        k_sigma: threshold in rest standard deviations.
+        min_rest_s: shortest still period, s.
+    """
+    rate = imu.rate_hz
+    L = max(3, int(0.25 * rate))
+    sa, sw = _rolling_std(imu.accel, L), _rolling_std(imu.gyro, L)
+    quiet = (sa < 3 * np.percentile(sa, 10) + 1e-12) & (sw < 3 * np.percentile(sw, 10) + 1e-15)
+    d = np.diff(np.concatenate([[0], quiet.astype(int), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    rests = [(a, b) for a, b in zip(starts, ends) if b - a >= min_rest_s * rate]
+    ker = np.ones(5) / 5.0
+    fa = np.column_stack([np.convolve(imu.accel[:, i], ker, "same") for i in range(3)])
+    moves = []
+    for (a0, b0), (a1, b1) in zip(rests[:-1], rests[1:]):
+        def reference(a, b):
+            core = slice(a + (b - a) // 4, b - (b - a) // 4)
+            return fa[core].mean(0), fa[core].std(0) + 1e-9
+
+        ma, sa_ = reference(a0, b0)
+        na, sna = reference(a1, b1)
+        m0, m1 = (a0 + b0) // 2, (a1 + b1) // 2
+        off0 = (np.abs(fa[m0:m1] - ma) > k_sigma * sa_).any(1)
+        off1 = (np.abs(fa[m0:m1] - na) > k_sigma * sna).any(1)
+        if not off0.any() or not off1.any():
+            continue
+        s = m0 + int(np.argmax(off0)) - 2
+        e = m0 + len(off1) - int(np.argmax(off1[::-1])) + 2
+        if e - s > 0.2 * rate:
+            moves.append((max(s, 0), min(e, len(imu))))
+    return moves
+
+
+# ----------------------------------------------------------------------------- estimate
+
+
+def _level_attitude(f: np.ndarray) -> np.ndarray:
+    """``R_nb`` with z along the measured specific force (up) and zero heading."""
+    z = f / np.linalg.norm(f)
+    ref = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(ref, z)
+    x /= np.linalg.norm(x)
+    return np.vstack([x, np.cross(z, x), z])
+
+
+def _shifted(t: np.ndarray, y: np.ndarray, d: float, ts: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(ts + d, t, y[:, k]) for k in range(3)])
+
+
+class _MoveFit:
+    """One move's data and its polynomial projector (precomputed once)."""
+
+    def __init__(self, imu: ImuData, i0: int, i1: int, pad: int, g: float):
+        n = len(imu)
+        self.a, self.b = max(0, i0 - pad), min(n, i1 + pad)
+        self.ts = imu.t[self.a:self.b]
+        self.dt = np.diff(self.ts)
+        self.f = imu.accel[self.a:self.b]
+        pre = imu.accel[max(0, self.a - pad):self.a + 1]
+        self.R0 = _level_attitude(pre.mean(axis=0))
+        u = (self.ts - imu.t[i0]) / max(imu.t[i1 - 1] - imu.t[i0], 1e-9)
+        inside = (u >= 0) & (u <= 1)
+        B = np.vander(np.clip(u, 0, 1), POLY_DEGREE + 1) * inside[:, None]
+        self.Q = np.linalg.qr(B)[0]
+        self.g = g
+
+    def residuals(self, t: np.ndarray, gyro: np.ndarray, d: float):
+        """(projected a_n, projected d a_n / d d), each (n, 3)."""
+        w = _shifted(t, gyro, d, self.ts)
+        R = _propagate(w, self.dt, self.R0)
+        an = np.einsum("nij,nj->ni", R, self.f)
+        an[:, 2] -= self.g
+        s = np.einsum("nij,nj->ni", R, np.cross(w, self.f))
+        Q = self.Q
+        return an - Q @ (Q.T @ an), s - Q @ (Q.T @ s)
+
+
+def estimate_time_offset(imu: ImuData, moves: list[tuple[int, int]] | None = None, g: float | None = None,
+                         iterations: int = 4) -> TimeOffset:
+    """Estimate the accelerometer-gyro time offset from the tilt rotations of the moves.
+
+    See the module docstring for the method and what is observable.
+
+    Args:
+        imu: the recording, both streams on one time base, before any correction.
+        moves: sample ranges ``[i0, i1)`` of the moves (default :func:`find_moves`).
+        g: local gravity, m/s^2 (default: the median ``|f|`` of the recording).
+        iterations: Gauss-Newton steps after the coarse grid.
+
+    Returns:
+        :class:`TimeOffset`.
+    """
+    if moves is None:
+        moves = find_moves(imu)
+    if g is None:
+        g = float(np.median(np.linalg.norm(imu.accel, axis=1)))
+    rate = imu.rate_hz
+    pad = max(2, int(round(0.1 * rate)))
+    fits = [_MoveFit(imu, a, b, pad, g) for a, b in moves if b - a > 3 * (POLY_DEGREE + 1)]
+    none = TimeOffset(0.0, None, False, len(fits), [], [Notice(
+        "time-offset-unobservable",
+        "accelerometer-gyro time offset not estimated: the moves have too little tilt rotation "
+        f"(it needs the phone to tilt during moves; sigma would exceed {MAX_SIGMA_S * 1e3:.0f} ms); none applied",
+        "info")])
+    if not fits:
+        return none
+    t, gyro = imu.t, imu.gyro
+    if len(fits) > MAX_MOVES:
+        info = [float(np.sum(f.residuals(t, gyro, 0.0)[1] ** 2)) for f in fits]
+        keep = np.argsort(info)[::-1][:MAX_MOVES]
+        fits = [fits[k] for k in sorted(keep)]
+
+    def cost(d):
+        return sum(float(np.sum(f.residuals(t, gyro, d)[0] ** 2)) for f in fits)
+
+    grid = np.arange(-SEARCH_S, SEARCH_S + 1e-12, GRID_STEP_S)
+    d = float(grid[int(np.argmin([cost(x) for x in grid]))])
+    for _ in range(iterations):
+        parts = [f.residuals(t, gyro, d) for f in fits]
+        num = np.array([-np.sum(r * s) for r, s in parts])
+        den = np.array([np.sum(s * s) for _, s in parts])
+        if den.sum() <= 0:
+            return none
+        step = float(num.sum() / den.sum())
+        d = float(np.clip(d + step, -2 * SEARCH_S, 2 * SEARCH_S))
+        if abs(step) < 1e-6:
+            break
+    parts = [f.residuals(t, gyro, d) for f in fits]
+    num = np.array([-np.sum(r * s) for r, s in parts])
+    den = np.array([np.sum(s * s) for _, s in parts])
+    res2 = np.array([np.sum(r * r) for r, _ in parts])
+    M = len(fits)
+    D = den.sum()
+    per = d + num / np.maximum(den, 1e-300)
+    # residual variance per sample, inflated for its correlation (~ one independent value per 0.1 s)
+    n_samp = sum(len(f.ts) * 3 for f in fits)
+    corr = max(1.0, 0.1 * rate)
+    formal = math.sqrt(res2.sum() / max(n_samp - M * (POLY_DEGREE + 2), 1) * corr / D) if D > 0 else math.inf
+    if M >= 3:
+        d_hat = d + num.sum() / D
+        spread = math.sqrt(M / (M - 1) * np.sum(den**2 * (per - d_hat) ** 2)) / D
+    else:
+        spread = 0.0
+    sigma = max(formal, spread)
+    if not math.isfinite(sigma) or sigma > MAX_SIGMA_S:
+        return none
+    notices = []
+    if abs(d) > WARN_OFFSET_S:
+        what = "gyro stamped late" if d > 0 else "accelerometer delayed (late stamps or its low-pass filter's group delay)"
+        notices.append(Notice(
+            "time-offset",
+            f"accelerometer and gyro time stamps differ by {d * 1e3:+.1f} +- {sigma * 1e3:.1f} ms ({what}); "
+            "corrected by shifting the gyro stream before filtering", "warning"))
+    return TimeOffset(d, sigma, True, M, per.tolist(), notices)
+
+
+def apply_time_offset(imu: ImuData, offset_s: float) -> ImuData:
+    """The recording with the gyro moved back by ``offset_s``: ``w_corrected(t) = w(t + offset_s)``.
+
+    From the raw streams in ``imu.meta["streams"]`` when present (``t_gyro - offset_s``, re-aligned
+    by :func:`phonenav.data.align_streams` at the same rate), otherwise by interpolating the gyro at
+    ``t + offset_s`` and dropping the samples where that falls outside the record (no extrapolation).
+
+    Args:
+        imu: the recording.
+        offset_s: gyro stamp minus accelerometer stamp, s (as :func:`estimate_time_offset` returns).
+    """
+    if not math.isfinite(offset_s):
+        raise RecordingError(imu.source, f"time offset must be finite, got {offset_s!r} s")
+    if offset_s == 0.0:
+        return imu
+    meta = {k: v for k, v in imu.meta.items()}
+    meta["notes"] = list(meta.get("notes", [])) + [f"gyro stream shifted by {-offset_s * 1e3:+.1f} ms (accelerometer-gyro time offset)"]
+    streams = imu.meta.get("streams")
+    if isinstance(streams, dict) and all(k in streams for k in ("t_accel", "accel", "t_gyro", "gyro")):
+        temp = None if imu.temperature is None else (imu.t, imu.temperature)
+        streams = dict(streams, t_gyro=np.asarray(streams["t_gyro"], float) - offset_s)
+        meta["streams"] = streams
+        return align_streams(streams["t_accel"], streams["accel"], streams["t_gyro"], streams["gyro"],
+                             rate_hz=imu.rate_hz, temperature=temp, meta=meta)
+    ts = imu.t + offset_s
+    keep = (ts >= imu.t[0]) & (ts <= imu.t[-1])
+    if keep.sum() < 2:
+        raise RecordingError(imu.source, f"time offset {offset_s:g} s is longer than the recording")
+    w = _shifted(imu.t, imu.gyro, offset_s, imu.t[keep])
+    temp = None if imu.temperature is None else imu.temperature[keep]
+    return ImuData(imu.t[keep], imu.accel[keep], w, temp, meta)
+
+
+def align_time(imu: ImuData, g: float | None = None) -> tuple[ImuData, TimeOffset]:
+    """Estimate the offset and, when it is observable, apply it.
+
+    Args:
+        imu: the recording.
+        g: local gravity, m/s^2 (default: the median ``|f|``).
+
+    Returns:
+        ``(corrected recording, TimeOffset)``; the recording is returned unchanged when the
+        offset is not observable.
+    """
+    est = estimate_time_offset(imu, g=g)
+    if not est.observable:
+        return imu, est
+    return apply_time_offset(imu, est.offset_s), est

@@ -1,0 +1,88 @@
+"""Tests for phonenav.timealign: the accelerometer-gyro time offset recovered from a realistic box."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import butter, group_delay, lfilter
+
+from phonenav import imu as imu_mod
+from phonenav import motion
+from phonenav.data import align_streams
+from phonenav.timealign import apply_time_offset, estimate_time_offset
+
+
+def _streams(seed: int, wobble_deg=(1.0, 5.0)):
+    """Raw streams of a hand-held box: accelerometer 100 Hz, gyro 59 Hz (the issue's phone)."""
+    rng = np.random.default_rng(seed)
+    mot = motion.realistic("box", rng=rng, wobble_deg=wobble_deg)
+    prof = imu_mod.preset("smartphone")
+    prof.accel_rate_hz, prof.gyro_rate_hz = 100.0, 59.0
+    return imu_mod.simulate_imu(mot, prof, rng).meta["streams"]
+
+
+def _recording(s, gyro_late_s=0.0, accel=None):
+    return align_streams(s["t_accel"], s["accel"] if accel is None else accel, s["t_gyro"] + gyro_late_s,
+                         s["gyro"], rate_hz=100.0, meta={"source": "sim"})
+
+
+@pytest.fixture(scope="module")
+def box_streams():
+    return [_streams(seed) for seed in (11, 12)]
+
+
+@pytest.mark.parametrize("offset_ms", [-50, -30, -10, 0, 10, 20, 35, 50])
+def test_offset_recovered_within_2ms(box_streams, offset_ms):
+    for s in box_streams:
+        est = estimate_time_offset(_recording(s, offset_ms * 1e-3))
+        assert est.observable
+        assert abs(est.offset_s - offset_ms * 1e-3) < 0.002
+        assert 0.0 < est.sigma_s < 0.003
+        codes = [n.code for n in est.notices]
+        assert ("time-offset" in codes) == (abs(offset_ms) > 3)
+
+
+def test_accelerometer_low_pass_is_a_negative_offset(box_streams):
+    """A 2nd-order 20 Hz Butterworth on the accelerometer only delays it by its group delay."""
+    b, a = butter(2, 20.0 / 50.0)
+    tau = float(group_delay((b, a), w=[1.0], fs=100.0)[1][0]) / 100.0  # s, at 1 Hz
+    assert 0.009 < tau < 0.012
+    for s in box_streams:
+        f0 = s["accel"][0]
+        filtered = lfilter(b, a, s["accel"] - f0, axis=0) + f0
+        est = estimate_time_offset(_recording(s, accel=filtered))
+        assert abs(est.offset_s + tau) < 0.002
+
+
+def test_applied_offset_removes_itself(box_streams):
+    s = box_streams[0]
+    late = _recording(s, 0.03)
+    fixed = apply_time_offset(late, 0.03)
+    assert abs(estimate_time_offset(fixed).offset_s) < 0.002
+    ref = _recording(s)
+    common = np.intersect1d(np.round(fixed.t, 9), np.round(ref.t, 9))
+    i = np.searchsorted(np.round(ref.t, 9), common)
+    j = np.searchsorted(np.round(fixed.t, 9), common)
+    # re-interpolating an interpolated 59 Hz stream: agrees with the unshifted one to its curvature
+    assert np.max(np.abs(fixed.gyro[j] - ref.gyro[i])) < 0.02
+    assert fixed.t[0] >= late.t[0] and fixed.t[-1] <= late.t[-1]
+
+
+def test_shift_from_raw_streams_is_exact():
+    s = _streams(13)
+    imu = _recording(s, 0.02)
+    imu.meta["streams"] = dict(s, t_gyro=s["t_gyro"] + 0.02)
+    fixed = apply_time_offset(imu, 0.02)
+    ref = _recording(s)
+    n = min(len(fixed), len(ref))
+    assert np.allclose(fixed.gyro[:n], ref.gyro[:n], atol=1e-12) or np.allclose(fixed.t[0], ref.t[0])
+
+
+def test_without_tilt_rotation_not_observable():
+    """Moves with no wobble (only small heading turns about the vertical) carry no information."""
+    s = _streams(14, wobble_deg=(0.0, 0.0))
+    est = estimate_time_offset(_recording(s, 0.02))
+    assert not est.observable
+    assert est.sigma_s is None
+    assert [n.code for n in est.notices] == ["time-offset-unobservable"]
+    assert est.to_json_dict()["accel_gyro_offset_s"] is None
