@@ -299,7 +299,7 @@ def test_calibration_six_faces_recovers_bias_and_scale():
     b = np.array([0.05, -0.08, 0.12])
     bg = np.array([0.01, -0.005, 0.002])
     imu = multipose(rng, FACES, np.diag(1 + s), b, bg)
-    cal = C.calibrate_multiposition(imu)
+    cal = C.calibrate_multiposition(imu, g=G)
     assert cal.n_poses == 6 and cal.model == "diag"
     assert np.all(np.abs(cal.accel_bias - b) < 2e-3)  # mg level
     assert np.all(np.abs(np.diag(cal.accel_T) - 1 / (1 + s)) < 2e-4)
@@ -312,7 +312,8 @@ def test_calibration_six_faces_recovers_bias_and_scale():
     back = C.Calibration.from_dict(cal.to_dict())
     assert np.allclose(back.accel_T, cal.accel_T) and back.model == "diag"
     p = cal.to_profile()
-    assert p.sources["accel_scale_sigma"] == "measured (calibration)"
+    assert p.sources["accel_scale_sigma"].startswith("measured (calibration")
+    assert np.allclose(p.calibration["accel_matrix"], cal.accel_T) and p.calibration["g"] == G
 
 
 def test_calibration_many_poses_recovers_misalignment():
@@ -321,7 +322,7 @@ def test_calibration_many_poses_recovers_misalignment():
     Tinv = np.array([[1.01, 0.004, -0.003], [0.0, 0.985, 0.006], [0.0, 0.0, 1.02]])  # upper-triangular error
     b = np.array([0.05, -0.08, 0.12])
     imu = multipose(rng, Rs, Tinv, b, np.zeros(3))
-    cal = C.calibrate_multiposition(imu)
+    cal = C.calibrate_multiposition(imu, g=G)
     assert cal.model == "full" and cal.n_poses == 14
     assert np.all(np.abs(cal.accel_bias - b) < 3e-3)
     assert np.allclose(cal.accel_T, np.linalg.inv(Tinv), atol=1e-3)
@@ -331,8 +332,8 @@ def test_calibration_many_poses_recovers_misalignment():
 def test_calibration_too_few_poses_is_a_clear_error():
     rng = np.random.default_rng(15)
     imu = multipose(rng, FACES[:5], np.eye(3), np.zeros(3), np.zeros(3))
-    with pytest.raises(RecordingError, match="found 5 distinct resting orientation"):
-        C.calibrate_multiposition(imu)
+    with pytest.raises(RecordingError, match="found 5 orientations .* need >= 6"):
+        C.calibrate_multiposition(imu, g=G)
 
 
 def test_calibration_axis_never_vertical_is_unobservable():
@@ -341,7 +342,7 @@ def test_calibration_axis_never_vertical_is_unobservable():
     Rs = [Rotation.from_euler("x", a, degrees=True).as_matrix() for a in (0, 60, 120, 180, 240, 300)]
     imu = multipose(rng, Rs, np.eye(3), np.zeros(3), np.zeros(3))
     with pytest.raises(RecordingError, match="not observable"):
-        C.calibrate_multiposition(imu)
+        C.calibrate_multiposition(imu, g=G)
 
 
 def test_integrated_spread_with_bias_instability_matches_model():
@@ -422,7 +423,7 @@ def test_calibration_is_exact_on_noise_free_rests(b, s, seed):
     w = np.zeros_like(a)
     moving = np.concatenate([np.r_[np.zeros(300), np.ones(100)] for _ in Rs]).astype(bool)
     w[moving] = rng.standard_normal((moving.sum(), 3))
-    cal = C.calibrate_multiposition(ImuData(np.arange(len(a)) / FS, a, w, None, {}), model="diag")
+    cal = C.calibrate_multiposition(ImuData(np.arange(len(a)) / FS, a, w, None, {}), g=G, model="diag")
     assert np.allclose(cal.accel_bias, b, atol=1e-7)
     assert np.allclose(np.diag(cal.accel_T), 1 / (1 + np.array(s)), atol=1e-8)
 
@@ -432,7 +433,7 @@ def test_calibration_sigmas_are_consistent_with_errors():
     for seed in range(20):
         rng = np.random.default_rng(300 + seed)
         s, b = rng.normal(0, 0.01, 3), rng.normal(0, 0.05, 3)
-        cal = C.calibrate_multiposition(multipose(rng, FACES, np.diag(1 + s), b, np.zeros(3)))
+        cal = C.calibrate_multiposition(multipose(rng, FACES, np.diag(1 + s), b, np.zeros(3)), g=G)
         z.append(np.r_[(cal.accel_bias - b) / cal.accel_bias_sigma, (np.diag(cal.accel_T) - 1 / (1 + s)) / np.diag(cal.accel_T_sigma)])
     zs = np.std(z, axis=0)
     assert np.all((zs > 0.5) & (zs < 1.6)), zs  # std of 20 z-scores: +-16 %

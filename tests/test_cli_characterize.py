@@ -114,13 +114,13 @@ def test_calibrate_cli(tmp_path, capsys):
     rec = tmp_path / "six.csv"
     write_recording(str(rec), _poses(5, FACES, s, b, bg))
     cj, pj, cor = tmp_path / "cal.json", tmp_path / "prof.json", tmp_path / "fixed.csv"
-    rc = main(["calibrate", str(rec), "--json", str(cj), "--profile", str(pj), "--corrected", str(cor)])
+    rc = main(["calibrate", str(rec), "--g", str(G), "--json", str(cj), "--profile", str(pj), "--corrected", str(cor)])
     assert rc == 0
     cal = Calibration.from_dict(json.loads(cj.read_text()))
     assert np.allclose(cal.accel_bias, b, atol=2e-3)
     assert np.allclose(np.diag(cal.accel_T), 1 / (1 + s), atol=3e-4)
     assert np.allclose(cal.gyro_bias, bg, atol=2e-4)
-    assert read_profile(str(pj)).sources["accel_scale_sigma"] == "measured (calibration)"
+    assert read_profile(str(pj)).sources["accel_scale_sigma"].startswith("measured (calibration")
     from phonenav.io import read_recording
 
     fixed = read_recording(str(cor))
@@ -132,4 +132,4 @@ def test_calibrate_cli_too_few_poses(tmp_path, capsys):
     rec = tmp_path / "four.csv"
     write_recording(str(rec), _poses(6, FACES[:4], np.zeros(3), np.zeros(3), np.zeros(3)))
     assert main(["calibrate", str(rec)]) == 2
-    assert "need at least 6" in capsys.readouterr().err
+    assert "found 4 orientations" in capsys.readouterr().err

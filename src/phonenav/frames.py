@@ -29,6 +29,39 @@ from scipy.spatial.transform import Rotation
 GRAVITY = 9.81
 """Default local gravity magnitude, m/s^2."""
 
+#: WGS-84 normal gravity (Somigliana) and free-air constants (NIMA TR8350.2, 3rd ed., ch. 4).
+WGS84_GAMMA_E = 9.7803253359  # m/s^2, normal gravity at the equator
+WGS84_K = 0.00193185265241  # (b gamma_p) / (a gamma_e) - 1
+WGS84_E2 = 0.00669437999013  # first eccentricity squared
+WGS84_A = 6378137.0  # m, semi-major axis
+WGS84_F = 1.0 / 298.257223563  # flattening
+WGS84_M = 0.00344978650684  # omega^2 a^2 b / GM
+#: Normal gravity spans 9.7803 (equator) .. 9.8322 m/s^2 (poles) at sea level: with the latitude
+#: unknown, the mid value and half the span as a 1-sigma-like bound.
+GRAVITY_UNKNOWN_LATITUDE = (9.8062, 0.026)
+
+
+def local_gravity(latitude_deg: float, height_m: float = 0.0) -> float:
+    """Magnitude of normal gravity (m/s^2) at geodetic latitude and ellipsoidal height.
+
+    WGS-84 closed form (Somigliana): ``gamma_0 = gamma_e (1 + k sin^2 phi) / sqrt(1 - e^2 sin^2 phi)``,
+    then the free-air correction ``gamma_h = gamma_0 (1 - 2 h (1 + f + m - 2 f sin^2 phi) / a + 3 h^2 / a^2)``
+    (about -3.086e-6 m/s^2 per m). Local anomalies (1e-4 m/s^2 order) are not modelled. This is
+    the physics parameter "local gravity", not the unit g0 (:data:`phonenav.units.G0`).
+
+    Args:
+        latitude_deg: geodetic latitude, deg, in [-90, 90].
+        height_m: height above the ellipsoid, m, in [-1000, 20000] (close enough to height above sea level).
+    """
+    lat, h = float(latitude_deg), float(height_m)
+    if not (np.isfinite(lat) and -90.0 <= lat <= 90.0):
+        raise ValueError(f"latitude must be in [-90, 90] deg, got {latitude_deg!r}")
+    if not (np.isfinite(h) and -1000.0 <= h <= 20000.0):
+        raise ValueError(f"height must be in [-1000, 20000] m, got {height_m!r}")
+    s2 = np.sin(np.radians(lat)) ** 2
+    g0 = WGS84_GAMMA_E * (1.0 + WGS84_K * s2) / np.sqrt(1.0 - WGS84_E2 * s2)
+    return float(g0 * (1.0 - 2.0 * h * (1.0 + WGS84_F + WGS84_M - 2.0 * WGS84_F * s2) / WGS84_A + 3.0 * h * h / WGS84_A**2))
+
 #: Pitch within this distance of +-90 deg (rad) is treated as gimbal lock.
 GIMBAL_LOCK_TOL = 1e-9
 #: The Euler-rate matrix T refuses |cos(theta)| below this.

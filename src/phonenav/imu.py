@@ -207,6 +207,9 @@ class SensorProfile:
     gyro_time_offset: float = 0.0  # s, gyro clock's first sample after the accelerometer's (t = 0)
     output_rate_hz: float = 0.0  # Hz, common output time base (0: the faster stream's rate)
     temperature_ref: float = 25.0  # degC, temperature at which dT = 0
+    # Added with calibration: the correction measure applies to the data before use
+    # (phonenav.characterize.apply_calibration); None for an uncalibrated phone.
+    calibration: dict | None = None
 
     def __post_init__(self):
         for name in _VECTOR_FIELDS:
@@ -218,6 +221,8 @@ class SensorProfile:
             setattr(self, name, vec)
         self.sources = dict(self.sources)
         self.notes = list(self.notes)
+        if self.calibration is not None:
+            self.calibration = _checked_calibration(self.calibration)
         self.validate()
 
     def validate(self) -> None:
@@ -307,6 +312,8 @@ class SensorProfile:
         d["units"] = dict(UNITS)
         d["sources"] = {str(k): str(v) for k, v in self.sources.items()}
         d["notes"] = [str(n) for n in self.notes]
+        if self.calibration is not None:
+            d["calibration"] = dict(self.calibration)
         return d
 
     @classmethod
@@ -329,7 +336,7 @@ class SensorProfile:
                         f"sensor profile field {k!r}: unit {u!r} given, expected {UNITS[k]!r} "
                         "(convert to SI before loading)"
                     )
-        allowed = set(UNITS) | {"name", "sources", "notes"}
+        allowed = set(UNITS) | {"name", "sources", "notes", "calibration"}
         unknown = sorted(set(d) - allowed)
         if unknown:
             raise ValueError(f"sensor profile: unknown field(s) {unknown}")
@@ -357,6 +364,41 @@ class SensorProfile:
             f"  timing jitter {self.timing_jitter * 100:.3g} %, active sources: {', '.join(self.active_sources()) or 'none'}",
         ]
         return "\n".join(lines)
+
+
+#: Keys of ``SensorProfile.calibration``: name -> (shape, unit). ``f = accel_matrix (f_meas - accel_bias)``,
+#: ``w = w_meas - gyro_bias``; the ``*_sigma`` entries are the estimation 1-sigmas.
+CALIBRATION_KEYS: dict[str, tuple[tuple[int, ...], str]] = {
+    "accel_bias": ((3,), "m/s^2"),
+    "accel_matrix": ((3, 3), "1"),
+    "gyro_bias": ((3,), "rad/s"),
+    "accel_bias_sigma": ((3,), "m/s^2"),
+    "accel_matrix_sigma": ((3, 3), "1"),
+    "gyro_bias_sigma": ((3,), "rad/s"),
+    "g": ((), "m/s^2"),
+}
+
+
+def _checked_calibration(c) -> dict:
+    """``c`` as a JSON-able dict of lists, or ``ValueError`` naming the entry (missing, wrong shape, not finite)."""
+    if not isinstance(c, dict):
+        raise ValueError(f"SensorProfile.calibration: expected an object, got {type(c).__name__}")
+    out = {k: v for k, v in c.items() if k not in CALIBRATION_KEYS}
+    for key, (shape, unit) in CALIBRATION_KEYS.items():
+        if key not in c:
+            raise ValueError(f"SensorProfile.calibration: missing {key!r} ({unit})")
+        try:
+            arr = np.asarray(c[key], dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"SensorProfile.calibration.{key}: expected numbers ({unit}), got {c[key]!r}") from None
+        if arr.shape != shape or not np.isfinite(arr).all():
+            raise ValueError(f"SensorProfile.calibration.{key}: expected {shape or 'one'} finite number(s) ({unit}), got {c[key]!r}")
+        out[key] = arr.tolist()
+    det = float(np.linalg.det(np.asarray(out["accel_matrix"])))
+    if not 0.5 < det < 2.0 or not 5.0 < out["g"] < 15.0:
+        raise ValueError("SensorProfile.calibration: implausible accel_matrix (determinant "
+                         f"{det:.3g}, expected ~1) or g ({out['g']!r} m/s^2)")
+    return out
 
 
 # --------------------------------------------------------------------------- presets
@@ -467,10 +509,43 @@ def _smartphone() -> SensorProfile:
     )
 
 
+def _uncalibrated_phone() -> SensorProfile:
+    """The ``smartphone`` noise model with the turn-on bias, scale and misalignment sigmas of an
+    uncalibrated phone: the typical ("typ") values of common phone IMU datasheets taken as 1 sigma.
+
+    - accelerometer zero-g offset 40 mg: Bosch BMI160 (BST-BMI160-DS000) +-40 mg typ; BMI260 and
+      TDK ICM-42605 / ICM-42688-P (DS-000292, DS-000347) +-20 mg typ - the larger is used;
+    - accelerometer sensitivity tolerance 1 % (BMI160 +-1 % typ, ICM-42688-P +-0.5 %);
+    - accelerometer cross-axis sensitivity 1 % = 10 mrad per element (both vendors, +-1 % typ;
+      it includes the package-to-board misalignment only partly, so it is not pessimistic);
+    - gyro zero-rate offset 3 deg/s (BMI160 +-3 deg/s typ, +-10 max; ICM-42688-P +-0.5 deg/s typ);
+      Android's drift compensation and the filter's zero-rate updates shrink it at the first rest;
+    - gyro sensitivity tolerance 1 % and cross-axis 10 mrad (same tables).
+    Noise, instability, rates and ranges stay those of ``smartphone``.
+    """
+    base = _smartphone()
+    ds = "datasheet typ as 1 sigma (BMI160/BMI260, ICM-42605/ICM-42688-P), uncalibrated"
+    wide = {
+        "accel_bias_sigma": mg(40.0),
+        "accel_scale_sigma": percent(1.0),
+        "accel_misalignment_sigma": mrad(10.0),
+        "gyro_bias_sigma": dps(3.0),
+        "gyro_scale_sigma": percent(1.0),
+        "gyro_misalignment_sigma": mrad(10.0),
+    }
+    return dataclasses.replace(
+        base, name="uncalibrated-phone", sources={**base.sources, **{k: ds for k in wide}},
+        notes=list(base.notes) + [
+            "uncalibrated: accelerometer bias 40 mg, scale 1 %, misalignment 10 mrad; gyro bias 3 deg/s, "
+            "scale 1 %, misalignment 10 mrad (1 sigma, datasheet typ values); run `phonenav calibrate` to shrink them"],
+        **wide)
+
+
 _PRESET_BUILDERS: dict[str, Callable[[], SensorProfile]] = {
     "ideal": _ideal,
     "seed2012": _seed2012,
     "smartphone": _smartphone,
+    "uncalibrated-phone": _uncalibrated_phone,
 }
 
 #: Names accepted by :func:`preset`.
@@ -488,6 +563,10 @@ def preset(name: str) -> SensorProfile:
       instability 0.5 mg, scale 0.2 %, misalignment 1 mrad, 16 bit +-8 g; gyro 0.007
       deg/s/sqrt(Hz), bias 0.05 deg/s, instability 0.01 deg/s, scale 0.2 %, misalignment 1 mrad,
       16 bit +-2000 deg/s; both 100 Hz on own clocks with 5 % jitter, output 100 Hz.
+    - ``uncalibrated-phone``: ``smartphone`` with datasheet-typical turn-on errors as 1 sigma:
+      accel bias 40 mg, scale 1 %, misalignment 10 mrad; gyro bias 3 deg/s, scale 1 %,
+      misalignment 10 mrad (sources in :func:`_uncalibrated_phone`). What ``measure`` assumes
+      of a phone that has not been calibrated.
     """
     try:
         return _PRESET_BUILDERS[name]()

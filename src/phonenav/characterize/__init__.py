@@ -1,0 +1,49 @@
+"""Sensor characterisation of a phone lying still, and multi-position calibration (seed ch. 8).
+
+Static analysis (one recording, phone at rest):
+
+- bias = mean of each axis, with an honest standard error (batch means and the Allan deviation
+  at the longest usable averaging time; the larger is reported, never ``sigma / sqrt(N)`` alone);
+- overlapping Allan deviation (allantools, octave-spaced ``tau``) with confidence intervals from
+  Greenhall's equivalent degrees of freedom;
+- noise terms read from it (IEEE Std 952/1431 conventions, per axis, ``y`` = rate or specific
+  force): white noise ``N`` from the ``-1/2`` slope, ``sigma(tau) = N / sqrt(tau)`` (N = value at
+  tau = 1 s; ARW / VRW, units ``[y]/sqrt(Hz)``); bias instability ``B = min sigma / 0.664``
+  (flat part, ``0.664 = sqrt(2 ln 2 / pi)``); rate random walk ``K`` from the ``+1/2`` slope,
+  ``sigma(tau) = K sqrt(tau / 3)`` (units ``[y]/s/sqrt(Hz)``). A first-order Gauss-Markov
+  process (1-sigma ``s``, correlation time ``T``) is also fitted to the whole curve, because
+  that is the form the filter and :class:`~phonenav.imu.SensorProfile` use;
+- the seed's experiment: integrals of the resting signal over many windows, whose spread grows
+  as ``N sqrt(t)`` (random-walk law);
+- bias against temperature (least squares, per axis, with an autocorrelation-corrected sigma).
+
+Calibration: from rests in >= 6 orientations, ``f_true = T (f_meas - b)`` with ``T`` upper
+triangular (scale on the diagonal, misalignment above it) fitted so that ``|f_true| = g``.
+
+Conventions as in :mod:`phonenav.frames` (SI, ``f = a - g``, lying still screen up reads
+``[0, 0, +g]``). No file IO, no plotting here.
+
+Modules: :mod:`.allan` (Allan deviation, noise terms), :mod:`.stillness` (means, motion check,
+spikes and steps, integrated spread), :mod:`.temperature`, :mod:`.static` (:func:`characterize`),
+:mod:`.calibration` (multi-position calibration, :func:`apply_calibration`).
+"""
+
+from __future__ import annotations
+
+from ..units import G0
+from .allan import (BI_FACTOR, GM_PEAK, GM_PEAK_X, AllanResult, NoiseFit, allan_deviation, allan_fit, gm_adev,
+                    model_adev, octave_taus)
+from .calibration import (RESIDUAL_FLOORS, Calibration, StaticSegment, apply_calibration, calibrate_multiposition,
+                          find_static_segments, group_poses)
+from .static import AXES, DEG, Characterization, SensorStats, characterize
+from .stillness import (check_static, integrated_spread, predicted_spread, standard_error_of_mean, trim_handling,
+                        window_stats)
+from .temperature import TemperatureFit, temperature_regression
+
+__all__ = [
+    "AXES", "BI_FACTOR", "RESIDUAL_FLOORS", "apply_calibration", "DEG", "G0", "GM_PEAK", "GM_PEAK_X", "AllanResult", "Calibration", "Characterization",
+    "NoiseFit", "SensorStats", "StaticSegment", "TemperatureFit", "allan_deviation", "allan_fit",
+    "calibrate_multiposition", "characterize", "check_static", "find_static_segments", "gm_adev", "group_poses",
+    "integrated_spread", "model_adev", "octave_taus", "predicted_spread", "standard_error_of_mean",
+    "temperature_regression", "trim_handling", "window_stats",
+]

@@ -1,0 +1,255 @@
+"""Allan deviation and the noise terms read from it (IEEE Std 952/1431 conventions).
+
+Per axis, ``y`` = rate or specific force: white noise ``N`` from the ``-1/2`` slope,
+``sigma(tau) = N / sqrt(tau)`` (N = value at tau = 1 s; ARW / VRW, units ``[y]/sqrt(Hz)``); bias
+instability ``B = min sigma / 0.664`` (flat part, ``0.664 = sqrt(2 ln 2 / pi)``); rate random walk
+``K`` from the ``+1/2`` slope, ``sigma(tau) = K sqrt(tau / 3)`` (units ``[y]/s/sqrt(Hz)``). A
+first-order Gauss-Markov process (1-sigma ``s``, correlation time ``T``) is also fitted to the whole
+curve, because that is the form the filter and :class:`~phonenav.imu.SensorProfile` use; when that
+fit fails it is reported as not estimated (``gm_sigma = gm_tau = None``), never as a number.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import allantools
+import numpy as np
+from scipy import optimize
+
+BI_FACTOR = math.sqrt(2.0 * math.log(2.0) / math.pi)  # 0.664
+GM_PEAK = 0.6174  # max of ADEV / sigma for a first-order Gauss-Markov process ...
+GM_PEAK_X = 1.893  # ... reached at tau = 1.893 T
+
+# ----------------------------------------------------------------------------- Allan deviation
+
+
+@dataclass
+class AllanResult:
+    """Overlapping Allan deviation of one channel: ``adev`` at ``tau`` (s) with the 68 %
+    confidence interval ``[lo, hi]``, the number of overlapping differences ``n`` and the
+    equivalent degrees of freedom ``edf``. Units of ``adev`` are those of the signal."""
+
+    tau: np.ndarray
+    adev: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    n: np.ndarray
+    edf: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {k: np.asarray(getattr(self, k)).tolist() for k in ("tau", "adev", "lo", "hi", "n", "edf")}
+
+
+def octave_taus(n: int, rate_hz: float, max_fraction: float = 0.25) -> np.ndarray:
+    """Averaging times ``2^k / rate`` (k = 0, 1, ...) up to ``max_fraction`` of the record."""
+    m_max = max(1, int(n * max_fraction))
+    m = 2 ** np.arange(0, int(np.floor(np.log2(m_max))) + 1)
+    return m / float(rate_hz)
+
+
+def _local_slope(tau: np.ndarray, adev: np.ndarray) -> np.ndarray:
+    """d log(adev) / d log(tau), central differences (one-sided at the ends)."""
+    if len(tau) < 2:
+        return np.zeros_like(tau)
+    return np.gradient(np.log(adev), np.log(tau))
+
+
+def allan_deviation(x: np.ndarray, rate_hz: float, taus: np.ndarray | None = None) -> AllanResult:
+    """Overlapping Allan deviation of a rate-type signal ``x`` (N,) sampled at ``rate_hz``.
+
+    ``sigma^2(tau) = 1/2 <(ybar_{k+m} - ybar_k)^2>`` over all overlapping clusters of ``m`` samples
+    (allantools ``oadev``, ``data_type='freq'``). The 68 % interval uses Greenhall's edf with the
+    power-law exponent ``alpha`` picked from the local slope ``mu`` (``alpha = -2 mu - 1``,
+    rounded to white / flicker / random-walk FM).
+    """
+    x = np.asarray(x, float)
+    if taus is None:
+        taus = octave_taus(len(x), rate_hz)
+    tau, adev, _, n = allantools.oadev(x, rate=float(rate_hz), data_type="freq", taus=np.asarray(taus, float))
+    tau, adev, n = np.asarray(tau), np.asarray(adev), np.asarray(n)
+    good = np.isfinite(adev) & (adev > 0) & (n > 0)
+    tau, adev, n = tau[good], adev[good], n[good]
+    slope = _local_slope(tau, adev)
+    alpha = np.clip(np.rint(-2.0 * slope - 1.0), -2, 0).astype(int)
+    N = len(x)
+    edf = np.empty_like(adev)
+    lo = np.empty_like(adev)
+    hi = np.empty_like(adev)
+    for i in range(len(tau)):
+        m = int(round(tau[i] * rate_hz))
+        try:
+            e = float(allantools.edf_greenhall(alpha=int(alpha[i]), d=2, m=m, N=N, overlapping=True))
+        except Exception:  # noqa: BLE001 - fall back to the simple formula
+            e = float(allantools.edf_simple(N, m, int(alpha[i])))
+        e = max(e, 1.0)
+        edf[i] = e
+        lo[i], hi[i] = allantools.confidence_interval(adev[i], e, ci=0.6826894921370859)
+    return AllanResult(tau, adev, lo, hi, n.astype(float), edf)
+
+
+def gm_adev(tau, sigma: float, T: float) -> np.ndarray:
+    """Allan deviation of a first-order Gauss-Markov process (1-sigma ``sigma``, correlation time
+    ``T``): ``sigma^2(tau) = (sigma T / tau)^2 (2 tau/T - 3 + 4 e^{-tau/T} - e^{-2 tau/T})``."""
+    x = np.asarray(tau, float) / T
+    small = x < 1e-3
+    br = np.where(small, (2.0 / 3.0) * x**3, 2 * x - 3 + 4 * np.exp(-x) - np.exp(-2 * x))
+    return np.sqrt(np.maximum(br, 0.0)) * sigma / np.maximum(x, 1e-300)
+
+
+def model_adev(tau, white: float = 0.0, gm_sigma: float = 0.0, gm_tau: float = 1.0, rrw: float = 0.0, flicker: float = 0.0) -> np.ndarray:
+    """Allan deviation of independent noise terms: ``N^2/tau + GM(tau) + (0.664 B)^2 + K^2 tau/3``."""
+    tau = np.asarray(tau, float)
+    v = white**2 / tau + (gm_adev(tau, gm_sigma, gm_tau) ** 2 if gm_sigma > 0 else 0.0) + (BI_FACTOR * flicker) ** 2 + rrw**2 * tau / 3.0
+    return np.sqrt(v)
+
+
+@dataclass
+class NoiseFit:
+    """Noise terms of one channel read from its Allan deviation (SI, units of the signal ``y``).
+
+    ``white``: ``N``, [y]/sqrt(Hz) (ARW / VRW), ``white_sigma`` its 1-sigma;
+    ``bias_instability``: ``B = min adev / 0.664``, [y], at ``bi_tau`` s; ``bi_upper_bound`` is
+    True when the curve still falls at the longest tau (then B is only an upper bound);
+    ``rrw``: ``K``, [y]/s/sqrt(Hz), or None when no +1/2 slope is seen; ``gm_sigma``, ``gm_tau``:
+    white + Gauss-Markov fit of the whole curve; ``rrw_model``: K of that fit when a rate random
+    walk beyond the Gauss-Markov rise is needed (else None); ``messages``: plain-language notes.
+    """
+
+    white: float
+    white_sigma: float
+    white_taus: tuple
+    bias_instability: float
+    bi_tau: float
+    bi_upper_bound: bool
+    rrw: float | None = None
+    rrw_taus: tuple | None = None
+    gm_sigma: float | None = None
+    gm_tau: float | None = None
+    rrw_model: float | None = None
+    messages: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = "", short_tau: float = 16.0) -> NoiseFit:
+    """Read white noise, bias instability and rate random walk off an Allan deviation curve.
+
+    - White: points left of the minimum with local slope within ``-1/2 +- white_slope_tol``;
+      ``N = exp(weighted mean of log(adev sqrt(tau)))`` (weights ``edf``), i.e. the -1/2 line read
+      at tau = 1 s (extrapolated if 1 s is not in the range). The weights ``edf exp(-(mu + 1/2)^2 /
+      (2 0.02^2))`` favour points whose local slope ``mu`` is closest to -1/2: anti-alias filters
+      and resampling onto a common clock pull the shortest taus below the line (slope flatter),
+      coloured noise lifts the longer ones (slope flatter too).
+    - Bias instability: ``B = adev / 0.664`` at the first local minimum (the floor; a Gauss-Markov
+      bump and its fall beyond are not the floor); an upper bound if the curve is still falling at
+      the last point (record too short to see the floor).
+    - Rate random walk: >= 2 points right of the minimum, rising significantly (lower confidence
+      limit above the minimum) with local slope within ``+1/2 +- 0.2``; ``K = adev sqrt(3/tau)``.
+    """
+    tau = np.asarray(tau, float)
+    adev = np.asarray(adev, float)
+    edf = np.ones_like(adev) if edf is None else np.asarray(edf, float)
+    pre = f"{name}: " if name else ""
+    msgs: list[str] = []
+    if len(tau) < 3:
+        raise ValueError(f"{pre}need at least 3 averaging times for an Allan fit, got {len(tau)}")
+    slope = _local_slope(tau, adev)
+    rises = np.flatnonzero(np.diff(adev) >= 0)
+    i_min = int(rises[0]) if rises.size else len(tau) - 1  # first local minimum: the floor before any GM bump
+    # white noise on the -1/2 slope
+    cand = np.flatnonzero((np.abs(slope + 0.5) <= white_slope_tol) & (np.arange(len(tau)) <= max(i_min, 1)))
+    if cand.size == 0:
+        cand = np.array([int(np.argmin(np.abs(slope[: max(i_min, 1) + 1] + 0.5)))])
+        msgs.append(f"{pre}no clean -1/2 slope; white noise read at tau = {tau[cand[0]]:.3g} s")
+    lw = np.log(adev[cand] * np.sqrt(tau[cand]))
+    wts = edf[cand] * np.exp(-0.5 * ((slope[cand] + 0.5) / 0.02) ** 2) + 1e-300
+    white = float(np.exp(np.sum(wts * lw) / np.sum(wts)))
+    # relative sigma of a deviation with edf e is ~ 1/sqrt(2 e); combine the points as if independent
+    # (they are not, so this is optimistic by at most sqrt(#points))
+    white_sigma = float(white / math.sqrt(2.0 * np.max(edf[cand])))
+    white_taus = (float(tau[cand].min()), float(tau[cand].max()))
+    # bias instability at the minimum
+    B = float(adev[i_min] / BI_FACTOR)
+    k_end = min(4, len(tau))
+    end_slope = float(np.polyfit(np.log(tau[-k_end:]), np.log(adev[-k_end:]), 1)[0])
+    upper = bool(i_min >= len(tau) - 2 and end_slope < -0.25)
+    if upper:
+        msgs.append(
+            f"{pre}record too short for bias instability: the Allan deviation still falls at the longest "
+            f"tau ({tau[-1]:.3g} s), no flat floor seen; B <= {B:.3g} is only an upper bound"
+        )
+    # rate random walk on a significant +1/2 rise after the minimum
+    rrw = None
+    rrw_taus = None
+    hi_side = np.arange(i_min + 1, len(tau))
+    if hi_side.size:
+        lo_ci = adev[hi_side] * (1 - 1 / np.sqrt(2 * edf[hi_side]))
+        hi_min = adev[i_min] * (1 + 1 / np.sqrt(2 * edf[i_min]))
+        ok = hi_side[(np.abs(slope[hi_side] - 0.5) <= 0.2) & (lo_ci > hi_min)]
+        if ok.size >= 2:
+            lk = np.log(adev[ok] * np.sqrt(3.0 / tau[ok]))
+            rrw = float(np.exp(np.sum(edf[ok] * lk) / np.sum(edf[ok])))
+            rrw_taus = (float(tau[ok].min()), float(tau[ok].max()))
+    if rrw is None and not upper:
+        msgs.append(
+            f"{pre}no rate random walk (+1/2 slope) seen up to tau = {tau[-1]:.3g} s: record too short for it, or it is below the floor"
+        )
+    # white + Gauss-Markov (+ RRW) fit of the whole curve, in log space, weights sqrt(2 edf)
+    gm_sigma = gm_tau = rrw_model = None
+    # weights: statistical precision 1/sqrt(2 edf) with a 3 % model-error floor; short taus out
+    w = 1.0 / np.sqrt(1.0 / (2 * edf) + 0.03**2)
+    use = tau >= short_tau * tau[0] * (1 - 1e-9)
+    if use.sum() < 5:
+        use = np.ones_like(use)
+    w = np.where(use, w, 0.0)
+    lo_T, hi_T = math.log(tau[0]), math.log(20 * tau[-1])
+
+    def fit_model(with_rrw: bool):
+        lb, ub = [-np.inf, -np.inf, lo_T], [np.inf, np.inf, hi_T]
+        if with_rrw:
+            lb.append(-np.inf)
+            ub.append(np.inf)
+
+        def res(p):
+            k = math.exp(p[3]) if with_rrw else 0.0
+            return w * (np.log(model_adev(tau, math.exp(p[0]), math.exp(p[1]), math.exp(p[2]), k)) - np.log(adev))
+
+        best = None
+        # several starting correlation times: the fit has local minima (short T vs long T)
+        for T0 in np.geomspace(max(tau[i_min], tau[0]), 3 * tau[-1], 4):
+            x0 = [math.log(white), math.log(max(adev[min(np.searchsorted(tau, GM_PEAK_X * T0), len(tau) - 1)] / GM_PEAK, 1e-30)),
+                  min(max(math.log(T0), lo_T), hi_T - 1e-9)]
+            if with_rrw:
+                x0.append(math.log(rrw if rrw else adev[-1] * math.sqrt(3 / tau[-1])))
+            sol = optimize.least_squares(res, x0, bounds=(lb, ub))
+            if best is None or sol.cost < best.cost:
+                best = sol
+        return best, float(best.fun @ best.fun) / max(int(use.sum()) - len(best.x), 1)
+
+    try:
+        sol, chi2 = fit_model(False)
+        if rrw is not None and len(tau) > 5:
+            sol4, chi4 = fit_model(True)
+            K4 = math.exp(sol4.x[3])
+            if sol4.success and chi2 > 1.0 and chi4 < 0.5 * chi2 and K4 * math.sqrt(tau[-1] / 3) > 0.3 * adev[-1]:
+                sol, chi2, rrw_model = sol4, chi4, K4
+        s_, T_ = math.exp(sol.x[1]), math.exp(sol.x[2])
+        if sol.success and T_ < 10 * tau[-1] and chi2 < 4.0 and np.max(gm_adev(tau, s_, T_)) > 0.3 * adev[i_min]:
+            gm_sigma, gm_tau = float(s_), float(T_)
+        else:
+            rrw_model = None
+    except (ValueError, FloatingPointError):
+        rrw_model = None
+    if gm_sigma is None:
+        gm_sigma, gm_tau = B * BI_FACTOR / GM_PEAK, float(tau[i_min]) / GM_PEAK_X
+        msgs.append(f"{pre}Gauss-Markov fit did not converge; used sigma = 0.664 B / 0.617, T = tau_min / 1.89")
+    elif rrw is not None and rrw_model is None:
+        msgs.append(
+            f"{pre}the +1/2 rise is explained by a Gauss-Markov bias (sigma {gm_sigma:.3g}, T {gm_tau:.3g} s), "
+            "not a separate rate random walk; the profile uses the Gauss-Markov model"
+        )
+    return NoiseFit(white, white_sigma, white_taus, B, float(tau[i_min]), upper, rrw, rrw_taus, gm_sigma, gm_tau, rrw_model, msgs)

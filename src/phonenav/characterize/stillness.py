@@ -1,0 +1,169 @@
+"""Stillness of a static record: honest standard errors of means, window statistics, the motion
+check, trimming the handling at the ends, spikes and steps, and the seed's integrated-spread experiment."""
+
+from __future__ import annotations
+
+import math
+
+import allantools
+import numpy as np
+
+from ..data import ImuData, RecordingError
+from ..frames import GRAVITY
+
+# ------------------------------------------------------------------------- means and stillness
+
+
+def standard_error_of_mean(x: np.ndarray, rate_hz: float, n_batches: int = 10) -> tuple[float, dict]:
+    """Standard error of the mean of a correlated series (N,).
+
+    Two estimates, the larger is returned: batch means (``std(batch means) / sqrt(n_batches)``)
+    and Allan-based (``adev(tau_L) sqrt(tau_L / T)``, the white extrapolation from the longest
+    tau with >= 8 independent clusters; exact for white noise, ``adev(T) = SE`` there). The naive
+    ``sigma / sqrt(N)`` is returned in the dict for comparison only.
+    """
+    x = np.asarray(x, float)
+    N = len(x)
+    T = N / rate_hz
+    naive = float(np.std(x, ddof=1) / math.sqrt(N))
+    nb = max(2, min(n_batches, N // 2))
+    L = N // nb
+    bm = x[: nb * L].reshape(nb, L).mean(axis=1)
+    se_bm = float(np.std(bm, ddof=1) / math.sqrt(nb))
+    m = 2 ** int(max(0, math.floor(math.log2(max(N // 8, 1)))))
+    _, ad, _, _ = allantools.oadev(x, rate=rate_hz, data_type="freq", taus=[m / rate_hz])
+    se_al = float(ad[0] * math.sqrt((m / rate_hz) / T)) if len(ad) else naive
+    return max(se_bm, se_al, naive), {"batch_means": se_bm, "allan": se_al, "naive": naive}
+
+
+def window_stats(imu: ImuData, window_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Non-overlapping windows: (start index (W,), accel mean (W,3), accel std (W,), gyro mean (W,3),
+    gyro std (W,)); the std is that of the vector norm's deviation (root of summed axis variances)."""
+    L = max(2, int(round(window_s * imu.rate_hz)))
+    W = len(imu) // L
+    if W < 1:
+        raise RecordingError(imu.source, f"record too short ({imu.duration:.2f} s) for {window_s} s windows")
+    a = imu.accel[: W * L].reshape(W, L, 3)
+    w = imu.gyro[: W * L].reshape(W, L, 3)
+    return (
+        np.arange(W) * L,
+        a.mean(axis=1),
+        np.sqrt(a.var(axis=1).sum(axis=1)),
+        w.mean(axis=1),
+        np.sqrt(w.var(axis=1).sum(axis=1)),
+    )
+
+
+def check_static(imu: ImuData, g: float = GRAVITY, window_s: float = 1.0, max_tilt_deg: float = 2.0) -> list[str]:
+    """Raise :class:`RecordingError` if the phone visibly moved; return warnings for brief bumps.
+
+    A window is disturbed when its accel or gyro std exceeds 5x the 10th percentile of all windows
+    (plus a floor of 0.02 m/s^2, 0.005 rad/s). Moving means: more than 1 % of windows disturbed, the
+    gravity direction (window means) turning by more than ``max_tilt_deg``, or ``|f|`` far from g.
+    """
+    src = imu.source
+    warnings: list[str] = []
+    i0, am, asd, wm, wsd = window_stats(imu, window_s)
+    mag = np.linalg.norm(am.mean(axis=0))
+    if abs(mag - g) > 0.1 * g:
+        raise RecordingError(src, f"mean |specific force| is {mag:.3f} m/s^2, not ~{g:.2f}: not a phone at rest (or wrong units)")
+    thr_a = 5 * np.percentile(asd, 10) + 0.02
+    thr_w = 5 * np.percentile(wsd, 10) + 0.005
+    bad = (asd > thr_a) | (wsd > thr_w)
+    u = am / np.linalg.norm(am, axis=1, keepdims=True)
+    u0 = np.median(u, axis=0)
+    u0 /= np.linalg.norm(u0)
+    tilt = np.degrees(np.arccos(np.clip(u @ u0, -1, 1)))
+    moved = tilt > max_tilt_deg
+    frac = bad.mean()
+    if frac > 0.01 or moved.any():
+        k = int(np.argmax(bad | moved))
+        t_first = imu.t[i0[k]] - imu.t[0]
+        why = f"gravity direction turned by up to {tilt.max():.1f} deg" if moved.any() else f"{100 * frac:.0f} % of 1-s windows show motion"
+        raise RecordingError(
+            src, f"the phone moved ({why}, first at t = {t_first:.1f} s); characterize needs the phone lying still - trim the record or record again"
+        )
+    if bad.any():
+        ts = ", ".join(f"{imu.t[i0[k]] - imu.t[0]:.0f}" for k in np.flatnonzero(bad)[:5])
+        warnings.append(f"brief disturbances at t = {ts} s ({int(bad.sum())} window(s)); they inflate the long-tau Allan deviation")
+    return warnings
+
+
+def _disturbed(imu: ImuData, window_s: float, max_tilt_deg: float):
+    i0, am, asd, wm, wsd = window_stats(imu, window_s)
+    bad = (asd > 5 * np.percentile(asd, 10) + 0.02) | (wsd > 5 * np.percentile(wsd, 10) + 0.005)
+    u = am / np.linalg.norm(am, axis=1, keepdims=True)
+    u0 = np.median(u, axis=0)
+    u0 /= np.linalg.norm(u0)
+    tilt = np.degrees(np.arccos(np.clip(u @ u0, -1, 1)))
+    return i0, bad | (tilt > max_tilt_deg)
+
+
+def trim_handling(imu: ImuData, window_s: float = 1.0, max_trim_fraction: float = 0.2, max_tilt_deg: float = 2.0) -> tuple[ImuData, list[str]]:
+    """Cut the handling at the start and end of a static record (putting the phone down, picking
+    it up): keep the longest run of undisturbed 1-s windows (criteria of :func:`check_static`)
+    less 2 s margins, if it holds >= ``1 - max_trim_fraction`` of the record; else return ``imu``
+    unchanged (then :func:`check_static` decides)."""
+    if imu.duration < 20 * window_s:
+        return imu, []
+    i0, bad = _disturbed(imu, window_s, max_tilt_deg)
+    if not bad.any():
+        return imu, []
+    good = np.concatenate([[0], (~bad).astype(int), [0]])
+    d = np.diff(good)
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    if starts.size == 0:
+        return imu, []
+    k = int(np.argmax(ends - starts))
+    a, b = starts[k] + 2, ends[k] - 2
+    if b <= a or (b - a) < (1 - max_trim_fraction) * len(bad) - 4 or bad[starts[k]:ends[k]].any():
+        return imu, []
+    L = int(i0[1] - i0[0]) if len(i0) > 1 else len(imu)
+    j0, j1 = int(i0[a]), int(min(len(imu), i0[b - 1] + L))
+    out = imu.slice(j0, j1)
+    msg = f"trimmed handling: {imu.t[j0] - imu.t[0]:.0f} s at the start and {imu.t[-1] - imu.t[j1 - 1]:.0f} s at the end"
+    return out, [msg]
+
+
+# --------------------------------------------------------------------------- integrated spread
+
+
+def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50, compensation: dict | None = None) -> dict:
+    """The seed's experiment: integrate the resting signal over K non-overlapping windows.
+
+    Velocity ``v_k(t) = int_0^t (f - mean f) dt`` (gravity and bias removed by the record mean)
+    and angle ``theta_k(t) = int_0^t (w - mean w) dt``, trapezoidal, each window from zero. The
+    spread across windows (std over k) grows as ``N sqrt(t)`` for white noise (random-walk law)
+    and faster once bias instability shows. Returns ``t`` (M,), ``vel_spread``, ``ang_spread``
+    (M, 3), ``n_windows``. ``compensation``: ``{"accel": (3,), "gyro": (3,)}`` temperature
+    coefficients to remove first (as :func:`characterize` did, ``Characterization.temperature_compensation``).
+    """
+    L = max(2, int(round(window_s * imu.rate_hz)))
+    K = len(imu) // L
+    if K < 3:
+        raise RecordingError(imu.source, f"record too short for integrated spread ({K} windows of {window_s} s, need 3)")
+    dt = np.diff(imu.t[: K * L]).reshape(-1)
+    out = {"n_windows": K, "window_s": window_s}
+    idx = np.unique(np.geomspace(1, L - 1, n_points).astype(int))
+    for key, name, y in (("vel_spread", "accel", imu.accel), ("ang_spread", "gyro", imu.gyro)):
+        if compensation is not None and imu.temperature is not None and np.any(compensation.get(name, 0)):
+            y = y - np.outer(imu.temperature - imu.temperature.mean(), np.asarray(compensation[name], float))
+        z = (y[: K * L] - y.mean(axis=0)).reshape(K, L, 3)
+        d = np.diff(imu.t[: K * L]).reshape(-1)
+        d = np.concatenate([d, [d[-1]]]).reshape(K, L)[:, :-1, None]
+        inc = 0.5 * (z[:, 1:] + z[:, :-1]) * d
+        cum = np.concatenate([np.zeros((K, 1, 3)), np.cumsum(inc, axis=1)], axis=1)
+        out[key] = cum[:, idx].std(axis=0, ddof=1)
+    out["t"] = imu.t[idx] - imu.t[0]
+    del dt
+    return out
+
+
+def predicted_spread(t, white: float, gm_sigma: float = 0.0, gm_tau: float = 1.0, rrw: float = 0.0) -> np.ndarray:
+    """Std of ``int_0^t y dt`` for the noise model: white ``N^2 t`` (random-walk law), Gauss-Markov
+    ``2 s^2 T^2 (t/T - 1 + e^{-t/T})`` (-> ``s^2 t^2`` for t << T: a bias held over the window),
+    rate random walk ``K^2 t^3 / 3``."""
+    t = np.asarray(t, float)
+    x = t / gm_tau
+    gm = 2 * gm_sigma**2 * gm_tau**2 * np.where(x < 1e-4, x**2 / 2, x - 1 + np.exp(-x))
+    return np.sqrt(white**2 * t + gm + rrw**2 * t**3 / 3)
