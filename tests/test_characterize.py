@@ -57,7 +57,7 @@ def two_hours():
     rng = np.random.default_rng(20261214)
     n = int(2 * 3600 * FS)
     imu = static_imu(white(rng, n, NA) + flicker(rng, n, BA), white(rng, n, NG) + flicker(rng, n, BG), BIAS_A, BIAS_G)
-    return imu, C.characterize(imu)
+    return imu, C.characterize(imu, g=G)
 
 
 # ------------------------------------------------------------------------------ Allan basics
@@ -202,10 +202,10 @@ def test_moving_recording_is_rejected():
     a[:, 2] = G * np.cos(ang) + (a[:, 2] - G)
     moved = ImuData(imu.t, a, imu.gyro, None, {"source": "walk.csv"})
     with pytest.raises(RecordingError, match="moved"):
-        C.characterize(moved)
+        C.characterize(moved, g=G)
     shaken = ImuData(imu.t, imu.accel + np.where((imu.t % 60 < 5)[:, None], 2.0 * rng.standard_normal((n, 3)), 0), imu.gyro, None, {"source": "x"})
     with pytest.raises(RecordingError, match="moved"):
-        C.characterize(shaken)
+        C.characterize(shaken, g=G)
 
 
 def test_too_short_record_is_an_error_and_short_one_warns():
@@ -215,7 +215,7 @@ def test_too_short_record_is_an_error_and_short_one_warns():
         C.characterize(static_imu(white(rng, n, NA), white(rng, n, NG)))
     n = int(120 * FS)
     c = C.characterize(static_imu(white(rng, n, NA), white(rng, n, NG)))
-    assert any("short record" in w for w in c.warnings)
+    assert "short-record" in [w.code for w in c.warnings]
     assert c.to_json_dict()["accel_rate_random_walk"] is None
 
 
@@ -228,7 +228,7 @@ def test_temperature_regression_recovers_coefficient():
     kg = np.array([0.0, 5e-5, 0.0])  # (rad/s)/K
     an = white(rng, n, NA) + flicker(rng, n, BA / 5) + np.outer(temp - 25, ka)
     gn = white(rng, n, NG) + flicker(rng, n, BG / 5) + np.outer(temp - 25, kg)
-    c = C.characterize(static_imu(an, gn, temperature=temp))
+    c = C.characterize(static_imu(an, gn, temperature=temp), g=G)
     tf = c.temperature
     assert np.all(np.abs(tf.accel_coeff - ka) < 3 * tf.accel_sigma)
     assert np.all(np.abs(tf.gyro_coeff - kg) < 3 * tf.gyro_sigma)
@@ -250,7 +250,7 @@ def test_temperature_with_simulate_imu():
     truth = Truth(t, z, z, z, np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z)
     prof = imu_mod.SensorProfile(accel_noise_density=NA, gyro_noise_density=NG, accel_bias_temp_coeff=1e-3, gyro_bias_temp_coeff=2e-5)
     imu = imu_mod.simulate_imu(truth, prof, np.random.default_rng(11), temperature=lambda tt: 20 + 10 * tt / tt[-1])
-    c = C.characterize(imu)
+    c = C.characterize(imu, g=G)
     e = imu.meta["true_errors"]
     tf = c.temperature
     assert np.all(np.abs(tf.accel_coeff - e.accel_bias_temp_coeff) < 3 * tf.accel_sigma)
@@ -379,7 +379,7 @@ def test_profile_round_trip_through_simulate_imu():
         accel_bias_tau=60.0, gyro_bias_tau=60.0, accel_bias_sigma=0.05, gyro_bias_sigma=5e-3,
     )
     imu = imu_mod.simulate_imu(truth, P, np.random.default_rng(18))
-    c = C.characterize(imu)
+    c = C.characterize(imu, g=G)
     q = c.to_profile(base=P)
     assert abs(q.accel_noise_density / NA - 1) < 0.1 and abs(q.gyro_noise_density / NG - 1) < 0.1
     assert abs(q.accel_bias_instability / 2e-3 - 1) < 0.3 and abs(q.gyro_bias_instability / 1e-4 - 1) < 0.3
@@ -397,8 +397,8 @@ def test_handling_at_the_ends_is_trimmed():
     a, w = imu.accel.copy(), imu.gyro.copy()
     a[: int(20 * FS)] += 2.0 * rng.standard_normal((int(20 * FS), 3))  # putting it down
     w[-int(15 * FS):] += 1.0 * rng.standard_normal((int(15 * FS), 3))  # picking it up
-    c = C.characterize(ImuData(imu.t, a, w, None, {"source": "x"}))
-    assert any(m.startswith("trimmed handling") for m in c.warnings)
+    c = C.characterize(ImuData(imu.t, a, w, None, {"source": "x"}), g=G)
+    assert any(w.code == "handling-trimmed" and w.message.startswith("trimmed handling") for w in c.warnings)
     assert 555 <= c.duration_s <= 565
     assert np.allclose(c.to_json_dict()["accel_noise_density_mps2_rthz"], NA, rtol=0.1)
 
@@ -457,8 +457,86 @@ def test_white_noise_through_jittered_resampled_smartphone_streams():
 
     P = imu_mod.preset("smartphone")
     imu = imu_mod.simulate_imu(Still(), P, np.random.default_rng(20))
-    d = C.characterize(imu).to_json_dict()
+    d = C.characterize(imu, g=G).to_json_dict()
     for key, N, q in (("accel_noise_density_mps2_rthz", P.accel_noise_density, P.accel_resolution),
                       ("gyro_noise_density_radps_rthz", P.gyro_noise_density, P.gyro_resolution)):
         expect = math.sqrt(N**2 + q**2 / (12 * FS))
         assert np.all(np.abs(np.array(d[key]) / expect - 1) < 0.05), (key, d[key], expect)
+
+
+# ----------------------------------------------------------------- what the record and the reader show
+
+
+def test_white_noise_has_no_gauss_markov_model_not_a_tiny_T():
+    """Pure white noise: no Gauss-Markov bump anywhere, so it is 'not estimated' (None), never T ~ 1 sample."""
+    rng = np.random.default_rng(40)
+    n = int(1200 * FS)
+    y = white(rng, n, NA, dim=1)[:, 0]
+    r = C.allan_deviation(y, FS)
+    f = C.allan_fit(r.tau, r.adev, r.edf, name="accel x")
+    assert f.gm_sigma is None and f.gm_tau is None
+    assert any("not estimated" in m for m in f.messages)
+    c = C.characterize(static_imu(white(rng, n, NA), white(rng, n, NG)), g=G)
+    assert "gauss-markov-not-estimated" in [w.code for w in c.warnings]
+    base = C.characterize.__globals__["_default_base"]()
+    p = c.to_profile()
+    assert p.accel_bias_tau == base.accel_bias_tau and p.sources["accel_bias_tau"] == base.sources["accel_bias_tau"]
+
+
+def test_gauss_markov_still_fitted_when_present():
+    rng = np.random.default_rng(41)
+    n = int(3600 * FS)
+    y = white(rng, n, NA, dim=1)[:, 0] + gauss_markov(rng, n, 3e-4, 60.0, dim=1)[:, 0]
+    r = C.allan_deviation(y, FS)
+    f = C.allan_fit(r.tau, r.adev, r.edf)
+    assert f.gm_tau is not None and 20.0 < f.gm_tau < 180.0
+
+
+def test_spikes_and_gyro_bias_step_are_flagged():
+    rng = np.random.default_rng(42)
+    n = int(900 * FS)
+    gyro = white(rng, n, NG)
+    step = np.radians(0.05)  # deg/s: an OS re-calibration of the gyro bias
+    gyro[int(400 * FS):, 1] += step
+    accel = white(rng, n, NA)
+    for i in (int(100 * FS), int(250 * FS), int(700 * FS)):
+        accel[i, 0] += 0.5  # m/s^2 glitches
+    c = C.characterize(static_imu(accel, gyro), g=G)
+    codes = [w.code for w in c.warnings]
+    assert codes.count("bias-step") == 1
+    step_notice = next(w for w in c.warnings if w.code == "bias-step")
+    assert "gyro" in step_notice.message and "t = 40" in step_notice.message
+    spikes = next(w for w in c.warnings if w.code == "spikes")
+    assert spikes.message.startswith("3 spike sample(s) in the accelerometer")
+    # found where they are, with the size of the step
+    steps = C.find_steps(static_imu(accel, gyro).gyro, FS)
+    assert len(steps) == 1 and abs(steps[0][0] / FS - 400.0) <= 2.0
+    assert abs(steps[0][1][1] - step) < 0.2 * step
+
+
+def test_clean_record_has_no_spikes_or_steps():
+    rng = np.random.default_rng(43)
+    n = int(900 * FS)
+    imu = static_imu(white(rng, n, NA) + flicker(rng, n, BA), white(rng, n, NG) + flicker(rng, n, BG))
+    assert C.find_spikes(imu.accel, FS).size == 0 and C.find_spikes(imu.gyro, FS).size == 0
+    assert C.find_steps(imu.accel, FS) == [] and C.find_steps(imu.gyro, FS) == []
+
+
+def test_reader_notes_and_warnings_are_reported():
+    rng = np.random.default_rng(44)
+    n = int(120 * FS)
+    imu = static_imu(white(rng, n, NA), white(rng, n, NG))
+    imu.meta["warnings"] = ["Gyroscope.csv: no gyroscope unit given; 95th percentile |w| = 0.3 -> read as deg/s"]
+    imu.meta["notes"] = ["took Gyroscope.csv (of 2 gyroscope files: Gyroscope.csv, GyroscopeUncalibrated.csv)"]
+    c = C.characterize(imu, g=G)
+    by_code = {w.code: w for w in c.warnings}
+    assert "read as deg/s" in by_code["recording"].message
+    assert by_code["recording-note"].severity == "info" and "of 2 gyroscope files" in by_code["recording-note"].message
+
+
+def test_unknown_gravity_is_said():
+    rng = np.random.default_rng(45)
+    n = int(120 * FS)
+    c = C.characterize(static_imu(white(rng, n, NA), white(rng, n, NG)))
+    assert any("latitude unknown" in m for m in c.notes)
+    assert abs(c.accel.bias[2] - (G - 9.8062)) < 1e-3

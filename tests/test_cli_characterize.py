@@ -46,7 +46,7 @@ def static_file(tmp_path_factory):
 def test_characterize_cli_writes_json_profile_and_figures(static_file, tmp_path, capsys):
     out = tmp_path / "c.json"
     rep = tmp_path / "report"
-    rc = main(["characterize", static_file, "--json", str(out), "--report", str(rep)])
+    rc = main(["characterize", static_file, "--g", str(G), "--json", str(out), "--report", str(rep)])
     assert rc == 0
     d = json.loads(out.read_text())
     assert list(d) == KEYS
@@ -89,7 +89,7 @@ def test_characterize_cli_without_temperature_is_fine(tmp_path, capsys):
     assert main(["characterize", str(p), "--json", str(out)]) == 0
     d = json.loads(out.read_text())
     assert d["temperature"] is None and d["accel_rate_random_walk"] is None
-    assert any("short record" in w for w in d["warnings"])
+    assert "short-record" in [w["code"] for w in d["warnings"]]
     assert "no temperature channel" in capsys.readouterr().out
 
 
@@ -133,3 +133,50 @@ def test_calibrate_cli_too_few_poses(tmp_path, capsys):
     write_recording(str(rec), _poses(6, FACES[:4], np.zeros(3), np.zeros(3), np.zeros(3)))
     assert main(["calibrate", str(rec)]) == 2
     assert "found 4 orientations" in capsys.readouterr().err
+
+
+def test_calibrate_one_orientation_says_so(tmp_path, capsys):
+    rec = tmp_path / "flat.csv"
+    write_recording(str(rec), _poses(7, FACES[:1] * 3, np.zeros(3), np.zeros(3), np.zeros(3)))
+    assert main(["calibrate", str(rec), "--g", str(G)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "found 1 orientation (" in err and "need >= 6" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("opts, named", [
+    (["--min-rest", "nan"], "--min-rest"), (["--min-rest", "0"], "--min-rest"), (["--min-rest", "-1"], "--min-rest"),
+    (["--min-rest", "inf"], "--min-rest"), (["--g", "nan"], "--g"), (["--g", "98.1"], "--g"),
+    (["--latitude", "91"], "--latitude"), (["--latitude", "nan"], "--latitude"),
+    (["--latitude", "45", "--height", "1e9"], "--height"), (["--height", "100"], "--height"),
+    (["--g", "9.81", "--latitude", "45"], "--latitude")])
+def test_calibrate_bad_numbers_one_line_exit_2(tmp_path, capsys, opts, named):
+    rec = tmp_path / "six.csv"
+    write_recording(str(rec), _poses(8, FACES, np.zeros(3), np.zeros(3), np.zeros(3)))
+    assert main(["calibrate", str(rec), *opts]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and named in err and "Traceback" not in err
+
+
+def test_calibrate_refuses_to_overwrite_the_recording(tmp_path, capsys):
+    rec = tmp_path / "six.csv"
+    write_recording(str(rec), _poses(9, FACES, np.zeros(3), np.zeros(3), np.zeros(3)))
+    before = rec.read_bytes()
+    assert main(["calibrate", str(rec), "--corrected", str(rec)]) == 2
+    assert rec.read_bytes() == before
+    assert "--corrected" in capsys.readouterr().err
+
+
+def test_calibrate_latitude_sets_gravity(tmp_path, capsys):
+    """The scale is fitted against WGS-84 normal gravity at the given latitude and height."""
+    from phonenav.frames import local_gravity
+
+    g = local_gravity(52.0, 300.0)
+    rec = tmp_path / "six.csv"
+    imu = _poses(10, FACES, np.zeros(3), np.zeros(3), np.zeros(3))
+    imu.accel *= g / G
+    write_recording(str(rec), imu)
+    cj = tmp_path / "cal.json"
+    assert main(["calibrate", str(rec), "--latitude", "52", "--height", "300", "--json", str(cj)]) == 0
+    cal = Calibration.from_dict(json.loads(cj.read_text()))
+    assert abs(cal.g - g) < 1e-9 and cal.g_sigma == 1e-3
+    assert np.allclose(np.diag(cal.accel_T), 1.0, atol=3e-4)

@@ -86,3 +86,23 @@ def test_without_tilt_rotation_not_observable():
     assert est.sigma_s is None
     assert [n.code for n in est.notices] == ["time-offset-unobservable"]
     assert est.to_json_dict()["accel_gyro_offset_s"] is None
+
+
+def test_offset_corner_jacobian_analytic():
+    """A tilt rate ramping as alpha*tau about x under gravity: dp_y = -g alpha T^3 / 12 per unit offset."""
+    from phonenav.timealign import offset_corner_jacobian
+
+    fs, T, g, alpha = 1000.0, 2.0, 9.81, 0.3
+    t = np.arange(0, 1.0 + T + 1.0, 1 / fs)
+    tau = np.clip(t - 1.0, 0, None)
+    moving = (t >= 1.0) & (t <= 1.0 + T)
+    gyro = np.zeros((t.size, 3))
+    gyro[moving, 0] = alpha * tau[moving]
+    accel = np.tile([0.0, 0.0, g], (t.size, 1))
+    R = np.tile(np.eye(3), (t.size, 1, 1))
+    i1, i2 = int(round(1.0 * fs)), int(round((1.0 + T) * fs))
+    J = offset_corner_jacobian(t, R, accel, gyro, np.array([[0, i1], [i2, t.size - 1]]))
+    assert np.allclose(J[:3], 0.0)
+    # w x f = (alpha tau, 0, 0) x (0, 0, g) = (0, -alpha tau g, 0); da = +alpha tau g on y
+    assert J[4] == pytest.approx(-g * alpha * T**3 / 12.0, rel=2e-3)
+    assert abs(J[3]) < 1e-12 and abs(J[5]) < 1e-12

@@ -360,3 +360,38 @@ def align_time(imu: ImuData, g: float | None = None) -> tuple[ImuData, TimeOffse
     if not est.observable:
         return imu, est
     return apply_time_offset(imu, est.offset_s), est
+
+
+def offset_corner_jacobian(t: np.ndarray, R_nb: np.ndarray, accel: np.ndarray, gyro: np.ndarray,
+                           rest_index: np.ndarray) -> np.ndarray:
+    """(3K,) sensitivity of the K corners to a residual time offset, m/s.
+
+    A gyro ``delta`` s late tilts the attitude by ``-delta w``, i.e. the acceleration in n by
+    ``da_n = -delta R (w x f)``. With zero velocity pinned at both rests the smoother removes its
+    mean, so move m shifts the next corner by ``dp = int (T/2 - tau) da_n dt`` (as in
+    :func:`phonenav.geometry.sensor_error_jacobian`); corner k accumulates the moves before it.
+    ``sigma_offset^2 J J^T`` is the corner covariance an offset known to ``sigma_offset`` adds.
+
+    Args:
+        t: (N,) time, s.
+        R_nb: (N, 3, 3) attitude (the smoother's).
+        accel: (N, 3) specific force, m/s^2.
+        gyro: (N, 3) rate, rad/s.
+        rest_index: (K, 2) first and last sample (inclusive) of each corner's rest.
+    """
+    t = np.asarray(t, float)
+    idx = np.asarray(rest_index, int)
+    K = idx.shape[0]
+    J = np.zeros((K, 3))
+    for m in range(K - 1):
+        i0, i1 = int(idx[m, 1]), int(idx[m + 1, 0])
+        if i1 <= i0:
+            J[m + 1] = J[m]
+            continue
+        sl = slice(i0, i1 + 1)
+        tt = t[sl]
+        dt = np.gradient(tt)
+        kern = (0.5 * (tt[-1] - tt[0]) - (tt - tt[0])) * dt
+        da = -np.einsum("tij,tj->ti", R_nb[sl], np.cross(gyro[sl], accel[sl]))
+        J[m + 1] = J[m] + kern @ da
+    return J.reshape(3 * K)

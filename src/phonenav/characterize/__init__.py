@@ -36,14 +36,14 @@ from .allan import (BI_FACTOR, GM_PEAK, GM_PEAK_X, AllanResult, NoiseFit, allan_
 from .calibration import (RESIDUAL_FLOORS, Calibration, StaticSegment, apply_calibration, calibrate_multiposition,
                           find_static_segments, group_poses)
 from .static import AXES, DEG, Characterization, SensorStats, characterize
-from .stillness import (check_static, integrated_spread, predicted_spread, standard_error_of_mean, trim_handling,
+from .stillness import (check_static, find_spikes, find_steps, integrated_spread, predicted_spread, standard_error_of_mean, trim_handling,
                         window_stats)
 from .temperature import TemperatureFit, temperature_regression
 
 __all__ = [
     "AXES", "BI_FACTOR", "RESIDUAL_FLOORS", "apply_calibration", "DEG", "G0", "GM_PEAK", "GM_PEAK_X", "AllanResult", "Calibration", "Characterization",
     "NoiseFit", "SensorStats", "StaticSegment", "TemperatureFit", "allan_deviation", "allan_fit",
-    "calibrate_multiposition", "characterize", "check_static", "find_static_segments", "gm_adev", "group_poses",
+    "calibrate_multiposition", "characterize", "check_static", "find_spikes", "find_steps", "find_static_segments", "gm_adev", "group_poses",
     "integrated_spread", "model_adev", "octave_taus", "predicted_spread", "standard_error_of_mean",
     "temperature_regression", "trim_handling", "window_stats",
 ]

@@ -114,7 +114,8 @@ class NoiseFit:
     ``bias_instability``: ``B = min adev / 0.664``, [y], at ``bi_tau`` s; ``bi_upper_bound`` is
     True when the curve still falls at the longest tau (then B is only an upper bound);
     ``rrw``: ``K``, [y]/s/sqrt(Hz), or None when no +1/2 slope is seen; ``gm_sigma``, ``gm_tau``:
-    white + Gauss-Markov fit of the whole curve; ``rrw_model``: K of that fit when a rate random
+    white + Gauss-Markov fit of the whole curve, None when not estimated (no fit with its bump
+    inside the measured taus: never a made-up correlation time); ``rrw_model``: K of that fit when a rate random
     walk beyond the Gauss-Markov rise is needed (else None); ``messages``: plain-language notes.
     """
 
@@ -238,15 +239,24 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
             if sol4.success and chi2 > 1.0 and chi4 < 0.5 * chi2 and K4 * math.sqrt(tau[-1] / 3) > 0.3 * adev[-1]:
                 sol, chi2, rrw_model = sol4, chi4, K4
         s_, T_ = math.exp(sol.x[1]), math.exp(sol.x[2])
-        if sol.success and T_ < 10 * tau[-1] and chi2 < 4.0 and np.max(gm_adev(tau, s_, T_)) > 0.3 * adev[i_min]:
+        # the bump of a Gauss-Markov process peaks at 1.89 T: it must lie inside the fitted taus;
+        # and it must explain the curve significantly better than white noise alone (delta chi^2 > 9
+        # for its 2 parameters), not just the scatter of the last few long-tau points
+        t_lo = float(tau[use][0])
+        r_white = np.log(adev * np.sqrt(tau))
+        lw_white = float(np.sum(w**2 * r_white) / np.sum(w**2))
+        chi2_white = float(np.sum((w * (r_white - lw_white)) ** 2))
+        better = chi2_white - float(sol.fun @ sol.fun) > 9.0
+        if (sol.success and better and t_lo <= GM_PEAK_X * T_ and T_ < 10 * tau[-1] and chi2 < 4.0
+                and np.max(gm_adev(tau, s_, T_)) > 0.3 * adev[i_min]):
             gm_sigma, gm_tau = float(s_), float(T_)
         else:
             rrw_model = None
     except (ValueError, FloatingPointError):
         rrw_model = None
     if gm_sigma is None:
-        gm_sigma, gm_tau = B * BI_FACTOR / GM_PEAK, float(tau[i_min]) / GM_PEAK_X
-        msgs.append(f"{pre}Gauss-Markov fit did not converge; used sigma = 0.664 B / 0.617, T = tau_min / 1.89")
+        msgs.append(f"{pre}Gauss-Markov bias model not estimated: no first-order Gauss-Markov fit matches the Allan "
+                    f"deviation with its bump inside {tau[0]:.3g}..{tau[-1]:.3g} s")
     elif rrw is not None and rrw_model is None:
         msgs.append(
             f"{pre}the +1/2 rise is explained by a Gauss-Markov bias (sigma {gm_sigma:.3g}, T {gm_tau:.3g} s), "

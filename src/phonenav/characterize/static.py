@@ -8,12 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data import ImuData, RecordingError
-from ..frames import GRAVITY
+from ..data import ImuData, Notice, RecordingError
+from ..frames import GRAVITY_UNKNOWN_LATITUDE
 from ..imu import SensorProfile
 from ..units import EARTH_RATE, G0
 from .allan import allan_deviation, allan_fit, octave_taus
-from .stillness import check_static, standard_error_of_mean, trim_handling
+from .stillness import check_static, find_spikes, find_steps, standard_error_of_mean, trim_handling
 from .temperature import TemperatureFit, temperature_regression
 
 DEG = 180.0 / math.pi
@@ -73,7 +73,7 @@ class Characterization:
             "accel_rate_random_walk": self._rrw(a),
             "gyro_rate_random_walk": self._rrw(w),
             "temperature": None if self.temperature is None else self.temperature.to_json_dict(),
-            "warnings": list(self.warnings),
+            "warnings": [w.to_dict() if isinstance(w, Notice) else w for w in self.warnings],
         }
 
     def datasheet(self) -> dict:
@@ -133,7 +133,7 @@ class Characterization:
         put("accel_noise_density", max(a.arr("white")))
         put("gyro_noise_density", max(w.arr("white")))
         for s, pre in ((a, "accel"), (w, "gyro")):
-            if not any("Gauss-Markov fit did not converge" in m for f in s.fits for m in f.messages):
+            if all(f.gm_sigma is not None for f in s.fits):
                 k = int(np.argmax(s.arr("gm_sigma")))
                 put(f"{pre}_bias_instability", s.fits[k].gm_sigma, "measured (Gauss-Markov fit to Allan deviation)")
                 put(f"{pre}_bias_tau", s.fits[k].gm_tau, "measured (Gauss-Markov fit to Allan deviation)")
@@ -153,12 +153,9 @@ class Characterization:
 
 
 def _default_base() -> SensorProfile:
-    try:
-        from .imu import preset  # noqa: PLC0415 - imu.py may not have presets yet
+    from ..imu import preset
 
-        return preset("smartphone")
-    except (ImportError, KeyError, ValueError):
-        return SensorProfile(name="smartphone")
+    return preset("smartphone")
 
 
 def _nominal_gravity(mean_f: np.ndarray, g: float) -> tuple[np.ndarray, str]:
@@ -171,32 +168,93 @@ def _nominal_gravity(mean_f: np.ndarray, g: float) -> tuple[np.ndarray, str]:
     return nom, ("+" if s > 0 else "-") + AXES[k]
 
 
-def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = None, check: bool = True) -> Characterization:
-    """Static characterisation of ``imu`` (the phone lying still). See the module docstring.
+#: Allan-fit messages that are warnings, by a phrase they contain -> (code, severity).
+_FIT_WARNINGS = {
+    "too short": ("allan-record-too-short", "warning"),
+    "no clean": ("allan-no-white-slope", "warning"),
+    "explained by": ("allan-rise-is-gauss-markov", "info"),
+    "not estimated": ("gauss-markov-not-estimated", "warning"),
+}
+_TEMPERATURE_CODES = {"barely changed": "temperature-flat", "cannot be told apart": "temperature-like-drift"}
+
+
+def _reader_notices(imu: ImuData) -> list[Notice]:
+    """What the reader did (its warnings and notes), as Notices: which file it took, rows dropped,
+    units guessed. Strings become ``recording`` (warnings) / ``recording-note`` (info)."""
+    out: list[Notice] = []
+    for key, code, sev in (("warnings", "recording", "warning"), ("notes", "recording-note", "info")):
+        for m in imu.meta.get(key, []) or []:
+            n = m if isinstance(m, Notice) else Notice(code, str(m), sev)
+            if n not in out:
+                out.append(n)
+    return out
+
+
+def _spike_step_notices(imu: ImuData) -> list[Notice]:
+    """Spikes and steps in both sensors (:func:`find_spikes`, :func:`find_steps`), with times and sizes."""
+    out = []
+    t0 = float(imu.t[0])
+    for name, y, unit, scale in (("accelerometer", imu.accel, "mg", 1e3 / G0), ("gyro", imu.gyro, "deg/h", DEG * 3600)):
+        sp = find_spikes(y, imu.rate_hz)
+        if sp.size:
+            dev = np.abs(y[sp] - np.median(y, axis=0)).max() * scale
+            when = ", ".join(f"{imu.t[i] - t0:.1f}" for i in sp[:5])
+            out.append(Notice("spikes", f"{sp.size} spike sample(s) in the {name} (> 10 robust sigma, up to {dev:.3g} "
+                              f"{unit} off) at t = {when}{', ...' if sp.size > 5 else ''} s: a glitch or a knock"))
+        for i, size in find_steps(y, imu.rate_hz):
+            d = ", ".join(f"{AXES[k]} {size[k] * scale:+.3g}" for k in range(3))
+            why = " - an OS re-calibration of the gyro bias looks like this" if name == "gyro" else ""
+            out.append(Notice("bias-step", f"the {name} mean steps at t = {imu.t[i] - t0:.1f} s by {d} {unit}{why}; "
+                              "the Allan deviation beyond that tau is inflated: characterize the pieces before and after separately"))
+    return out
+
+
+def characterize(imu: ImuData, g: float | None = None, taus: np.ndarray | None = None, check: bool = True) -> Characterization:
+    """Static characterisation of ``imu`` (the phone lying still). See the package docstring.
 
     With ``check``, handling at the ends is trimmed (:func:`trim_handling`) and the rest must be
-    still (:func:`check_static`). Raises :class:`RecordingError` if the phone moved or the record
-    is too short for any Allan analysis (< 8 s or fewer than 4 octaves of tau).
+    still (:func:`check_static`). Warnings are :class:`~phonenav.data.Notice` s: what the reader
+    did (``recording``, ``recording-note``), spikes (``spikes``) and steps (``bias-step``), short or
+    uneven records, fits that could not be made (``gauss-markov-not-estimated``).
+
+    Args:
+        imu: the record.
+        g: local gravity, m/s^2 (:func:`phonenav.frames.local_gravity`); None: the mid value of
+            normal gravity, 9.8062 +- 0.026 m/s^2, which leaves the accelerometer bias on the
+            gravity axis uncertain by that much (a note says so).
+        taus: averaging times, s (default octave-spaced).
+        check: trim handling and refuse a record where the phone moved.
+
+    Raises:
+        RecordingError: the phone moved or the record is too short for any Allan analysis
+            (< 8 s or fewer than 4 octaves of tau).
     """
     src = imu.source
-    warnings: list[str] = []
+    warnings: list[Notice] = _reader_notices(imu)
     notes: list[str] = []
+    if g is None:
+        g, g_sigma = GRAVITY_UNKNOWN_LATITUDE
+        notes.append(f"local gravity not given: {g} m/s^2 assumed (latitude unknown): the accelerometer bias on the "
+                     f"gravity axis is uncertain by {g_sigma / G0 * 1e3:.2g} mg; pass the latitude and height")
     if check:
         imu, msg = trim_handling(imu)
-        warnings += msg
+        warnings += [Notice("handling-trimmed", m, "info") for m in msg]
     rate = imu.rate_hz
     N = len(imu)
     dts = np.diff(imu.t)
     if np.std(dts) > 0.05 * np.median(dts):
-        warnings.append(f"uneven sampling (interval std {100 * np.std(dts) / np.median(dts):.0f} % of median); Allan deviation assumes a uniform rate")
+        warnings.append(Notice("uneven-sampling", f"uneven sampling (interval std {100 * np.std(dts) / np.median(dts):.0f} % "
+                               "of median); Allan deviation assumes a uniform rate"))
     if taus is None:
         taus = octave_taus(N, rate)
     if len(taus) < 4 or imu.duration < 8.0:
         raise RecordingError(src, f"record too short for characterisation ({imu.duration:.1f} s); lie the phone still for at least 10 minutes, ideally 1-2 hours")
     if check:
-        warnings += check_static(imu, g)
+        warnings += [Notice("brief-disturbance", m) for m in check_static(imu, g)]
+    warnings += _spike_step_notices(imu)
     if imu.duration < 600:
-        warnings.append(f"short record ({imu.duration:.0f} s): bias instability needs >= 10 min, rate random walk >= 1 h")
+        warnings.append(Notice("short-record", f"short record ({imu.duration:.0f} s): bias instability needs >= 10 min, "
+                               "rate random walk >= 1 h"))
     temp = temperature_regression(imu)
     comp = {"accel": np.zeros(3), "gyro": np.zeros(3)}
     if temp is not None and np.isfinite(temp.accel_coeff).all():
@@ -213,9 +271,12 @@ def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = Non
         al = [allan_deviation(y[:, k], rate, taus) for k in range(3)]
         fits = [allan_fit(r.tau, r.adev, r.edf, name=f"{name} {AXES[k]}") for k, r in enumerate(al)]
         for f in fits:
-            warn = [m for m in f.messages if any(key in m for key in ("too short", "no clean", "explained by"))]
-            warnings += warn
-            notes += [m for m in f.messages if m not in warn]
+            for m in f.messages:
+                hit = [v for key, v in _FIT_WARNINGS.items() if key in m]
+                if hit:
+                    warnings.append(Notice(hit[0][0], m, hit[0][1]))
+                else:
+                    notes.append(m)
         sensors[name] = (mean, se, y.std(axis=0, ddof=1), al, fits)
     am, ase, astd, aal, afit = sensors["accel"]
     nom, gax = _nominal_gravity(am, g)
@@ -231,6 +292,8 @@ def characterize(imu: ImuData, g: float = GRAVITY, taus: np.ndarray | None = Non
     if temp is None:
         notes.append("no temperature channel: temperature dependence not analysed")
     else:
-        warnings += temp.messages
+        for m in temp.messages:
+            code = next((c for key, c in _TEMPERATURE_CODES.items() if key in m), "temperature")
+            warnings.append(Notice(code, m))
     tc = {k: v.copy() for k, v in comp.items()} if any(v.any() for v in comp.values()) else None
     return Characterization(imu.duration, rate, N, gax, accel, gyro, temp, warnings, notes, tc)

@@ -167,3 +167,91 @@ def predicted_spread(t, white: float, gm_sigma: float = 0.0, gm_tau: float = 1.0
     x = t / gm_tau
     gm = 2 * gm_sigma**2 * gm_tau**2 * np.where(x < 1e-4, x**2 / 2, x - 1 + np.exp(-x))
     return np.sqrt(white**2 * t + gm + rrw**2 * t**3 / 3)
+
+
+# ------------------------------------------------------------------------------- spikes and steps
+
+
+def find_spikes(y: np.ndarray, rate_hz: float, k_sigma: float = 10.0, window_s: float = 2.0) -> np.ndarray:
+    """Sample indices of isolated outliers in a static channel ``y`` (N,) or (N, 3).
+
+    The residual from each 2-s window's median is compared with its robust sigma
+    (``1.4826 MAD``); samples beyond ``k_sigma`` in runs of at most 3 are spikes (a longer run is
+    motion or a step, not a spike).
+
+    Args:
+        y: samples (any unit).
+        rate_hz: sample rate, Hz.
+        k_sigma: threshold in robust sigmas.
+        window_s: window of the local median, s.
+    """
+    y = np.asarray(y, float)
+    y = y[:, None] if y.ndim == 1 else y
+    L = max(5, int(round(window_s * rate_hz)))
+    W = len(y) // L
+    if W < 1:
+        return np.zeros(0, int)
+    med = np.median(y[: W * L].reshape(W, L, -1), axis=1)
+    ref = np.repeat(med, L, axis=0)
+    ref = np.vstack([ref, np.repeat(med[-1:], len(y) - W * L, axis=0)])
+    r = y - ref
+    s = 1.4826 * np.median(np.abs(r), axis=0) + 1e-300
+    out = (np.abs(r) > k_sigma * s).any(axis=1)
+    d = np.diff(np.concatenate([[0], out.astype(int), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    keep = [np.arange(a, b) for a, b in zip(starts, ends) if b - a <= 3]
+    return np.concatenate(keep) if keep else np.zeros(0, int)
+
+
+def find_steps(y: np.ndarray, rate_hz: float, window_s: float = 2.0, span: int = 3, k_sigma: float = 8.0) -> list[tuple[int, np.ndarray]]:
+    """Abrupt changes of the mean of a static channel ``y`` (N, 3) - e.g. an OS re-calibration of the gyro bias.
+
+    Window means ``m_j`` over ``window_s``; at each window edge the difference of the means of the
+    ``span`` windows after and before it; its noise is the robust sigma of adjacent-window
+    differences (``1.4826 MAD / sqrt(2)``, what the Allan deviation at ``window_s`` measures, so a
+    slow drift does not count); edges beyond ``k_sigma`` of it, one per run (the largest).
+    Spikes are replaced by the window median first.
+
+    Args:
+        y: (N, 3) samples (any unit).
+        rate_hz: sample rate, Hz.
+        window_s: window, s.
+        span: windows averaged on each side.
+        k_sigma: threshold.
+
+    Returns:
+        ``[(sample index of the step, (3,) size)]``.
+    """
+    y = np.array(y, float)
+    L = max(2, int(round(window_s * rate_hz)))
+    W = len(y) // L
+    if W < 2 * span + 2:
+        return []
+    spikes = find_spikes(y, rate_hz, window_s=window_s)
+    m = y[: W * L].reshape(W, L, 3)
+    if spikes.size:
+        med = np.median(m, axis=1)
+        flat = m.reshape(-1, 3)
+        sp = spikes[spikes < W * L]
+        flat[sp] = med[sp // L]
+        m = flat.reshape(W, L, 3)
+    m = m.mean(axis=1)
+    s = 1.4826 * np.median(np.abs(np.diff(m, axis=0)), axis=0) / math.sqrt(2.0) + 1e-300
+    c = np.vstack([np.zeros((1, 3)), np.cumsum(m, axis=0)])
+    j = np.arange(span, W - span + 1)
+    d = (c[j + span] - c[j]) / span - (c[j] - c[j - span]) / span
+    z = np.max(np.abs(d) / s, axis=1)
+    hit = z > k_sigma
+    out = []
+    k = 0
+    while k < len(j):
+        if not hit[k]:
+            k += 1
+            continue
+        e = k
+        while e < len(j) and hit[e]:
+            e += 1
+        best = k + int(np.argmax(z[k:e]))
+        out.append((int(j[best] * L), d[best].copy()))
+        k = e
+    return out

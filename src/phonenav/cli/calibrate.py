@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..characterize import AXES, DEG, G0, calibrate_multiposition
-from ..frames import GRAVITY
 from ..io import read_recording, write_json, write_profile, write_recording
 from .common import add_reader_options, load_profile, reader_options
+from .numbers import check_number, gravity_from_args, refuse_overwrite
 
 
 def register(subparsers) -> None:
@@ -27,18 +27,23 @@ def register(subparsers) -> None:
     p.add_argument("--json", metavar="OUT", help="write the calibration (correction + sigmas) as JSON")
     p.add_argument("--profile", metavar="OUT", help="write the calibrated sensor profile (JSON)")
     p.add_argument("--corrected", metavar="OUT", help="write the corrected recording (phonenav format)")
-    p.add_argument("--base", default="smartphone", help="preset or profile JSON to start the profile from (default: smartphone)")
+    p.add_argument("--base", default="uncalibrated-phone",
+                   help="preset or profile JSON whose noise model the calibrated profile keeps (default: uncalibrated-phone)")
     p.add_argument("--model", choices=("auto", "diag", "full"), default="auto", help="accelerometer model (default: auto)")
     p.add_argument("--min-rest", type=float, default=2.0, help="shortest rest counted as a pose, s (default 2)")
     add_reader_options(p)
-    p.add_argument("--g", type=float, default=GRAVITY, help=f"local gravity, m/s^2 (default {GRAVITY})")
+    g = p.add_argument_group("local gravity (sets the scale; default: latitude unknown, 9.8062 +- 0.026 m/s^2)")
+    g.add_argument("--latitude", type=float, metavar="DEG", help="geodetic latitude of the site, deg (WGS-84 normal gravity)")
+    g.add_argument("--height", type=float, metavar="M", help="height above sea level, m (free-air correction; default 0)")
+    g.add_argument("--g", type=float, metavar="M/S2", help="local gravity itself, m/s^2 (e.g. from a gravity map)")
     p.set_defaults(func=run)
 
 
 def summary(cal, source: str) -> str:
     lines = [
         f"phonenav calibrate: {source}",
-        f"  {cal.n_poses} poses, model '{cal.model}', residual |f| - g: {cal.residual_rms * 1e3 / G0:.3g} mg rms",
+        f"  {cal.n_poses} poses, model '{cal.model}', residual |f| - g: {cal.residual_rms * 1e3 / G0:.3g} mg rms, "
+        f"against g = {cal.g:.5f} +- {cal.g_sigma:.2g} m/s^2",
         "",
         f"  {'':28s}{'x':>18s}{'y':>18s}{'z':>18s}",
     ]
@@ -61,15 +66,19 @@ def summary(cal, source: str) -> str:
 
 
 def run(args) -> int:
+    check_number(args.min_rest, "--min-rest", 0.0, 600.0, "s", lo_open=True)
+    g, g_sigma = gravity_from_args(args)
+    refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--corrected": args.corrected})
+    base = load_profile(args.base, "--base")
     imu = read_recording(args.recording, reader_options(args))
-    cal = calibrate_multiposition(imu, g=args.g, min_rest_s=args.min_rest, model=args.model)
+    cal = calibrate_multiposition(imu, g=g, min_rest_s=args.min_rest, model=args.model, g_sigma=g_sigma)
     print(summary(cal, args.recording))
     if args.json:
         write_json(args.json, cal.to_dict())
         print(f"\n  wrote {args.json}")
     if args.profile:
-        write_profile(args.profile, cal.to_profile(load_profile(args.base, "--base")))
-        print(f"  wrote calibrated sensor profile {args.profile}")
+        write_profile(args.profile, cal.to_profile(base))
+        print(f"  wrote calibrated sensor profile {args.profile} (measure --profile {args.profile} applies the correction)")
     if args.corrected:
         write_recording(args.corrected, cal.apply(imu), fmt="phonenav")
         print(f"  wrote corrected recording {args.corrected}")

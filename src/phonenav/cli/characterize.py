@@ -13,10 +13,10 @@ import os
 import numpy as np
 
 from ..characterize import AXES, DEG, G0, characterize, integrated_spread
-from ..frames import GRAVITY
 from ..data import RecordingError
 from ..io import read_recording, write_json, write_profile
 from .common import add_reader_options, load_profile, reader_options
+from .numbers import check_number, gravity_from_args, refuse_overwrite
 
 
 def register(subparsers) -> None:
@@ -33,7 +33,10 @@ def register(subparsers) -> None:
     p.add_argument("--base", default="smartphone", help="preset name or profile JSON whose values fill the fields not measured (default: smartphone)")
     p.add_argument("--name", help="name of the written profile")
     add_reader_options(p)
-    p.add_argument("--g", type=float, default=GRAVITY, help=f"local gravity, m/s^2 (default {GRAVITY})")
+    g = p.add_argument_group("local gravity (for the accelerometer bias on the gravity axis; default 9.8062 m/s^2, latitude unknown)")
+    g.add_argument("--latitude", type=float, metavar="DEG", help="geodetic latitude of the site, deg (WGS-84 normal gravity)")
+    g.add_argument("--height", type=float, metavar="M", help="height above sea level, m (free-air correction; default 0)")
+    g.add_argument("--g", type=float, metavar="M/S2", help="local gravity itself, m/s^2")
     p.add_argument("--window", type=float, default=10.0, help="window of the integrated-spread experiment, s (default 10)")
     p.set_defaults(func=run)
 
@@ -53,7 +56,11 @@ def summary(char, source: str) -> str:
     ]
 
     def row(label, vals, scale=1.0):
-        lines.append(f"  {label:34s}" + ("      n/a" * 3 if vals is None else _fmt3(vals, scale)))
+        if vals is None:
+            cells = "       n/a" * 3
+        else:
+            cells = "".join("  not est." if v is None else f"{v * scale:10.4g}" for v in vals)
+        lines.append(f"  {label:34s}" + cells)
 
     row("accel bias (mg)", a.bias, 1e3 / G0)
     row("  standard error (mg)", a.bias_se, 1e3 / G0)
@@ -94,13 +101,19 @@ def summary(char, source: str) -> str:
         lines += [f"  note: {m}" for m in char.notes]
     if char.warnings:
         lines.append("")
-        lines += [f"  warning: {m}" for m in char.warnings]
+        for m in char.warnings:
+            code = getattr(m, "code", None)
+            kind = "note" if getattr(m, "severity", "warning") == "info" else "warning"
+            lines.append(f"  {kind}: {m}" + (f" [{code}]" if code else ""))
     return "\n".join(lines)
 
 
 def run(args) -> int:
+    check_number(args.window, "--window", 0.0, 3600.0, "s", lo_open=True)
+    g, _ = gravity_from_args(args)
+    refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--report": args.report})
     imu = read_recording(args.recording, reader_options(args))
-    char = characterize(imu, g=args.g)
+    char = characterize(imu, g=g)
     print(summary(char, args.recording))
     base = load_profile(args.base, "--base")
     profile = char.to_profile(base, name=args.name)
