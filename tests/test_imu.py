@@ -385,7 +385,7 @@ def test_smartphone_preset_numbers():
     assert p.gyro_resolution == pytest.approx(math.radians(4000 / 65536))
     assert p.timing_jitter == 0.05 and p.output_rate_hz == 100.0
     assert set(UNITS) <= set(p.sources)
-    assert PRESETS == ("ideal", "seed2012", "smartphone")
+    assert PRESETS == ("ideal", "seed2012", "smartphone", "uncalibrated-phone")
     with pytest.raises(ValueError, match="unknown sensor preset 'nexus'"):
         preset("nexus")
 
