@@ -42,10 +42,9 @@ class KernelModel(NamedTuple):
 
 
 class Measurements(NamedTuple):
-    """Measurement noise and the aiding rows.
+    """Measurement noise (other than the per-epoch ZUPT variance) and the aiding rows.
 
     Attributes:
-        zupt_var: (3,) ZUPT variance per axis, (m/s)^2.
         zaru_var: (3,) ZARU variance per axis, (rad/s)^2.
         heading_rate_var: heading-hold variance growth, rad^2/s.
         heading_floor_var: heading-hold variance floor, rad^2.
@@ -55,7 +54,6 @@ class Measurements(NamedTuple):
         aid_r: (M,) its variance (1 after whitening).
     """
 
-    zupt_var: np.ndarray
     zaru_var: np.ndarray
     heading_rate_var: float
     heading_floor_var: float
@@ -66,11 +64,25 @@ class Measurements(NamedTuple):
 
 
 class Schedule(NamedTuple):
-    """Covariance epochs: ``index`` (E,) sample index of each, ``flag`` (E,) its
-    :class:`phonenav.eskf.state.EpochFlag` bits."""
+    """Covariance epochs and what happens at each.
+
+    Attributes:
+        index: (E,) sample index of each epoch.
+        flag: (E,) its :class:`phonenav.eskf.state.EpochFlag` bits.
+        zupt_var: (E,) ZUPT variance per axis at the epoch, (m/s)^2 (rest's own sigma).
+        bridge_var: (E,2) ``[sigma_a^2, sigma_w^2]``, the variance of the unknown constant
+            accel ((m/s^2)^2) and gyro ((rad/s)^2) deviation over a bridged interval ending at
+            the epoch (used where ``flag`` has BRIDGED).
+        noise_index: (E,) row of ``added_noise`` added to ``P`` after the time update (-1: none).
+        added_noise: (M,15,15) extra process-noise covariances (impacts).
+    """
 
     index: np.ndarray
     flag: np.ndarray
+    zupt_var: np.ndarray
+    bridge_var: np.ndarray
+    noise_index: np.ndarray
+    added_noise: np.ndarray
 
 
 class InitialState(NamedTuple):

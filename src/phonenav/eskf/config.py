@@ -44,6 +44,18 @@ class FilterConfig:
         R0: initial ``R_nb`` (3,3) instead of leveling at the first rest.
         g: gravity, m/s^2.
         max_joint_corners: the joint corner covariance is computed eagerly up to this many rests.
+        impact_velocity_sigma: 1-sigma per axis of the unknown velocity step at an impact that
+            gives no ``velocity_sigma`` of its own, m/s (:mod:`phonenav.eskf.events`; a 10 mm
+            drop lands at 0.44 m/s, a clipped clack loses a fraction of that).
+        impact_duration_s: duration ``tau`` of an impact, s (the position's own uncertainty
+            through it is ``sigma tau / sqrt(12)``).
+        bridge_accel_sigma: 1-sigma of the unknown constant specific-force deviation over a
+            bridged drop-out, m/s^2 (None: measured next to the gap, see
+            :mod:`phonenav.eskf.events`).
+        bridge_gyro_sigma: the same for the rate, rad/s (None: measured).
+        bridge_context_s: span on each side of a gap the deviation is measured over, s.
+        bridge_accel_floor: floor of the measured accel deviation, m/s^2.
+        bridge_gyro_floor: floor of the measured rate deviation, rad/s.
     """
 
     attitude: str = "n"
@@ -67,6 +79,13 @@ class FilterConfig:
     R0: np.ndarray | None = None
     g: float = GRAVITY
     max_joint_corners: int = 1000
+    impact_velocity_sigma: float = 0.5
+    impact_duration_s: float = 0.005
+    bridge_accel_sigma: float | None = None
+    bridge_gyro_sigma: float | None = None
+    bridge_context_s: float = 0.25
+    bridge_accel_floor: float = 1e-3
+    bridge_gyro_floor: float = 1e-4
 
     def validate(self):
         """Raise ValueError naming the first field outside its allowed values."""
@@ -77,6 +96,11 @@ class FilterConfig:
                 raise ValueError(f"FilterConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if int(self.cov_step) < 1 or int(self.rest_step) < 1:
             raise ValueError("FilterConfig.cov_step and rest_step must be >= 1")
+        for name in ("rest_velocity_sigma", "impact_velocity_sigma", "impact_duration_s", "bridge_accel_sigma",
+                     "bridge_gyro_sigma", "bridge_context_s", "bridge_accel_floor", "bridge_gyro_floor"):
+            v = getattr(self, name)
+            if v is not None and not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"FilterConfig.{name} must be a finite number >= 0, got {v!r}")
 
 
 @dataclass

@@ -97,3 +97,36 @@ def transition(F, T, order, Phi):
         for j in range(n):
             Phi[i, j] = F[i, j] * T + F2[i, j] * T2 + F3[i, j] * T3
         Phi[i, i] += 1.0
+
+
+@numba.njit(cache=True)
+def add_sensor_step_cov(F, seg, attitude_body, T, var_a, var_w, P):
+    """``P += Gamma diag(var_a I, var_w I) Gamma'``: a constant unknown sensor deviation over ``T``.
+
+    An accelerometer deviation ``df`` and gyro deviation ``dw``, constant over the interval,
+    enter as ``d dx/dt = F dx + G_s [df; dw]`` (``G_s``: ``-R~`` into dv, ``-R~`` (n) or ``-I``
+    (b) into eps), so ``dx(T) = Gamma [df; dw]`` with
+    ``Gamma = int_0^T expm(F s) ds G_s = (T I + F T^2/2 + F^2 T^3/6 + F^3 T^4/24) G_s``
+    (the series to the order of :func:`discrete`). ``R~`` is the segment mean in ``seg``.
+    """
+    n = F.shape[0]
+    F2 = np.dot(F, F)
+    F3 = np.dot(F2, F)
+    M = F * (T * T / 2.0) + F2 * (T * T * T / 6.0) + F3 * (T * T * T * T / 24.0)
+    for i in range(n):
+        M[i, i] += T
+    Gs = np.zeros((n, 6))
+    for i in range(3):
+        for j in range(3):
+            Gs[IV + i, j] = -seg[SEG_R + 3 * i + j]
+            if attitude_body:
+                Gs[IE + i, 3 + j] = -1.0 if i == j else 0.0
+            else:
+                Gs[IE + i, 3 + j] = -seg[SEG_R + 3 * i + j]
+    Gam = np.dot(M, Gs)
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for c in range(3):
+                s += Gam[i, c] * Gam[j, c] * var_a + Gam[i, 3 + c] * Gam[j, 3 + c] * var_w
+            P[i, j] += s

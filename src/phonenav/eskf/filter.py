@@ -14,9 +14,11 @@ from .forward import forward
 from .initial import initial_state
 from .linalg import packed_diagonal, unpack
 from .noise import noise_model
+from .events import bridge_sigmas, bridged_epochs, impact_epochs, impact_list, impact_noise
+from .sanity import diverged, finite_rows
 from .schedule import aiding_rows, epochs, rest_flags, rest_pairs
 from .smoother import apply_errors, backward, corner_position_cov
-from .state import IBA, IBG, IE, IV, NPACKED, NSEG, NX, ZUPT, Mode
+from .state import BRIDGED, IBA, IBG, IE, IV, NPACKED, NSEG, NX, ZUPT, Mode
 
 #: ZUPT variance floor, as a fraction of the end-sample variance q_a^2/(4 fs) (numerical only).
 ZUPT_FLOOR = 0.01
@@ -42,8 +44,71 @@ def _epoch_store(E: int) -> EpochStore:
         bias=np.zeros((E, 6)), innovation=np.zeros((E, 3)), innovation_var=np.ones((E, 3)))
 
 
+def _rest_sigmas(rests, zupt_sigma, default: float) -> list:
+    """Per rest (in the order given) its ZUPT velocity sigma, m/s (``default`` where None)."""
+    rests = list(rests) if rests is not None else []
+    if zupt_sigma is None:
+        return [default] * len(rests)
+    zs = list(zupt_sigma)
+    if len(zs) != len(rests):
+        raise ValueError(f"zupt_sigma: need one value per rest ({len(rests)}), got {len(zs)}")
+    out = []
+    for s in zs:
+        s = default if s is None else float(s)
+        if not (math.isfinite(s) and s >= 0):
+            raise ValueError(f"zupt_sigma: each value must be a finite velocity >= 0 m/s, got {s!r}")
+        out.append(s)
+    return out
+
+
+def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bridged, zupt_floor_var):
+    """The epochs (:func:`~phonenav.eskf.schedule.epochs`) with the impact and bridged epochs
+    inserted, the per-epoch ZUPT variance, the bridged deviations and the impact noise."""
+    t = imu.t
+    n = t.size
+    imp = impact_list(impacts, cfg.impact_velocity_sigma)
+    ib, ia = impact_epochs(t, imp) if imp else (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    gs, ge = bridged_epochs(t, bridged)
+    extra = np.concatenate([aid_k, ib, ia, gs, ge]).astype(np.int64)
+    idx, flag, mids, rest_of = epochs(n, rp, cfg.cov_step, cfg.rest_step,
+                                      rest_flags(cfg.zupt, cfg.zaru, cfg.heading_hold),
+                                      cfg.rest_update == "start", extra)
+    E = idx.size
+    # sigma = sqrt(s^2 + floor), squared: the variance exactly as the single-sigma filter had it
+    default_var = math.sqrt(cfg.rest_velocity_sigma**2 + zupt_floor_var) ** 2
+    zupt_var = np.full(E, default_var)
+    inside = rest_of >= 0
+    zupt_var[inside] = np.sqrt(np.asarray(rest_sig, float)[rest_of[inside]] ** 2 + zupt_floor_var) ** 2
+    bridge_var = np.zeros((E, 2))
+    mask = np.zeros(n, bool)
+    for a, b in zip(gs, ge):
+        mask[a + 1:b] = True
+    for a, b in zip(gs, ge):
+        e = np.searchsorted(idx, b)
+        sa, sw = cfg.bridge_accel_sigma, cfg.bridge_gyro_sigma
+        if sa is None or sw is None:
+            ma, mw = bridge_sigmas(t, imu.accel, imu.gyro, a, b, cfg.bridge_context_s, mask)
+            sa = max(ma, cfg.bridge_accel_floor) if sa is None else sa
+            sw = max(mw, cfg.bridge_gyro_floor) if sw is None else sw
+        flag[e] |= BRIDGED
+        bridge_var[e] = (bridge_var[e, 0] + sa * sa, bridge_var[e, 1] + sw * sw)
+    noise_index = np.full(E, -1, np.int64)
+    added = []
+    for (ti, sig), k in zip(imp, ia):
+        e = int(np.searchsorted(idx, k))
+        Q = impact_noise(float(t[k]), ti, sig, cfg.impact_duration_s)
+        if noise_index[e] >= 0:
+            added[noise_index[e]] += Q
+        else:
+            noise_index[e] = len(added)
+            added.append(Q)
+    added = np.array(added, float).reshape(-1, NX, NX)
+    return Schedule(idx, flag, zupt_var, bridge_var, noise_index, added), mids
+
+
 def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None, smooth: bool = True,
-               progress=None, aiding=None, store_covariances: bool = False) -> Solution:
+               progress=None, aiding=None, store_covariances: bool = False, *, zupt_sigma=None,
+               impacts=None, bridged=None) -> Solution:
     """Error-state filter (+ RTS smoother) over ``imu`` with ZUPT/ZARU in ``rests``.
 
     Args:
@@ -57,12 +122,31 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
             ``s = [p, v, 0, b_a, b_g]``; the filter uses ``y - H s~ = H dx + w``.
         store_covariances: keep the forward filter's (E,15,15) covariance at every epoch in
             ``meta["epoch_P_filter"]`` (memory: 1.8 kB per epoch).
+        zupt_sigma: per rest, aligned with ``rests``, the 1-sigma of the phone's true velocity
+            during that rest, m/s (hand tremor; ``RestResult.zupt_sigma``); None entries (or
+            None) use ``config.rest_velocity_sigma``. The ZUPT variance there is
+            ``sigma^2 + floor``. The tremor velocity is treated as white from one update to
+            the next (``rest_step`` samples; true for tremor at 5-10 Hz and updates >= 0.1 s
+            apart, conservative-ish for closer ones).
+        impacts: impact times, s, on ``imu.t``'s base: floats, ``(t, velocity_sigma)`` pairs
+            or objects with ``t`` (and optionally ``velocity_sigma``, m/s), e.g.
+            ``RestResult.impacts``. Each adds a velocity step of unknown size
+            (``config.impact_velocity_sigma`` unless its own), position continuous
+            (:mod:`phonenav.eskf.events`).
+        bridged: ``(t0, t1)`` intervals, s, the reader interpolated across (the samples inside
+            are not measurements); None: ``imu.bridged``; ``()`` to ignore them. Each widens
+            the covariance at ``t1`` by an unknown constant input deviation over the interval
+            (:mod:`phonenav.eskf.events`).
+
+    Raises:
+        FilterDivergedError: the state became non-finite (names the implausible profile values).
     """
     cfg = config or FilterConfig()
     cfg.validate()
     n = len(imu)
     t, acc, gyr = imu.t, imu.accel, imu.gyro
-    rp = rest_pairs(rests, n)
+    rest_sig = _rest_sigmas(rests, zupt_sigma, cfg.rest_velocity_sigma)
+    rp, rest_sig = rest_pairs(rests, n, rest_sig)
     mode = Mode(MODES.index(cfg.mode))
     fs = imu.rate_hz
     if progress:
@@ -71,19 +155,24 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     noise = noise_model(profile, cfg.bias_model == "gauss_markov", cfg.unmodelled)
     qa, qg = noise.accel_white, noise.gyro_white
     model = _kernel_model(noise, cfg)
-    # ZUPT: the velocity of a resting phone (rest_velocity_sigma); the accelerometer white noise
-    # is all in the process noise ((m - 1/2) q^2 dt per interval, see forward), plus a floor.
-    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + ZUPT_FLOOR * qa * qa / (4.0 * fs))
+    # ZUPT: the velocity of a resting phone (rest_velocity_sigma or the rest's own); the
+    # accelerometer white noise is all in the process noise ((m - 1/2) q^2 dt per interval,
+    # see forward), plus a floor.
+    zupt_floor_var = ZUPT_FLOOR * qa * qa / (4.0 * fs)
+    sig_zupt = math.sqrt(cfg.rest_velocity_sigma**2 + zupt_floor_var)
+    first_sig = math.sqrt(rest_sig[0] ** 2 + zupt_floor_var) if len(rp) else sig_zupt
     # ZARU: one gyro sample at fs (white noise incl. quantisation)
     aid_k, aid_h, aid_z, aid_r = aiding_rows(aiding, n)
-    meas = Measurements(zupt_var=np.full(3, sig_zupt**2), zaru_var=np.full(3, qg * qg * fs),
+    meas = Measurements(zaru_var=np.full(3, qg * qg * fs),
                         heading_rate_var=qg * qg, heading_floor_var=cfg.heading_floor_sigma**2,
                         aid_k=aid_k, aid_h=aid_h, aid_z=aid_z, aid_r=aid_r)
-    init, R0 = initial_state(acc, gyr, rp, fs, cfg, noise, sig_zupt)
-
-    ep_idx, ep_flag, mids, _ = epochs(n, rp, cfg.cov_step, cfg.rest_step,
-                                      rest_flags(cfg.zupt, cfg.zaru, cfg.heading_hold),
-                                      cfg.rest_update == "start", aid_k)
+    with np.errstate(over="ignore", invalid="ignore"):  # an absurd profile: reported below
+        init, R0 = initial_state(acc, gyr, rp, fs, cfg, noise, first_sig)
+    if not np.all(np.isfinite(init.P)):
+        raise diverged(profile, float(t[0]), "initial")
+    schedule, mids = _schedule(imu, rp, rest_sig, cfg, aid_k, impacts,
+                               imu.bridged if bridged is None else bridged, zupt_floor_var)
+    ep_idx, ep_flag = schedule.index, schedule.flag
     E = ep_idx.size
     store = _epoch_store(E)
     nominal = Nominal(np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)))
@@ -91,8 +180,10 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         progress("filter", 0.0)
     tic = time.perf_counter()
     cpu = time.process_time()
-    P_final = forward(Inputs(t, acc, gyr), model, meas, Schedule(ep_idx, ep_flag), init,
-                      mode != Mode.LINEARIZED, mode == Mode.EXTENDED, nominal, store)
+    P_final, bad = forward(Inputs(t, acc, gyr), model, meas, schedule, init,
+                           mode != Mode.LINEARIZED, mode == Mode.EXTENDED, nominal, store)
+    if bad >= 0:
+        raise diverged(profile, float(t[ep_idx[bad]]), "filter")
     ep_sd_f = np.sqrt(np.maximum(packed_diagonal(store.P_post, NX), 0.0))
     extra = {"P_final": P_final}
     if store_covariances:
@@ -124,6 +215,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     if smooth:
         sm = Smoothed(np.zeros((E, NX)), np.zeros((E, NX)), np.zeros((K, NX, NX)), np.zeros((K, NX, NX)))
         backward(store, model, corner_ep, sm)
+        ok = finite_rows(sm.dx)
+        if not ok.all():
+            raise diverged(profile, float(t[ep_idx[np.argmin(ok)]]), "smoother")
         Pc, chain, ep_sd_s = sm.corner_P, sm.chain, sm.std
         err0, err1, sd_src = sm.dx, sm.dx + store.fed_back, sm.std
         del sm
@@ -161,7 +255,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         zupt_t=t[ep_idx[zsel]], zupt_innovations=ep_innov[zsel], zupt_std=np.sqrt(ep_ivar[zsel]),
         epoch_index=ep_idx, epoch_std_filter=ep_sd_f, epoch_std_smoothed=ep_sd_s, chain=chain,
         meta={"config": cfg, "n_epochs": int(E), "smoothed": bool(smooth),
-              "sigma_zupt": sig_zupt, "sigma_zaru": math.sqrt(meas.zaru_var[0]),
+              "sigma_zupt": sig_zupt, "zupt_sigma_per_rest": np.sqrt(np.asarray(rest_sig) ** 2 + zupt_floor_var),
+              "n_impacts": int(np.count_nonzero(schedule.noise_index >= 0)),
+              "n_bridged": int(np.count_nonzero(ep_flag & BRIDGED)), "sigma_zaru": math.sqrt(meas.zaru_var[0]),
               "q_accel": qa, "q_gyro": qg, "q_bias_accel": noise.accel_bias_drive,
               "q_bias_gyro": noise.gyro_bias_drive,
               "k_unmodelled": math.sqrt(noise.unmodelled2), "P0": init.P, "R0": R0,

@@ -17,16 +17,19 @@ import numpy as np
 
 from ..quat import apply_rotation_error, quat_to_dcm_into, yaw_of
 from ..strapdown import nav_step
-from .discrete import build_F, discrete
+from .discrete import add_sensor_step_cov, build_F, discrete
 from .linalg import joseph_update, pack
-from .state import (HEADING_HOLD, HEADING_REFERENCE, IBA, IBG, IE, IP, IV, NSEG, NX, SEG_A,
+from .state import (BRIDGED, HEADING_HOLD, HEADING_REFERENCE, IBA, IBG, IE, IP, IV, NSEG, NX, SEG_A,
                     SEG_R, SEG_T, SEG_W, ZARU, ZUPT)
 
 
 @numba.njit(cache=True)
 def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset, nominal, store):
     """Run the forward filter; fills ``nominal`` (:class:`~phonenav.eskf.bundles.Nominal`) and
-    ``store`` (:class:`~phonenav.eskf.bundles.EpochStore`); returns the final covariance.
+    ``store`` (:class:`~phonenav.eskf.bundles.EpochStore`).
+
+    Returns ``(P, bad)``: the final covariance and -1, or the covariance and index of the
+    first epoch whose state is not finite (the pass stops there: :mod:`phonenav.eskf.sanity`).
 
     ``feedback``: feed the error estimate back at every updated epoch (feedback/extended
     modes); else it accumulates (linearized). ``exact_attitude_reset``: feed the attitude back
@@ -139,6 +142,7 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
         for j in range(3):
             qs[IV + j] = qc[IV + j] * trap + model.unmodelled2 * a2
         discrete(F, qs, T, model.order, Phi, Qd)
+        flag = ep_flag[e]
         np.dot(Phi, P, W)
         np.dot(W, Phi.T, P2)
         for i in range(NX):
@@ -147,19 +151,25 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
                 a = 0.5 * (P2[i, j] + P2[j, i]) + 0.5 * (Qd[i, j] + Qd[j, i])
                 P[i, j] = a
                 P[j, i] = a
+        if flag & BRIDGED:
+            add_sensor_step_cov(F, seg, att_b, T, schedule.bridge_var[e, 0], schedule.bridge_var[e, 1], P)
+        ni = schedule.noise_index[e]
+        if ni >= 0:
+            for i in range(NX):
+                for j in range(NX):
+                    P[i, j] += schedule.added_noise[ni, i, j]
         dx = np.dot(Phi, dx)
         store.dx_prior[e, :] = dx
         pack(P, store.P_prior[e])
-        flag = ep_flag[e]
         updated = False
         if flag & ZUPT:
             for j in range(3):
                 store.innovation[e, j] = -v[j] - dx[IV + j]
-                store.innovation_var[e, j] = P[IV + j, IV + j] + meas.zupt_var[j]
+                store.innovation_var[e, j] = P[IV + j, IV + j] + schedule.zupt_var[e]
             for j in range(3):
                 h[:] = 0.0
                 h[IV + j] = 1.0
-                joseph_update(P, dx, h, -v[j], meas.zupt_var[j])
+                joseph_update(P, dx, h, -v[j], schedule.zupt_var[e])
             updated = True
         if flag & ZARU:
             for j in range(3):
@@ -213,4 +223,18 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
         q_out[k1, :] = q
         v_out[k1, :] = v
         p_out[k1, :] = p
-    return P
+        if not _finite_state(q, v, p, ba, bg, P):
+            return P, e
+    return P, -1
+
+
+@numba.njit(cache=True)
+def _finite_state(q, v, p, ba, bg, P):
+    """Nominal state and covariance diagonal finite, quaternion of unit norm (to 1e-6)."""
+    s = 0.0
+    for j in range(3):
+        s += v[j] + p[j] + ba[j] + bg[j]
+    for j in range(NX):
+        s += P[j, j]
+    nq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+    return math.isfinite(s) and abs(nq - 1.0) < 1e-6

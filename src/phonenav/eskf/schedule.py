@@ -12,24 +12,29 @@ import numpy as np
 from .state import HEADING_REFERENCE, NX, EpochFlag
 
 
-def rest_pairs(rests, n: int) -> np.ndarray:
+def rest_pairs(rests, n: int, values=None):
     """Rests as sorted (K, 2) ``[i_start, i_end)`` sample ranges clipped to ``0..n``.
 
     Args:
         rests: :class:`phonenav.rests.Rest` objects or ``(i_start, i_end)`` pairs.
         n: number of samples.
+        values: optional per-rest values aligned with ``rests``: then ``(pairs, values)`` is
+            returned with the values in the pairs' order (empty rests dropped from both).
     """
     out = []
-    for r in rests if rests is not None else []:
+    for m, r in enumerate(rests if rests is not None else []):
         if hasattr(r, "i_start"):
             a, b = int(r.i_start), int(r.i_end)
         else:
             a, b = int(r[0]), int(r[1])
         a, b = max(a, 0), min(b, n)
         if b - a >= 1:
-            out.append((a, b))
+            out.append((a, b, m))
     out.sort()
-    return np.array(out, dtype=np.int64).reshape(-1, 2)
+    pairs = np.array([(a, b) for a, b, _ in out], dtype=np.int64).reshape(-1, 2)
+    if values is None:
+        return pairs
+    return pairs, [values[m] for _, _, m in out]
 
 
 def aiding_rows(aiding, n: int):

@@ -41,6 +41,9 @@ class EpochFlag(IntFlag):
     HEADING_HOLD = 4
     #: the rest's first epoch: the heading-hold reference yaw is taken here
     HEADING_REFERENCE = 8
+    #: the interval ending here was bridged (interpolated) by the reader: its samples are not
+    #: measurements, the sensor error over it is widened (:mod:`phonenav.eskf.events`)
+    BRIDGED = 16
 
 
 # plain ints for the numba kernels
@@ -48,3 +51,4 @@ ZUPT = int(EpochFlag.ZUPT)
 ZARU = int(EpochFlag.ZARU)
 HEADING_HOLD = int(EpochFlag.HEADING_HOLD)
 HEADING_REFERENCE = int(EpochFlag.HEADING_REFERENCE)
+BRIDGED = int(EpochFlag.BRIDGED)

@@ -1,0 +1,144 @@
+"""Impacts and bridged drop-outs: where the data say less than the white-noise model assumes.
+
+**Impacts** (the phone set down with a clack). A ~5 ms impact of ~10-20 g is clipped at the
+accelerometer's range and, at 100-400 Hz, barely sampled: the velocity change it causes is
+not in the data. Model: a velocity step of unknown size ``delta ~ N(0, sigma^2 I)`` (n frame)
+at the impact time ``t_i``, acquired as a ramp over the impact duration ``tau``:
+``dv(t) = delta min(1, (t - t_i + tau/2) / tau)``. At the epoch ``t_e`` just after the impact
+(epochs are placed at the samples before and after it) this adds to the covariance::
+
+    Var(dv) = sigma^2 I,  Cov(dp, dv) = sigma^2 D I,  Var(dp) = sigma^2 (D^2 + tau^2/12) I,
+    D = t_e - t_i
+
+so the position stays continuous through the impact (its own uncertainty ``sigma tau/sqrt(12)``,
+the rest is the ``D``-lever of the velocity step) while the velocity after the impact is
+decoupled from the move before it: the RTS smoother does not spread the lost velocity over
+the move (with ZUPTs after the impact, the step is estimated there).
+``sigma``: the impact's own ``velocity_sigma`` (m/s) when it has one, else
+``FilterConfig.impact_velocity_sigma``.
+
+**Bridged drop-outs** (the reader interpolated across ``(t0, t1)``: ``ImuData.bridged``).
+The mechanisation integrates across with the samples' own dt; the interpolated samples carry
+no information, so the true input may deviate from the straight line by an unknown amount.
+Model: an unknown *constant* deviation ``df ~ N(0, sigma_a^2 I)`` of the specific force and
+``dw ~ N(0, sigma_w^2 I)`` of the rate over the interval ``T`` (a hand move's acceleration
+is band-limited to a few Hz, so over <= 0.2 s it is nearly constant): the covariance at the
+interval's end gains ``Gamma diag(sigma_a^2 I, sigma_w^2 I) Gamma'`` with
+``Gamma = int_0^T expm(F s) ds G_s`` (:func:`phonenav.eskf.discrete.add_sensor_step_cov`),
+e.g. ``Var(dv) = sigma_a^2 T^2``, ``Var(dp) = sigma_a^2 T^4/4`` (plus the tilt terms).
+``sigma_a``, ``sigma_w``: ``FilterConfig.bridge_accel_sigma``/``bridge_gyro_sigma`` when set,
+else measured from the data next to the gap: the RMS residual of a straight-line fit (per
+axis, the largest axis) to the samples within ``bridge_context_s`` on both sides (what a
+straight line through the gap misses, if the gap's input is like its neighbours'), with the
+floors ``bridge_accel_floor``/``bridge_gyro_floor``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .state import IP, IV, NX
+
+
+def impact_list(impacts, default_sigma: float):
+    """``[(t, sigma)]`` from times, ``(t, sigma)`` pairs or objects with ``t`` (and optionally
+    ``velocity_sigma``), e.g. :class:`phonenav.rests.Impact`.
+
+    Args:
+        impacts: the impacts, or None.
+        default_sigma: velocity-step 1-sigma when an impact gives none, m/s.
+    """
+    out = []
+    for item in impacts or ():
+        if hasattr(item, "t"):
+            t, s = float(item.t), getattr(item, "velocity_sigma", None)
+        elif np.ndim(item) == 0:
+            t, s = float(item), None
+        else:
+            t, s = float(item[0]), float(item[1])
+        out.append((t, float(default_sigma if s is None else s)))
+    return out
+
+
+def impact_epochs(t: np.ndarray, impacts) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices ``(before, after)`` bracketing each impact ``(t_i, sigma)``.
+
+    ``before`` is the last sample before ``t_i``, ``after`` the first after it (both clipped
+    to the record), so the velocity step falls inside one epoch interval.
+
+    Args:
+        t: (N,) sample times, s.
+        impacts: ``[(t_i, sigma)]`` (:func:`impact_list`).
+    """
+    ti = np.array([a for a, _ in impacts], float)
+    n = t.size
+    after = np.clip(np.searchsorted(t, ti, side="right"), 1, n - 1)
+    before = np.clip(np.searchsorted(t, ti, side="left") - 1, 0, n - 2)
+    return before.astype(np.int64), after.astype(np.int64)
+
+
+def impact_noise(t_epoch: float, t_impact: float, sigma: float, duration: float) -> np.ndarray:
+    """(15,15) covariance an impact adds at the epoch ``t_epoch`` after it (module docstring).
+
+    Args:
+        t_epoch: time of the epoch just after the impact, s.
+        t_impact: impact time, s.
+        sigma: velocity-step 1-sigma per axis, m/s.
+        duration: impact duration ``tau``, s.
+    """
+    D = max(t_epoch - t_impact, 0.0)
+    Q = np.zeros((NX, NX))
+    s2 = sigma * sigma
+    for j in range(3):
+        Q[IV + j, IV + j] = s2
+        Q[IP + j, IV + j] = Q[IV + j, IP + j] = s2 * D
+        Q[IP + j, IP + j] = s2 * (D * D + duration * duration / 12.0)
+    return Q
+
+
+def bridged_epochs(t: np.ndarray, bridged) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices ``(start, end)`` of each bridged ``(t0, t1)``: the last sample at or
+    before ``t0`` and the first at or after ``t1``.
+
+    Args:
+        t: (N,) sample times, s.
+        bridged: ``(t0, t1)`` intervals, s.
+    """
+    b = np.asarray(list(bridged or ()), float).reshape(-1, 2)
+    n = t.size
+    start = np.clip(np.searchsorted(t, b[:, 0], side="right") - 1, 0, n - 2)
+    end = np.clip(np.searchsorted(t, b[:, 1], side="left"), 1, n - 1)
+    end = np.maximum(end, start + 1)
+    return start.astype(np.int64), end.astype(np.int64)
+
+
+def straight_line_residual(t: np.ndarray, x: np.ndarray) -> float:
+    """RMS residual of a least-squares straight line through ``x`` (M,3) over ``t``, largest axis.
+
+    Args:
+        t: (M,) times, s.
+        x: (M,3) samples.
+    """
+    if t.size < 3:
+        return 0.0
+    A = np.column_stack([np.ones_like(t), t - t.mean()])
+    coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+    r = x - A @ coef
+    return float(np.sqrt(np.max(np.mean(r * r, axis=0))))
+
+
+def bridge_sigmas(t, accel, gyro, start: int, end: int, context_s: float, bridged_mask: np.ndarray):
+    """``(sigma_a, sigma_w)`` measured next to the bridged samples ``start..end``.
+
+    Args:
+        t: (N,) sample times, s.
+        accel: (N,3) specific force, m/s^2.
+        gyro: (N,3) rate, rad/s.
+        start: last real sample before the gap.
+        end: first real sample after it.
+        context_s: span on each side, s.
+        bridged_mask: (N,) True for interpolated samples (excluded from the fit).
+    """
+    sel = ((t >= t[start] - context_s) & (t <= t[start])) | ((t >= t[end]) & (t <= t[end] + context_s))
+    sel &= ~bridged_mask
+    return straight_line_residual(t[sel], accel[sel]), straight_line_residual(t[sel], gyro[sel])

@@ -1,0 +1,226 @@
+"""Filter inputs for real-phone artefacts (phonenav.eskf.events, sanity, per-rest ZUPT sigma).
+
+Seeded; each test states its tolerance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from phonenav.data import ImuData
+from phonenav.eskf import FilterConfig, run_filter
+from phonenav.eskf.sanity import FilterDivergedError
+from phonenav.imu import preset, simulate_imu
+from phonenav.motion import box
+
+PROF = preset("smartphone")
+FS = 100.0
+
+
+def _noise(shape, rng):
+    return (PROF.accel_noise_density * np.sqrt(FS) * rng.standard_normal(shape),
+            PROF.gyro_noise_density * np.sqrt(FS) * rng.standard_normal(shape))
+
+
+def _slide(rng, v0=0.2, t_imp=3.0, t_end=5.0):
+    """A phone lying flat slides along x (min-jerk velocity ramp 0 -> v0 over [2, 2.5] s) and
+    stops dead at ``t_imp``: one sample carries the whole stop (-v0 fs; the trapezoid rule
+    integrates it to -v0). Returns noise-free and noisy data and the impact sample."""
+    n = int(t_end * FS) + 1
+    t = np.arange(n) / FS
+    f = np.zeros((n, 3))
+    f[:, 2] = 9.81
+    s = np.clip((t - 2.0) / 0.5, 0, 1)
+    f[:, 0] = v0 / 0.5 * 30 * s**2 * (1 - s) ** 2
+    k = int(round(t_imp * FS))
+    f[k, 0] = -v0 * FS
+    na, ng = _noise((n, 3), rng)
+    return ImuData(t, f, np.zeros((n, 3))), ImuData(t, f + na, ng), k
+
+
+def test_impact_velocity_step_keeps_the_corner():
+    """The stop's deceleration (20 m/s^2) is clipped at 8 m/s^2: 0.12 m/s of the stop is not in
+    the data. Without the impact the ZUPTs after it spread that velocity over the move (the
+    corner is off by ~58 mm, 120 sigma); with it the step is put at the impact: the corner is
+    within 3 sigma of the noise-free run's and within 2 mm, and the velocity mid-move keeps
+    the value it had before the stop (within 3 sigma, < 5 mm/s)."""
+    clean, noisy, k = _slide(np.random.default_rng(0))
+    rests = [(0, 200), (k + 5, len(clean))]
+    ref = run_filter(clean, rests, PROF)
+    acc = noisy.accel.copy()
+    acc[:, 0] = np.clip(acc[:, 0], -8.0, 8.0)
+    d = ImuData(noisy.t, acc, noisy.gyro)
+    off = run_filter(d, rests, PROF)
+    on = run_filter(d, rests, PROF, impacts=[noisy.t[k]])
+    assert on.meta["n_impacts"] == 1 and off.meta["n_impacts"] == 0
+    e_off = off.corners[1] - ref.corners[1]
+    e_on = on.corners[1] - ref.corners[1]
+    s_on = np.sqrt(np.diag(on.corner_cov)[3:6])
+    assert abs(e_off[0]) > 0.03 and abs(e_off[0]) > 20 * np.sqrt(off.corner_cov[3, 3])
+    assert np.all(np.abs(e_on) < 3 * s_on) and np.all(np.abs(e_on) < 2e-3)
+    mid = 275
+    dv = on.v[mid] - ref.v[mid]
+    assert np.all(np.abs(dv) < 3 * on.std_v[mid]) and np.all(np.abs(dv) < 5e-3)
+    assert abs(off.v[mid, 0] - ref.v[mid, 0]) > 0.05  # the spread the impact prevents
+    # the same with the impact given as an object with its own sigma, and as a (t, sigma) pair
+    class Hit:
+        t = noisy.t[k]
+        velocity_sigma = 0.5
+
+    a = run_filter(d, rests, PROF, impacts=[Hit()])
+    b = run_filter(d, rests, PROF, impacts=[(noisy.t[k], 0.5)])
+    assert np.array_equal(a.corners, on.corners) and np.array_equal(b.corners, on.corners)
+
+
+def test_impact_noise_is_the_documented_step():
+    """At the epoch after the impact the covariance gains sigma^2 [[D^2 + tau^2/12, D], [D, 1]]
+    in (p, v), D = epoch time - impact time (exactly: no update in between)."""
+    clean, _, k = _slide(np.random.default_rng(1))
+    cfg = FilterConfig(impact_velocity_sigma=0.3, impact_duration_s=0.005)
+    rests = [(0, 200)]
+    ti = clean.t[k] - 0.004
+    on = run_filter(clean, rests, PROF, cfg, smooth=False, store_covariances=True, impacts=[ti])
+    zero = run_filter(clean, rests, PROF, cfg, smooth=False, store_covariances=True, impacts=[(ti, 0.0)])
+    assert np.array_equal(on.epoch_index, zero.epoch_index)
+    e = int(np.searchsorted(on.epoch_index, k))  # first sample after t_i is k
+    assert on.epoch_index[e] == k and on.epoch_index[e - 1] == k - 1
+    dP = on.meta["epoch_P_filter"][e] - zero.meta["epoch_P_filter"][e]
+    D, s2 = 0.004, 0.09
+    assert np.allclose(np.diag(dP)[3:6], s2, rtol=1e-9)
+    assert np.allclose(np.diag(dP)[0:3], s2 * (D * D + 0.005**2 / 12), rtol=1e-6)
+    assert np.allclose(np.diag(dP[0:3, 3:6]), s2 * D, rtol=1e-6)
+    assert np.allclose(dP[:, 6:], 0.0, atol=1e-18)
+
+
+def _static_with_gap(rng, n=1001, gap=(300, 318)):
+    t = np.arange(n) / FS
+    na, ng = _noise((n, 3), rng)
+    acc = np.array([0.0, 0.0, 9.81]) + na
+    gyr = ng.copy()
+    a, b = gap
+    for x in (acc, gyr):
+        for j in range(3):
+            x[a + 1:b, j] = np.interp(t[a + 1:b], [t[a], t[b]], [x[a, j], x[b, j]])
+    return ImuData(t, acc, gyr, bridged=[(t[a], t[b])])
+
+
+def test_bridged_gap_adds_the_documented_covariance():
+    """A bridged (t0, t1), T = 0.18 s, with sigma_a (sigma_w = 0) adds exactly
+    Var(dv) = sigma_a^2 T^2, Cov(dp, dv) = sigma_a^2 T^3/2, Var(dp) = sigma_a^2 T^4/4 at t1
+    (n-frame attitude error: the accel deviation reaches v and p only); with sigma_w alone,
+    Var(eps) = sigma_w^2 T^2. ``bridged=None`` reads ``imu.bridged``."""
+    d = _static_with_gap(np.random.default_rng(2))
+    T = 0.18
+
+    def run(sa, sw):
+        cfg = FilterConfig(bridge_accel_sigma=sa, bridge_gyro_sigma=sw)
+        return run_filter(d, [(0, 200)], PROF, cfg, smooth=False, store_covariances=True)
+
+    base, acc, gyr = run(0.0, 0.0), run(0.2, 0.0), run(0.0, 0.01)
+    assert base.meta["n_bridged"] == 1
+    e = int(np.searchsorted(base.epoch_index, 318))
+    assert base.epoch_index[e] == 318 and base.epoch_index[e - 1] == 300
+    dA = acc.meta["epoch_P_filter"][e] - base.meta["epoch_P_filter"][e]
+    dG = gyr.meta["epoch_P_filter"][e] - base.meta["epoch_P_filter"][e]
+    s2 = 0.04
+    assert np.allclose(np.diag(dA)[3:6], s2 * T**2, rtol=1e-9)
+    assert np.allclose(np.diag(dA[0:3, 3:6]), s2 * T**3 / 2, rtol=1e-9)
+    assert np.allclose(np.diag(dA)[0:3], s2 * T**4 / 4, rtol=1e-9)
+    assert np.allclose(np.diag(dG)[6:9], 1e-4 * T**2, rtol=1e-9)
+    ignored = run_filter(d, [(0, 200)], PROF, FilterConfig(bridge_accel_sigma=0.2), smooth=False,
+                         bridged=())
+    assert ignored.meta["n_bridged"] == 0
+
+
+def test_bridged_gap_keeps_the_corners_honest():
+    """A 0.18-s drop-out early in a box move (high jerk), bridged by linear interpolation as a
+    reader does: 16 seeded boxes. Corner-to-corner error over its sigma: with the bridged
+    noise (sigma from the data next to the gap) the mean NEES is inside the 99 % band of
+    chi2(3M)/M; its sigma is larger than without the gap (measured: 1.9 vs 1.3 mm), and
+    without it the NEES is larger (measured over 20 seeds: 4.3 vs 2.2)."""
+    m = box(0.3, 0.2, 0.1)
+    M = 16
+    nees = {True: [], False: []}
+    sig = {True: [], False: []}
+    for seed in range(M):
+        rng = np.random.default_rng(300 + seed)
+        d = simulate_imu(m, PROF, rng)
+        t = d.t
+        rests = np.searchsorted(t, m.rests)
+        a0, a1 = m.moves[1]
+        ia = int(np.searchsorted(t, a0 + 0.15 * (a1 - a0)))
+        ib = ia + 18
+        acc, gyr = d.accel.copy(), d.gyro.copy()
+        for x in (acc, gyr):
+            for j in range(3):
+                x[ia + 1:ib, j] = np.interp(t[ia + 1:ib], [t[ia], t[ib]], [x[ia, j], x[ib, j]])
+        gap = ImuData(t, acc, gyr, bridged=[(t[ia], t[ib])])
+        truth = m.sample(t).p
+        for use in (True, False):
+            sol = run_filter(gap, rests, PROF, bridged=None if use else ())
+            err = (sol.corners[2] - sol.corners[1]) - (truth[sol.corner_index[2]] - truth[sol.corner_index[1]])
+            C = sol.corner_cov[6:9, 6:9] + sol.corner_cov[3:6, 3:6] - sol.corner_cov[3:6, 6:9] - sol.corner_cov[6:9, 3:6]
+            nees[use].append(err @ np.linalg.solve(C, err))
+            sig[use].append(np.sqrt(np.trace(C)))
+    lo, hi = chi2.ppf([0.005, 0.995], 3 * M) / M
+    assert lo < np.mean(nees[True]) < hi
+    assert np.mean(sig[True]) > 1.2 * np.mean(sig[False])
+    assert np.mean(nees[False]) > np.mean(nees[True])
+
+
+def _tremor_rests(rng, v_rms=0.01):
+    """Flat phone, rests [0, 2 s) and [3, 9 s); during the second the phone is hand-held:
+    x-tremor of several 5-10 Hz sines with random phases, RMS velocity ``v_rms``."""
+    n = int(9 * FS) + 1
+    t = np.arange(n) / FS
+    na, ng = _noise((n, 3), rng)
+    acc = np.array([0.0, 0.0, 9.81]) + na
+    freqs = rng.uniform(5, 10, 6) * 2 * np.pi
+    phases = rng.uniform(0, 2 * np.pi, 6)
+    amp = v_rms * np.sqrt(2 / 6)  # velocity amplitude per sine
+    held = t >= 3.0
+    vel = sum(amp * np.sin(w * t + ph) for w, ph in zip(freqs, phases))
+    accx = sum(amp * w * np.cos(w * t + ph) for w, ph in zip(freqs, phases))
+    acc[held, 0] += accx[held]
+    vel_true = np.where(held, vel, 0.0)
+    return ImuData(t, acc, ng), [(0, 200), (310, n)], vel_true
+
+
+def test_per_rest_zupt_sigma_makes_tremor_innovations_consistent():
+    """Hand-held tremor of 10 mm/s RMS in the second rest. With that rest's ZUPT sigma set to
+    the tremor velocity, its normalised x ZUPT innovations average ~1 (0.6-1.6 for ~55 of them,
+    correlated tremor); with the default (0, a still phone) they are > 100 times too large.
+    The first rest, given None, keeps the default: innovations identical in both runs. Passing
+    None (or the default for every rest) reproduces today's filter exactly."""
+    d, rests, _ = _tremor_rests(np.random.default_rng(4))
+    base = run_filter(d, rests, PROF)
+    held = run_filter(d, rests, PROF, zupt_sigma=[None, 0.01])
+    second = held.zupt_t >= 3.1
+    z_held = (held.zupt_innovations[second, 0] / held.zupt_std[second, 0]) ** 2
+    z_base = (base.zupt_innovations[second, 0] / base.zupt_std[second, 0]) ** 2
+    assert 0.6 < z_held.mean() < 1.6
+    assert z_base.mean() > 100
+    first = held.zupt_t < 2.0
+    assert np.array_equal(held.zupt_innovations[first], base.zupt_innovations[first])
+    assert np.isclose(held.meta["zupt_sigma_per_rest"][1], 0.01, rtol=1e-3)
+    same = run_filter(d, rests, PROF, zupt_sigma=[0.0, None])
+    assert np.array_equal(same.p, base.p) and np.array_equal(same.corner_cov, base.corner_cov)
+    with pytest.raises(ValueError, match="one value per rest"):
+        run_filter(d, rests, PROF, zupt_sigma=[0.01])
+
+
+@pytest.mark.parametrize("field, value", [("accel_bias_sigma", 1e300), ("gyro_noise_density", 1.0)])
+def test_diverging_state_names_the_implausible_profile_value(field, value):
+    """An absurd profile makes the state non-finite: a one-line RecordingError (a ValueError
+    the CLI prints) naming the profile value, not a 'zero norm quaternion' later."""
+    d, rests, _ = _tremor_rests(np.random.default_rng(5))
+    bad = dataclasses.replace(PROF, **{field: value})
+    with pytest.raises(FilterDivergedError) as info:
+        run_filter(d, rests, bad)
+    msg = str(info.value)
+    assert isinstance(info.value, ValueError)
+    assert field in msg and "\n" not in msg and "non-finite" in msg
