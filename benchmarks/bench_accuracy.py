@@ -2,7 +2,7 @@
 
 Each case: a box with sides U(0.1, 0.6) m, :func:`phonenav.motion.realistic` hand motion,
 :func:`phonenav.imu.simulate_imu` with the ``smartphone`` preset, rests detected automatically,
-:func:`phonenav.pipeline.measure_imu`. Reported: rests found, median / 95th percentile
+:func:`phonenav.measure.measure`. Reported: rests found, median / 95th percentile
 |dimension error| (length, width, height, mm), |raw side error| (mm), median |area| and |volume|
 error (%), the 2-sigma coverage of every reported quantity (honest sigmas: 90-99 %), and the
 chi-square of the box fit against chi2(dof) (tests the joint corner covariance as a whole).
@@ -26,11 +26,11 @@ QUANTITIES = ("length", "width", "height", "area", "volume")
 
 def one_case(seed: int) -> dict:
     """Simulate and measure box number ``seed``; errors against the truth."""
-    from phonenav.geometry import ShapeError
     from phonenav.imu import preset
     from phonenav.imu import simulate_imu
+    from phonenav.measure import MeasureConfig, measure
     from phonenav.motion import realistic
-    from phonenav.pipeline import measure_imu
+    from phonenav.shapes import ShapeError
 
     profile = preset("smartphone")
     size = np.random.default_rng([seed, 7]).uniform(0.1, 0.6, 3)
@@ -41,12 +41,12 @@ def one_case(seed: int) -> dict:
     out = {"seed": seed, "size": size.tolist(), "ok": False}
     t0 = time.perf_counter()
     try:
-        m = measure_imu(imu, "box", profile)
+        m = measure(imu, "box", MeasureConfig(profile=profile))
     except ShapeError as exc:
         out["error"] = str(exc)
         return out
     out["seconds"] = time.perf_counter() - t0
-    mids = np.array([(r.t_start + r.t_end) / 2 for r in m.details["rest_list"]]) - imu.t[0]
+    mids = np.array([(r.t_start + r.t_end) / 2 for r in m.rests.rests]) - imu.t[0]
     out["rests_ok"] = bool(len(mids) == len(true_rests) and np.all(
         (mids >= true_rests[:, 0]) & (mids <= true_rests[:, 1])))
     L, W, H = size

@@ -4,28 +4,24 @@ The whole chain through the Python API: a realistic hand motion (rest ~2 s on ea
 D, A, then the floor corner below A), the smartphone sensor model, rest detection, the error-state
 filter with zero-velocity updates and the RTS smoother, and the box fit with honest sigmas.
 
-    python examples/measure_box.py            (PHONENAV_FAST=1: the same, it is fast anyway)
+    python examples/measure_box.py
 """
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-from phonenav.imu import preset, simulate_imu
+import phonenav
 from phonenav.motion import realistic
-from phonenav.pipeline import measure_imu
 
 SIZE = (0.40, 0.30, 0.20)  # m: length (A->B), width (B->C), height (A->floor)
 
 
-def main(fast: bool = False, seed: int = 1) -> dict:
+def main(seed: int = 1) -> dict:
     rng = np.random.default_rng(seed)
     motion = realistic("box", SIZE, rng)  # random move/rest times, hand wobble, bulged paths
-    profile = preset("smartphone")
-    imu = simulate_imu(motion, profile, rng)  # ImuData, as a phone log reads
-    m = measure_imu(imu, "box", profile)  # rests -> filter + smoother -> geometry
+    imu = phonenav.simulate(motion, phonenav.preset("smartphone"), rng)  # ImuData, as a phone log reads
+    m = phonenav.measure(imu, "box")  # rests -> filter + smoother -> geometry
     true = dict(length=SIZE[0], width=SIZE[1], height=SIZE[2], area=SIZE[0] * SIZE[1],
                 volume=SIZE[0] * SIZE[1] * SIZE[2])
     print(f"{imu.duration:.1f} s recording, {m.n_rests} rests found")
@@ -37,9 +33,9 @@ def main(fast: bool = False, seed: int = 1) -> dict:
               f"error {(val - true[q]) * k:+.1f} = {(val - true[q]) / sig:+.1f} sigma)")
         out[q] = (val, sig, true[q])
     for w in m.warnings:
-        print("note:", w)
+        print(f"note [{w.code}]:", w.message)
     return out
 
 
 if __name__ == "__main__":
-    main(fast=os.environ.get("PHONENAV_FAST") == "1")
+    main()

@@ -4,6 +4,7 @@ integrated spread, multi-position calibration. Synthetic sequences are generated
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import numpy as np
@@ -11,8 +12,9 @@ import pytest
 from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
-from phonenav import characterize as C
 from phonenav.data import ImuData, RecordingError
+
+C = importlib.import_module("phonenav.characterize")  # phonenav.characterize is the function
 
 FS = 100.0
 G = 9.81

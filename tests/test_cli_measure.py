@@ -10,16 +10,17 @@ import numpy as np
 import pytest
 
 from phonenav.cli.main import main
-from phonenav.geometry import ShapeError
 from phonenav.imu import preset, simulate_imu
+from phonenav.measure import MeasureConfig, measure
 from phonenav.motion import realistic
-from phonenav.pipeline import measure_imu, trim_rests
+from phonenav.rests import trim_rests
+from phonenav.shapes import ShapeError
 from phonenav.data import ImuData
 from phonenav.io import write_recording
 
 JSON_KEYS = {"shape", "n_rests", "corners_m", "sides_m", "sides_sigma_m", "length_m", "length_sigma_m",
              "width_m", "width_sigma_m", "height_m", "height_sigma_m", "area_m2", "area_sigma_m2",
-             "volume_m3", "volume_sigma_m3", "warnings"}
+             "volume_m3", "volume_sigma_m3", "warnings", "rests_s", "frame", "reliable", "reasons"}
 
 
 @pytest.fixture(scope="module")
@@ -241,8 +242,8 @@ def test_pipeline_seeded_monte_carlo():
         size = np.random.default_rng([seed, 99]).uniform(0.1, 0.6, 3)
         rng = np.random.default_rng(100 + seed)
         motion = realistic("box", size, rng)
-        m = measure_imu(simulate_imu(motion, prof, rng), "box", prof)
-        mids = np.array([(r.t_start + r.t_end) / 2 for r in m.details["rest_list"]])
+        m = measure(simulate_imu(motion, prof, rng), "box", MeasureConfig(profile=prof))
+        mids = np.array([(r.t_start + r.t_end) / 2 for r in m.rests.rests])
         assert np.all((mids > motion.rests[:, 0]) & (mids < motion.rests[:, 1]))
         L, W, H = size
         for q, v in (("length", L), ("width", W), ("height", H), ("area", L * W), ("volume", L * W * H)):
@@ -255,9 +256,9 @@ def test_pipeline_seeded_monte_carlo():
 def test_pipeline_shape_errors_before_filtering(box_imu):
     _, imu = box_imu
     with pytest.raises(ShapeError, match="found 6 rests, the rectangle needs exactly 5"):
-        measure_imu(imu, "rectangle", preset("smartphone"))
+        measure(imu, "rectangle", MeasureConfig(profile=preset("smartphone")))
     with pytest.raises(ShapeError, match="unknown shape"):
-        measure_imu(imu, "sphere", preset("smartphone"))
+        measure(imu, "sphere", MeasureConfig(profile=preset("smartphone")))
 
 
 def test_polygon_and_path_through_cli(tmp_path, capsys):
@@ -293,7 +294,7 @@ def test_rests_running_into_moves_are_refined():
     """Rests that a detector let run 150 ms into the slow ends of the moves (there the phone still
     moves ~0.5-2 mm) are cut back to the still core: the chain stays unbiased and honest
     (without :func:`refine_rests` this shrinks every side by ~8 sigma)."""
-    from phonenav.pipeline import refine_rests
+    from phonenav.rests import refine_rests
     from phonenav.rests import Rest
 
     prof = preset("smartphone")
@@ -312,7 +313,7 @@ def test_rests_running_into_moves_are_refined():
         ref = refine_rests(imu, rs)
         edge += [r.t_start - a for r, (a, _) in zip(ref[1:], motion.rests[1:])]
         edge += [b - r.t_end for r, (_, b) in zip(ref[:-1], motion.rests[:-1])]
-        m = measure_imu(imu, "box", prof, rests=rs)
+        m = measure(imu, "box", MeasureConfig(profile=prof), rests=rs)
         L, W, H = size
         for q, v in (("length", L), ("width", W), ("height", H), ("area", L * W), ("volume", L * W * H)):
             z.append((getattr(m, q) - v) / getattr(m, q + "_sigma"))
@@ -326,7 +327,7 @@ def test_sensor_error_jacobian_matches_the_filtered_effect():
     filtered with the same rests: the corner shifts agree with ``B vec(E)`` of the true E (the
     model behind the unobservable covariance) to within 45 % rms (measured 37 %)."""
     from phonenav import geometry as G
-    from phonenav.pipeline import refine_rests
+    from phonenav.rests import refine_rests
 
     base = preset("smartphone").only("white_noise")
     full = preset("smartphone").only("white_noise", "scale_misalignment")
@@ -335,13 +336,13 @@ def test_sensor_error_jacobian_matches_the_filtered_effect():
         mo = realistic("box", np.random.default_rng([seed, 7]).uniform(0.1, 0.6, 3), np.random.default_rng(seed))
         i0 = simulate_imu(mo, base, np.random.default_rng(1000 + seed))
         i1 = simulate_imu(mo, full, np.random.default_rng(1000 + seed))
-        m0 = measure_imu(i0, "box", full)
-        m1 = measure_imu(i1, "box", full, rests=m0.details["rest_list"])
+        m0 = measure(i0, "box", MeasureConfig(profile=full))
+        m1 = measure(i1, "box", MeasureConfig(profile=full), rests=m0.rests.rests)
         te = i1.meta["true_errors"]
         e = np.r_[(te.accel_matrix() - np.eye(3)).ravel(), (te.gyro_matrix() - np.eye(3)).ravel()]
-        zr = trim_rests(refine_rests(i1, m0.details["rest_list"]), i1.t)
+        zr = trim_rests(refine_rests(i1, m0.rests.rests), i1.t)
         idx = np.array([[r.i_start, r.i_end - 1] for r in zr])
-        B = G.sensor_error_jacobian(i1.t, m1.details["solution"].R, i1.accel, i1.gyro, idx)
+        B = G.sensor_error_jacobian(i1.t, m1.solution.R, i1.accel, i1.gyro, idx)
         act.append(m1.corners - m0.corners)
         pred.append((B @ e).reshape(-1, 3))
     act, pred = np.array(act), np.array(pred)

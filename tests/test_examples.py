@@ -25,7 +25,7 @@ def test_every_example_is_tested():
 
 
 def test_measure_box(capsys):
-    out = load("measure_box").main(fast=True)
+    out = load("measure_box").main()
     assert "6 rests found" in capsys.readouterr().out
     for q in ("length", "width", "height"):
         val, sig, true = out[q]

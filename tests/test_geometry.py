@@ -14,7 +14,7 @@ from phonenav.frames import euler_to_dcm, rot_z
 
 JSON_KEYS = {"shape", "n_rests", "corners_m", "sides_m", "sides_sigma_m", "length_m", "length_sigma_m",
              "width_m", "width_sigma_m", "height_m", "height_sigma_m", "area_m2", "area_sigma_m2",
-             "volume_m3", "volume_sigma_m3", "warnings"}
+             "volume_m3", "volume_sigma_m3"}
 
 
 def cuboid_corners(shape, L, W, H=0.0, R=np.eye(3), origin=np.zeros(3)):
@@ -72,7 +72,7 @@ def test_sigmas_cover_monte_carlo_errors(shape):
     m = G.measure_corners(P, C, shape)
     D = draw(P, C, 5000, rng)
     fit = G.fit_cuboid(D, C, shape)
-    got = G.cuboid_dimensions(fit["dims"], fit["cov_dims"])
+    got = G.cuboid_dimensions(fit.dims, fit.cov_dims)
     true = {"length": L, "width": W, "area": L * W}
     if shape == "box":
         true.update(height=H, volume=L * W * H)
@@ -82,7 +82,7 @@ def test_sigmas_cover_monte_carlo_errors(shape):
         assert 0.93 <= cover <= 0.975, (k, cover)
         assert err.std() / getattr(m, k + "_sigma") == pytest.approx(1.0, abs=0.05), k
     # chi-square of a correct model follows chi2(dof)
-    assert fit["chi2"].mean() == pytest.approx(fit["dof"], rel=0.05)
+    assert fit.chi2.mean() == pytest.approx(fit.dof, rel=0.05)
     # sides from raw corners
     s = G.side_lengths(D)
     cover = np.mean(np.abs(s - m.sides[None]) <= 2 * m.sides_sigma[None], axis=0)
@@ -102,10 +102,10 @@ def test_fit_covariance_matches_finite_difference_propagation():
     for i in range(18):
         dP = np.zeros(18)
         dP[i] = h
-        up = G.fit_cuboid(P + dP.reshape(6, 3), C, "box", iterations=20)["dims"]
-        dn = G.fit_cuboid(P - dP.reshape(6, 3), C, "box", iterations=20)["dims"]
+        up = G.fit_cuboid(P + dP.reshape(6, 3), C, "box", iterations=20).dims
+        dn = G.fit_cuboid(P - dP.reshape(6, 3), C, "box", iterations=20).dims
         D[:, i] = (up - dn) / (2 * h)
-    np.testing.assert_allclose(fit["cov_dims"], D @ C @ D.T, rtol=2e-3, atol=2e-3 * np.max(np.diag(D @ C @ D.T)))
+    np.testing.assert_allclose(fit.cov_dims, D @ C @ D.T, rtol=2e-3, atol=2e-3 * np.max(np.diag(D @ C @ D.T)))
 
 
 def test_redundancy_beats_a_single_side():
@@ -127,7 +127,7 @@ def test_closure_pulls_drift_out():
     D = draw(P, C, 4000, rng)
     fit = G.fit_cuboid(D, C, "rectangle")
     raw_ab = np.linalg.norm(D[:, 1] - D[:, 0], axis=1)
-    assert np.std(fit["dims"][:, 0] - 0.5) < np.std(raw_ab - 0.5)
+    assert np.std(fit.dims[:, 0] - 0.5) < np.std(raw_ab - 0.5)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -272,7 +272,7 @@ def test_scale_error_covariance_is_honest_for_correlated_sides():
     e = rng.standard_normal((4000, 18)) * sig
     D = P[None] + (e @ B.T).reshape(-1, 5, 3) + rng.normal(0, 1e-4, (4000, 5, 3))
     fit = G.fit_cuboid(D, m.corner_cov, "rectangle")
-    got = G.cuboid_dimensions(fit["dims"], fit["cov_dims"])
+    got = G.cuboid_dimensions(fit.dims, fit.cov_dims)
     for k, v in {"length": L, "width": W, "area": L * W}.items():
         cover = np.mean(np.abs(got[k] - v) <= 2 * getattr(m, k + "_sigma"))
         assert 0.90 <= cover <= 0.99, (k, cover)
@@ -299,14 +299,14 @@ def test_rest_count_errors(shape, n, msg):
 def test_json_dict_has_exactly_the_contract_keys():
     P = cuboid_corners("box", 0.3, 0.2, 0.1)
     m = G.measure_corners(P, np.eye(18) * 1e-6, "box")
-    d = m.to_json_dict()
+    d = m.quantities_json()
     assert set(d) == JSON_KEYS
     assert d["n_rests"] == 6 and len(d["corners_m"]) == 6 and len(d["sides_m"]) == 5
     assert d["volume_m3"] == pytest.approx(0.006)
     json.dumps(d)
-    r = G.measure_corners(P[:5], np.eye(15) * 1e-6, "rectangle").to_json_dict()
+    r = G.measure_corners(P[:5], np.eye(15) * 1e-6, "rectangle").quantities_json()
     assert r["height_m"] is None and r["volume_m3"] is None and r["volume_sigma_m3"] is None
-    p = G.measure_corners(P[:3], np.eye(9) * 1e-6, "path").to_json_dict()
+    p = G.measure_corners(P[:3], np.eye(9) * 1e-6, "path").quantities_json()
     assert p["area_m2"] is None and p["width_m"] is None
 
 
@@ -314,7 +314,7 @@ def test_non_rectangular_corners_warn():
     P = cuboid_corners("rectangle", 0.4, 0.3)
     P[2] += [0.03, 0.02, 0.0]  # a parallelogram-ish corner 3.6 cm off
     m = G.measure_corners(P, np.eye(15) * 0.001 ** 2, "rectangle")
-    assert any("do not fit a rectangle" in w for w in m.warnings)
+    assert [n.code for n in m.notices] == ["fit-chi2"]
 
 
 def test_clockwise_traversal_and_floor_corner_sign():

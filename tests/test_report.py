@@ -10,18 +10,18 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from phonenav.geometry import measure_corners
+from phonenav.data import Notice
 from phonenav.imu import preset, simulate_imu
+from phonenav.measure import MeasureConfig, MeasureResult, measure
 from phonenav.motion import realistic
-from phonenav.pipeline import measure_imu
 from phonenav.report import render_html, write_report
 
 
 def _box_measurement():
     P = np.array([[0, 0, 0], [0.4, 0, 0], [0.4, 0.3, 0], [0, 0.3, 0], [0, 0, 0], [0, 0, -0.2]], float)
     P = P + np.random.default_rng(0).normal(0, 0.001, P.shape)
-    m = measure_corners(P, np.eye(18) * 0.001 ** 2, "box", rests=[[2 * k, 2 * k + 1.5] for k in range(6)])
-    m.warnings.append("a <b>bold</b> & odd warning")
+    m = MeasureResult.from_corners(P, np.eye(18) * 0.001 ** 2, "box", rests_s=[[2 * k, 2 * k + 1.5] for k in range(6)])
+    m.warnings.append(Notice("odd", "a <b>bold</b> & odd warning"))
     return m
 
 
@@ -35,7 +35,7 @@ def full_report(tmp_path_factory):
     rng = np.random.default_rng(5)
     motion = realistic("box", (0.3, 0.25, 0.2), rng)
     prof = preset("smartphone")
-    m = measure_imu(simulate_imu(motion, prof, rng), "box", prof)
+    m = measure(simulate_imu(motion, prof, rng), "box", MeasureConfig(profile=prof))
     out = tmp_path_factory.mktemp("report")
     truth = {"length_m": 0.3, "width_m": 0.25, "height_m": 0.2, "area_m2": 0.075, "volume_m3": 0.015}
     return m, write_report(str(out), m, title="test box", truth=truth)

@@ -2,7 +2,7 @@
 
 One simulated run ``i`` of a study: sizes (fixed or drawn), a hand-held motion
 (:func:`phonenav.motion.realistic`) and the sensor's output (:func:`phonenav.imu.simulate_imu`),
-then rests (:func:`phonenav.rests.detect_rests`) and :func:`phonenav.pipeline.measure_imu`.
+then rests (:func:`phonenav.rests.detect_rests`) and :func:`phonenav.measure.measure`.
 Its random numbers come from ``SeedSequence(seed, spawn_key=(i,))`` (the i-th child of
 ``SeedSequence(seed).spawn``), split into one stream for the sizes, one for the motion and one for
 the sensor: a run depends on ``(seed, i)`` only, never on the worker count or on the order in
@@ -38,12 +38,10 @@ import numpy as np
 
 from .imu import SensorProfile, preset, simulate_imu
 from .io.profile import jsonable as _jsonable
+from .shapes import SHAPES
 
-#: Measured quantities per shape (attributes of :class:`~phonenav.geometry.Measurement`).
-QUANTITIES = {
-    "box": ("length", "width", "height", "area", "volume"),
-    "rectangle": ("length", "width", "area"),
-}
+#: Measured quantities per shape (attributes of :class:`~phonenav.measure.MeasureResult`).
+QUANTITIES = {name: shape.quantities for name, shape in SHAPES.items() if shape.is_cuboid}
 #: Display unit and factor from SI for each quantity.
 DISPLAY = {"length": ("mm", 1e3), "width": ("mm", 1e3), "height": ("mm", 1e3), "sides": ("mm", 1e3),
            "area": ("cm2", 1e4), "volume": ("cm3", 1e6)}
@@ -252,9 +250,9 @@ def measure_run(imu, shape: str, profile, truth: dict, true_rests=None, use_true
     Keys: ``truth``, ``value``, ``sigma`` (per quantity, SI), ``n_detected``, ``n_true``, ``missed``,
     ``invented`` (None without ``true_rests``), ``ok``, ``error`` (why a run failed), ``chi2``, ``dof``.
     """
-    from .geometry import REQUIRED_RESTS, ShapeError
-    from .pipeline import measure_imu
+    from .measure import MeasureConfig, measure
     from .rests import Rest, detect_rests
+    from .shapes import ShapeError
 
     rec = {"truth": dict(truth), "ok": False, "error": None}
     if use_true_rests:
@@ -271,11 +269,11 @@ def measure_run(imu, shape: str, profile, truth: dict, true_rests=None, use_true
         _, rec["missed"], rec["invented"] = match_rests(T, [[r.t_start, r.t_end] for r in rests])
         rec["n_true"] = len(T)
     else:
-        need = REQUIRED_RESTS[shape]
+        need = SHAPES[shape].n_rests
         rec["n_true"] = need
         rec["missed"], rec["invented"] = max(need - len(rests), 0), max(len(rests) - need, 0)
     try:
-        m = measure_imu(imu, shape, profile, rests=rests)
+        m = measure(imu, shape, MeasureConfig(profile=profile), rests=rests)
     except (ShapeError, ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
         rec.update(_empty_record(shape))
         rec["error"] = f"{type(exc).__name__}: {exc}"

@@ -46,61 +46,72 @@ ValueError): using "the first N" could silently measure the wrong corners.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
-from scipy import stats
 
+from .data import Notice
 from .frames import skew, so3_exp
+from .shapes import SHAPES, Shape, ShapeError, check_rest_count, get_shape
 
-SHAPES = ("rectangle", "box", "polygon", "path")
+__all__ = ["SHAPES", "Shape", "ShapeError", "check_rest_count", "CuboidFit", "ShapeFit", "side_lengths",
+           "fit_cuboid", "cuboid_dimensions", "polygon_vertices", "vector_area", "polygon_area",
+           "sensor_error_jacobian", "sensor_error_covariance", "sensor_error_note", "measure_corners"]
 
-#: Rests each shape needs: exact for rectangle/box, a minimum for polygon/path.
-REQUIRED_RESTS = {"rectangle": 5, "box": 6, "polygon": 4, "path": 2}
-
-#: A fit whose chi-square exceeds this quantile of chi2(dof) gets a warning.
+#: A fit whose chi-square exceeds this quantile of chi2(dof) gets a notice.
 FIT_WARN_QUANTILE = 0.999
 
-_RECT_UV = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+#: A fitted side shorter than this (m) gets a notice (corners visited out of order?).
+MIN_SIDE_M = 0.02
 
 
-class ShapeError(ValueError):
-    """The rests found do not fit the requested shape (too few, too many, degenerate)."""
+class CuboidFit(NamedTuple):
+    """The GLS rectangle/box fit of :func:`fit_cuboid` (arrays stacked over M corner sets, or single).
 
+    Attributes:
+        O: (M, 3) origin (corner A), m.
+        R: (M, 3, 3) orientation of the fitted shape in n.
+        dims: (M, p) [L, W(, H)], m; H signed along ``R e3``.
+        cov_dims: (M, p, p) covariance of ``dims``, m^2.
+        chi2: (M,) chi-square of the residuals.
+        dof: degrees of freedom, ``3K - (6 + p)``.
+        fitted: (M, K, 3) corners of the fitted shape, m.
+    """
 
-def check_rest_count(n_rests: int, shape: str) -> None:
-    """Raise :class:`ShapeError` when ``n_rests`` does not suit ``shape``, saying found vs needed."""
-    if shape not in SHAPES:
-        raise ShapeError(f"unknown shape {shape!r} (choose from {', '.join(SHAPES)})")
-    need = REQUIRED_RESTS[shape]
-    if n_rests == 0:
-        raise ShapeError(f"the phone never rests: no rests found, the {shape} needs {need}"
-                         + ("" if shape in ("rectangle", "box") else " or more")
-                         + " (hold it still ~2 s on each corner)")
-    if shape in ("rectangle", "box"):
-        order = "A, B, C, D, A" + (", and the floor corner below A" if shape == "box" else "")
-        if n_rests < need:
-            raise ShapeError(f"found {n_rests} rest(s), the {shape} needs {need} ({order}); "
-                             "hold the phone still ~2 s on each corner")
-        if n_rests > need:
-            raise ShapeError(f"found {n_rests} rests, the {shape} needs exactly {need} ({order}); "
-                             "was the phone put down between corners? (--shape path measures all rests)")
-    elif n_rests < need:
-        what = "a closed polygon (3 corners and back to the first)" if shape == "polygon" else "a path"
-        raise ShapeError(f"found {n_rests} rest(s), {what} needs at least {need}")
+    O: np.ndarray
+    R: np.ndarray
+    dims: np.ndarray
+    cov_dims: np.ndarray
+    chi2: np.ndarray
+    dof: int
+    fitted: np.ndarray
 
 
 @dataclass
-class Measurement:
-    """Result of measuring one recording. Lengths in m, areas in m^2, volumes in m^3; n frame.
+class ShapeFit:
+    """Corners -> the shape's quantities. Lengths in m, areas in m^2, volumes in m^3; n frame.
 
-    ``to_json_dict()`` gives exactly the keys of the ``measure`` contract (DESIGN.md). The extra
-    attributes (covariances, fit, rests, details) are for reports and studies.
+    Attributes:
+        shape: the :class:`~phonenav.shapes.Shape` measured.
+        corners: (K, 3) measured corners (smoothed positions mid-rest), m.
+        corner_cov: (3K, 3K) joint covariance used (filter + unobservable sensor errors), m^2.
+        sides: (K-1,) distances between consecutive corners, m.
+        sides_sigma: (K-1,) their 1-sigma, m.
+        length, width, height, area, volume: the shape's quantities, m, m^2, m^3 (None where it
+            has none).
+        length_sigma, width_sigma, height_sigma, area_sigma, volume_sigma: their 1-sigma.
+        fitted_corners: (K, 3) corners of the fitted shape (cuboids, polygons), m.
+        chi2, dof: chi-square of a cuboid fit and its degrees of freedom.
+        closure_m: distance from the last rest back to the first of a closed shape, m.
+        cuboid: the :class:`CuboidFit` (rectangle/box).
+        vertices, vertices_cov: polygon vertices (V, 3) m and their (3V, 3V) covariance.
+        notices: what the fit found doubtful (:class:`~phonenav.data.Notice`).
     """
 
-    shape: str
-    corners: np.ndarray  # (K, 3) measured corners (smoothed positions mid-rest)
-    corner_cov: np.ndarray  # (3K, 3K) joint covariance used (filter + unobservable sensor errors)
-    sides: np.ndarray  # (K-1,) distances between consecutive corners
+    shape: Shape
+    corners: np.ndarray
+    corner_cov: np.ndarray
+    sides: np.ndarray
     sides_sigma: np.ndarray
     length: float | None = None
     length_sigma: float | None = None
@@ -112,23 +123,27 @@ class Measurement:
     area_sigma: float | None = None
     volume: float | None = None
     volume_sigma: float | None = None
-    warnings: list = field(default_factory=list)
-    fitted_corners: np.ndarray | None = None  # (K, 3) corners of the fitted shape
+    fitted_corners: np.ndarray | None = None
     chi2: float | None = None
     dof: int | None = None
-    rests: np.ndarray | None = None  # (K, 2) rest intervals, s
-    details: dict = field(default_factory=dict)  # e.g. the filter Solution, rest list, ImuData
+    closure_m: float | None = None
+    cuboid: CuboidFit | None = None
+    vertices: np.ndarray | None = None
+    vertices_cov: np.ndarray | None = None
+    notices: list = field(default_factory=list)
 
     @property
     def n_rests(self) -> int:
+        """Number of corners K."""
         return int(self.corners.shape[0])
 
-    def to_json_dict(self) -> dict:
+    def quantities_json(self) -> dict:
+        """The measured quantities under the ``measure`` JSON names (m, m^2, m^3; None where absent)."""
         def f(x):
             return None if x is None else float(x)
 
         return {
-            "shape": self.shape,
+            "shape": self.shape.name,
             "n_rests": self.n_rests,
             "corners_m": [[float(c) for c in row] for row in self.corners],
             "sides_m": [float(s) for s in self.sides],
@@ -143,7 +158,6 @@ class Measurement:
             "area_sigma_m2": f(self.area_sigma),
             "volume_m3": f(self.volume),
             "volume_sigma_m3": f(self.volume_sigma),
-            "warnings": [str(w) for w in self.warnings],
         }
 
 
@@ -179,8 +193,9 @@ def _difference_gradients(P: np.ndarray) -> np.ndarray:
 def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
     """Distances between consecutive corners ``|P_k - P_{k-1}|`` and (with ``cov``) their 1-sigma.
 
-    ``corners`` may be a stack ``(..., K, 3)`` when ``cov`` is None; ``cov`` is the (3K, 3K) joint
-    covariance of one ``(K, 3)`` set.
+    Args:
+        corners: (K, 3) corners, m, or a stack (..., K, 3) when ``cov`` is None.
+        cov: (3K, 3K) joint covariance of one (K, 3) set, m^2, or None for the lengths alone.
     """
     P = np.asarray(corners, float)
     d = np.diff(P, axis=-2)
@@ -195,32 +210,35 @@ def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
 # rectangle / box: GLS fit, batched over a stack of corner sets
 
 
-def _template(shape: str) -> np.ndarray:
-    """(K, 3) coefficients of (L, W, H) for each rest: ``a_i = [L c0, W c1, H c2]``."""
-    T = np.zeros((6 if shape == "box" else 5, 3))
-    T[:5, :2] = _RECT_UV
-    if shape == "box":
-        T[5, 2] = 1.0
-    return T
-
-
-def fit_cuboid(corners: np.ndarray, cov: np.ndarray, shape: str = "rectangle", iterations: int = 8):
+def fit_cuboid(corners: np.ndarray, cov: np.ndarray, shape: str | Shape = "rectangle",
+               iterations: int = 8) -> CuboidFit:
     """GLS fit of a rectangle (5 corners) or box (6 corners) to corners with joint covariance.
 
-    Model ``P_i = O + R [L T_i0, W T_i1, H T_i2]`` (see :func:`_template`). ``corners`` is
-    ``(K, 3)`` or a stack ``(M, K, 3)`` sharing one ``cov`` (3K, 3K).
-    Returns a dict of stacked arrays: ``O (M,3)``, ``R (M,3,3)``, ``dims (M,p_d)`` = [L, W(, H)]
-    (H signed along ``R e3``), ``cov_dims (M,p_d,p_d)``, ``chi2 (M,)``, ``dof``, ``fitted (M,K,3)``.
+    Model ``P_i = O + R [L T_i0, W T_i1, H T_i2]`` with ``T`` the shape's template
+    (:attr:`phonenav.shapes.Shape.template`), weighted by ``cov^-1``.
+
+    Args:
+        corners: (K, 3) or a stack (M, K, 3) of corner sets sharing one ``cov``, m.
+        cov: (3K, 3K) joint covariance of one corner set, m^2.
+        shape: ``"rectangle"`` or ``"box"`` (or its Shape).
+        iterations: Gauss-Newton iterations at most.
+
+    Returns:
+        A :class:`CuboidFit` (arrays without the M axis for a single corner set).
     """
     P = np.asarray(corners, float)
     single = P.ndim == 2
     if single:
         P = P[None]
     M, K, _ = P.shape
-    T = _template(shape)
+    sh = get_shape(shape)
+    if not sh.is_cuboid:
+        raise ShapeError(f"the {sh.name} is not fitted as a rectangle or box")
+    shape = sh.name
+    T = sh.template
     if K != T.shape[0]:
         raise ShapeError(f"the {shape} fit needs {T.shape[0]} corners, got {K}")
-    nd = 3 if shape == "box" else 2
+    nd = len(sh.size_names)
     Wm = _whitener(np.asarray(cov, float))
 
     # initial guess from A, B, D (and A')
@@ -269,12 +287,9 @@ def fit_cuboid(corners: np.ndarray, cov: np.ndarray, shape: str = "rectangle", i
     pred = O[:, None, :] + np.einsum("mij,mkj->mki", R, a3)
     rw = (P - pred).reshape(M, 3 * K) @ Wm.T
     cov_theta = np.linalg.inv(N)
-    out = {
-        "O": O, "R": R, "dims": dims, "cov_dims": cov_theta[:, 6:, 6:],
-        "chi2": np.sum(rw ** 2, axis=1), "dof": 3 * K - npar, "fitted": pred,
-    }
+    out = CuboidFit(O, R, dims, cov_theta[:, 6:, 6:], np.sum(rw ** 2, axis=1), 3 * K - npar, pred)
     if single:
-        out = {k: (v[0] if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+        out = CuboidFit(*(v[0] if isinstance(v, np.ndarray) else v for v in out))
     return out
 
 
@@ -282,7 +297,11 @@ def cuboid_dimensions(dims: np.ndarray, cov_dims: np.ndarray) -> dict:
     """Length, width (height), area, volume and 1-sigma from fitted ``[L, W(, H)]`` and their covariance.
 
     Linear propagation: ``var(LW) = g^T C g`` with ``g = [W, L]``; ``var(LW|H|) `` with
-    ``g = [W|H|, L|H|, LW sign H]``. Accepts stacks ``(M, p)``, ``(M, p, p)``.
+    ``g = [W|H|, L|H|, LW sign H]``.
+
+    Args:
+        dims: (p,) or a stack (M, p) of [L, W(, H)], m.
+        cov_dims: (p, p) or (M, p, p) their covariance, m^2.
     """
     dims = np.asarray(dims, float)
     C = np.asarray(cov_dims, float)
@@ -312,6 +331,10 @@ def polygon_vertices(corners: np.ndarray, cov: np.ndarray):
     """Linear GLS estimate of the K-1 vertices of a closed polygon from K rests (last = first).
 
     ``P = H X + e``, ``X = (H^T C^-1 H)^-1 H^T C^-1 P``; returns ``(X (..., K-1, 3), cov_X)``.
+
+    Args:
+        corners: (K, 3) or (..., K, 3) rests, m, the last on the first vertex.
+        cov: (3K, 3K) joint covariance of one corner set, m^2.
     """
     P = np.asarray(corners, float)
     K = P.shape[-2]
@@ -328,13 +351,22 @@ def polygon_vertices(corners: np.ndarray, cov: np.ndarray):
 
 
 def vector_area(X: np.ndarray) -> np.ndarray:
-    """Vector area ``1/2 sum_i x_i x x_{i+1}`` of closed polygons ``(..., V, 3)`` -> ``(..., 3)`` (m^2)."""
+    """Vector area ``1/2 sum_i x_i x x_{i+1}`` of closed polygons ``(..., V, 3)`` -> ``(..., 3)`` (m^2).
+
+    Args:
+        X: (..., V, 3) vertices, m.
+    """
     X = np.asarray(X, float)
     return 0.5 * np.sum(np.cross(X, np.roll(X, -1, axis=-2)), axis=-2)
 
 
 def polygon_area(X: np.ndarray, cov_X: np.ndarray | None = None):
-    """Area ``|a|`` of closed polygon(s) ``(..., V, 3)`` and (with ``cov_X``) its 1-sigma."""
+    """Area ``|a|`` of closed polygon(s) and (with ``cov_X``) its 1-sigma, m^2.
+
+    Args:
+        X: (..., V, 3) vertices, m.
+        cov_X: (3V, 3V) their covariance, m^2, or None for the area alone.
+    """
     a = vector_area(X)
     A = np.linalg.norm(a, axis=-1)
     if cov_X is None:
@@ -373,8 +405,12 @@ def sensor_error_jacobian(t, R_nb, accel, gyro, rest_index) -> np.ndarray:
     ``dp = int (T/2 - tau) da dt`` (constant errors drop out; a constant ``R`` gives
     ``dp = R E_a R^T d`` exactly). Corner k accumulates the moves before it.
 
-    ``t (N,)``, ``R_nb (N,3,3)``, ``accel, gyro (N,3)`` (the phone's readings, bias-corrected or not:
-    only their changes matter), ``rest_index (K,2)`` first and last sample (inclusive) of each rest's ZUPT window.
+    Args:
+        t: (N,) time, s.
+        R_nb: (N, 3, 3) smoothed attitude.
+        accel: (N, 3) the phone's specific force, m/s^2 (bias-corrected or not: only changes matter).
+        gyro: (N, 3) its angular rate, rad/s.
+        rest_index: (K, 2) first and last sample (inclusive) of each corner's ZUPT window.
     """
     t = np.asarray(t, float)
     R = np.asarray(R_nb, float)
@@ -412,40 +448,63 @@ def sensor_error_jacobian(t, R_nb, accel, gyro, rest_index) -> np.ndarray:
 
 
 def sensor_error_covariance(t, R_nb, accel, gyro, rest_index, profile) -> np.ndarray:
-    """(3K, 3K) corner covariance from the unobservable scale/misalignment errors: ``B S B^T``."""
+    """(3K, 3K) corner covariance from the unobservable scale/misalignment errors: ``B S B^T``, m^2.
+
+    Args:
+        t: (N,) time, s.
+        R_nb: (N, 3, 3) smoothed attitude.
+        accel: (N, 3) specific force, m/s^2.
+        gyro: (N, 3) angular rate, rad/s.
+        rest_index: (K, 2) first and last sample of each corner's ZUPT window.
+        profile: the profile whose scale/misalignment sigmas give ``S``.
+    """
     B = sensor_error_jacobian(t, R_nb, accel, gyro, rest_index)
     s = _sensor_sigma_vector(profile)
     return (B * s ** 2) @ B.T
 
 
-def sensor_error_note(profile) -> str | None:
-    """A one-line note for the output when unobservable sensor errors were added (None if none)."""
+def sensor_error_note(profile) -> Notice | None:
+    """A notice (``"sensor-errors-included"``) when unobservable sensor errors were added, else None.
+
+    Args:
+        profile: the :class:`~phonenav.imu.SensorProfile` whose scale/misalignment sigmas were used.
+    """
     sa = getattr(profile, "accel_scale_sigma", 0.0)
     ma = getattr(profile, "accel_misalignment_sigma", 0.0)
     sg = getattr(profile, "gyro_scale_sigma", 0.0)
     if not (sa or ma or sg):
         return None
-    return (f"sigmas include accelerometer scale-factor ({sa * 100:.2g} %) and misalignment "
+    return Notice("sensor-errors-included", f"sigmas include accelerometer scale-factor ({sa * 100:.2g} %) and misalignment "
             f"({ma * 1e3:.2g} mrad) and gyro scale ({sg * 100:.2g} %) uncertainty of the sensor "
-            "profile, which resting the phone cannot reveal; calibrate the phone to shrink them")
+            "profile, which resting the phone cannot reveal; calibrate the phone to shrink them", "info")
 
 
 # ----------------------------------------------------------------------------------------------
 # the one entry point
 
 
-def measure_corners(corners, corner_cov, shape: str = "rectangle", extra_cov=None,
-                    rests=None) -> Measurement:
-    """Measure ``shape`` from corners ``(K, 3)`` (m, n frame) with joint covariance ``(3K, 3K)``.
+def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra_cov=None) -> ShapeFit:
+    """Measure ``shape`` from corners with their joint covariance.
 
-    ``extra_cov`` (e.g. :func:`sensor_error_covariance`) is added to ``corner_cov``. Raises
-    :class:`ShapeError` when K does not suit the shape.
+    Args:
+        corners: (K, 3) corners, m, n frame, in the order of the protocol.
+        corner_cov: (3K, 3K) joint covariance of the corners from the filter/smoother, m^2.
+        shape: a shape name or :class:`~phonenav.shapes.Shape`.
+        extra_cov: (3K, 3K) covariance added to ``corner_cov`` (e.g. :func:`sensor_error_covariance`,
+            placement), m^2.
+
+    Returns:
+        A :class:`ShapeFit`.
+
+    Raises:
+        ShapeError: K does not suit the shape, or the corners are degenerate.
     """
+    sh = get_shape(shape)
     P = np.asarray(corners, float)
     if P.ndim != 2 or P.shape[1] != 3:
         raise ShapeError(f"corners must have shape (K, 3), got {P.shape}")
     K = P.shape[0]
-    check_rest_count(K, shape)
+    sh.check_count(K)
     C = np.asarray(corner_cov, float)
     if C.shape != (3 * K, 3 * K):
         raise ShapeError(f"corner covariance must be ({3 * K}, {3 * K}), got {C.shape}")
@@ -453,32 +512,33 @@ def measure_corners(corners, corner_cov, shape: str = "rectangle", extra_cov=Non
         C = C + np.asarray(extra_cov, float)
     C = 0.5 * (C + C.T)
     sides, sides_sigma = side_lengths(P, C)
-    m = Measurement(shape=shape, corners=P, corner_cov=C, sides=sides, sides_sigma=sides_sigma,
-                    rests=None if rests is None else np.asarray(rests, float))
-    if shape in ("rectangle", "box"):
-        fit = fit_cuboid(P, C, shape)
-        d = cuboid_dimensions(fit["dims"], fit["cov_dims"])
-        for k, v in d.items():
+    m = ShapeFit(shape=sh, corners=P, corner_cov=C, sides=sides, sides_sigma=sides_sigma)
+    if sh.closed:
+        back = len(sh.labels) - 1 - sh.labels[::-1].index("A") if sh.exact else K - 1
+        m.closure_m = float(np.linalg.norm(P[back] - P[0]))
+    if sh.is_cuboid:
+        fit = fit_cuboid(P, C, sh)
+        for k, v in cuboid_dimensions(fit.dims, fit.cov_dims).items():
             setattr(m, k, float(v))
-        m.fitted_corners, m.chi2, m.dof = fit["fitted"], float(fit["chi2"]), int(fit["dof"])
-        m.details["fit"] = fit
+        m.cuboid, m.fitted_corners, m.chi2, m.dof = fit, fit.fitted, float(fit.chi2), int(fit.dof)
+        from scipy import stats
+
         limit = stats.chi2.ppf(FIT_WARN_QUANTILE, m.dof)
         if m.chi2 > limit:
-            m.warnings.append(
-                f"the corners do not fit a {shape} within their uncertainty (chi2 = {m.chi2:.1f} for "
-                f"{m.dof} degrees of freedom, 99.9 % limit {limit:.1f}): a corner may have been "
-                "missed or the object is not rectangular; the sigmas may be too small")
-        closure = np.linalg.norm(P[4] - P[0])
-        m.details["closure_m"] = float(closure)
-        if min(m.length, m.width) < 0.02:
-            m.warnings.append(f"a side is shorter than 2 cm ({min(m.length, m.width) * 1e3:.1f} mm): "
-                              "were the corners visited in order A, B, C, D, A?")
-    elif shape == "polygon":
+            m.notices.append(Notice(
+                "fit-chi2", f"the corners do not fit a {sh.name} within their uncertainty (chi2 = {m.chi2:.1f} "
+                f"for {m.dof} degrees of freedom, 99.9 % limit {limit:.1f}): a corner may have been missed or "
+                "the object is not rectangular; the sigmas may be too small"))
+        if min(m.length, m.width) < MIN_SIDE_M:
+            m.notices.append(Notice(
+                "side-too-short", f"a side is shorter than {MIN_SIDE_M * 100:.0f} cm "
+                f"({min(m.length, m.width) * 1e3:.1f} mm): were the corners visited in order {sh.order}?"))
+    elif sh.name == "polygon":
         X, cov_X = polygon_vertices(P, C)
         A, sA = polygon_area(X, cov_X)
         m.area, m.area_sigma = float(A), float(sA)
         m.fitted_corners = np.vstack([X, X[:1]])
-        m.details["vertices"], m.details["vertices_cov"] = X, cov_X
+        m.vertices, m.vertices_cov = X, cov_X
     else:  # path
         m.length = float(sides.sum())
         g = _difference_gradients(P).sum(axis=0)

@@ -372,15 +372,15 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
         raise TypeError("realistic: pass a numpy Generator (or an int seed) as rng")
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)
-    if shape in ("rectangle", "box") and len(size) < (3 if shape == "box" else 2):
-        raise ValueError(f"realistic: shape {shape!r} needs size (L, W{', H' if shape == 'box' else ''}), got {size!r}")
-    if shape == "rectangle":
-        W = np.array([[0, 0, 0], [size[0], 0, 0], [size[0], size[1], 0], [0, size[1], 0], [0, 0, 0]], float)
-        info = {"size": [float(x) for x in size[:2]]}
-    elif shape == "box":
-        L, Wd, H = (float(x) for x in size[:3])
-        W = np.array([[0, 0, 0], [L, 0, 0], [L, Wd, 0], [0, Wd, 0], [0, 0, 0], [0, 0, -H]])
-        info = {"size": [L, Wd, H]}
+    from .shapes import SHAPES
+
+    spec = SHAPES.get(shape)
+    if spec is not None and spec.is_cuboid:
+        need = len(spec.size_names)
+        if len(size) < need:
+            raise ValueError(f"realistic: shape {shape!r} needs size ({', '.join(spec.size_names)}), got {size!r}")
+        W = spec.waypoints(size)
+        info = {"size": [float(x) for x in size[:need]]}
     elif shape in ("polygon", "path"):
         if points is None:
             raise ValueError(f"realistic: shape {shape!r} needs points")

@@ -11,19 +11,11 @@ import os
 
 import numpy as np
 
-from .geometry import Measurement
+from .measure import FRAME, MeasureResult
 
 
-def _get(obj, *names):
-    for n in names:
-        v = getattr(obj, n, None)
-        if v is not None:
-            return v
-    return None
-
-
-def _rows(m: Measurement, truth: dict | None) -> list[tuple[str, str, str, str]]:
-    d = m.to_json_dict()
+def _rows(m: MeasureResult, truth: dict | None) -> list[tuple[str, str, str, str]]:
+    d = m.fit.quantities_json()
     out = []
     for key, skey, label, scale, unit, dec in (
             ("length_m", "length_sigma_m", "length", 1e3, "mm", 1), ("width_m", "width_sigma_m", "width", 1e3, "mm", 1),
@@ -41,16 +33,20 @@ def _rows(m: Measurement, truth: dict | None) -> list[tuple[str, str, str, str]]
     return out
 
 
-def write_figures(out_dir: str, m: Measurement) -> list[tuple[str, str]]:
-    """Save the measurement's figures as PNGs in ``out_dir``; returns ``[(file name, caption)]``."""
+def write_figures(out_dir: str, m: MeasureResult) -> list[tuple[str, str]]:
+    """Save the measurement's figures as PNGs in ``out_dir``; returns ``[(file name, caption)]``.
+
+    Args:
+        out_dir: the folder (made if missing).
+        m: the measurement; without a solution (built from corners) only the corners are drawn.
+    """
     import matplotlib.pyplot as plt
 
     from .plots import measure as pm
 
     os.makedirs(out_dir, exist_ok=True)
-    sol = m.details.get("solution")
-    imu = m.details.get("imu")
-    rests = m.rests
+    sol, imu = m.solution, m.recording
+    rests = m.rests_s if np.isfinite(m.rests_s).all() else None
     figs = []
 
     def save(fig, name, caption):
@@ -61,23 +57,17 @@ def write_figures(out_dir: str, m: Measurement) -> list[tuple[str, str]]:
     t0 = float(imu.t[0]) if imu is not None else 0.0
     if sol is not None:
         t = np.asarray(sol.t, float) - t0
-        p = _get(sol, "p")
-        save(pm.plot_path(p, m.corners, m.sides, m.sides_sigma, m.shape, m.fitted_corners),
+        save(pm.plot_path(sol.p, m.corners, m.sides, m.sides_sigma, m.shape.name, m.fitted_corners),
              "path.png", "Smoothed path seen from above and in 3-D, with the corners (rests) and each side ± 1σ.")
-        save(pm.plot_velocity(t, _get(sol, "v"), rests, _get(sol, "v_std", "std_v")),
+        save(pm.plot_velocity(t, sol.v, rests, sol.std_v),
              "velocity.png", "Smoothed velocity with ± 1σ; rests shaded.")
-        ba, bg = _get(sol, "ba", "b_a"), _get(sol, "bg", "b_g")
-        if ba is not None and bg is not None:
-            save(pm.plot_biases(t, ba, bg, _get(sol, "ba_std", "std_ba"), _get(sol, "bg_std", "std_bg")),
-                 "biases.png", "Accelerometer and gyro bias estimates (smoothed) with ± 1σ.")
-        zi = _get(sol, "zupt_innovations", "innovations")
-        if zi is not None and np.size(zi):
-            zt = _get(sol, "zupt_t", "zupt_times", "innovation_t")
-            zt = np.asarray(zt, float) - t0 if zt is not None else np.arange(len(zi), dtype=float)
-            save(pm.plot_zupt(zt, zi, _get(sol, "zupt_innovation_std", "zupt_std", "innovation_std")),
+        save(pm.plot_biases(t, sol.ba, sol.bg, sol.std_ba, sol.std_bg),
+             "biases.png", "Accelerometer and gyro bias estimates (smoothed) with ± 1σ.")
+        if np.size(sol.zupt_innovations):
+            save(pm.plot_zupt(np.asarray(sol.zupt_t, float) - t0, sol.zupt_innovations, sol.zupt_std),
                  "zupt.png", "Zero-velocity innovations and their predicted ± 2σ: most points inside means a consistent filter.")
-    elif m.corners is not None:
-        save(pm.plot_path(m.corners, m.corners, m.sides, m.sides_sigma, m.shape, m.fitted_corners),
+    else:
+        save(pm.plot_path(m.corners, m.corners, m.sides, m.sides_sigma, m.shape.name, m.fitted_corners),
              "path.png", "Corners and sides ± 1σ.")
     if imu is not None:
         save(pm.plot_raw(imu.t - t0, imu.accel, imu.gyro, rests), "raw.png",
@@ -85,10 +75,32 @@ def write_figures(out_dir: str, m: Measurement) -> list[tuple[str, str]]:
     return figs
 
 
-def render_html(m: Measurement, figures: list[tuple[str, str]], title: str = "phonenav measurement",
+def summary_html(m: MeasureResult, truth: dict | None = None) -> str:
+    """The numbers as an HTML fragment (a notebook's rich display of a :class:`MeasureResult`).
+
+    Args:
+        m: the measurement.
+        truth: optional true values under the JSON names.
+    """
+    e = lambda x: html.escape(str(x), quote=False)  # noqa: E731
+    rows = _rows(m, truth)
+    head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
+    body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
+    state = "" if m.reliable else "<p><b>NOT RELIABLE:</b> " + e("; ".join(
+        n.message for n in m.warnings if n.severity == "unreliable")) + "</p>"
+    return f"<p>{e(m.source)}: shape <b>{e(m.shape.name)}</b>, {m.n_rests} rests.</p>{state}<table>{head}{body}</table>"
+
+
+def render_html(m: MeasureResult, figures: list[tuple[str, str]], title: str = "phonenav measurement",
                 truth: dict | None = None) -> str:
-    """The index page: numbers (and truth, if given), sides, rests, warnings, figures."""
-    from .plots.measure import corner_names
+    """The index page: numbers (and truth, if given), sides, rests, warnings, figures.
+
+    Args:
+        m: the measurement.
+        figures: ``[(file name, caption)]`` relative to the page.
+        title: the page title.
+        truth: optional true values under the JSON names.
+    """
 
     def e(x):
         return html.escape(str(x), quote=False)
@@ -97,15 +109,15 @@ def render_html(m: Measurement, figures: list[tuple[str, str]], title: str = "ph
     rows = _rows(m, truth)
     head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
     body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
-    names = corner_names(m.n_rests, m.shape)
+    names = m.labels
     sides = "".join(f"<tr><td>{e(names[k])} → {e(names[k + 1])}</td><td>{s * 1e3:.1f} ± {sg * 1e3:.1f} mm</td></tr>"
                     for k, (s, sg) in enumerate(zip(m.sides, m.sides_sigma)))
-    rests = ""
-    if m.rests is not None:
-        rests = "".join(f"<tr><td>{e(names[k])}</td><td>{a:.2f} – {b:.2f} s</td>"
-                        f"<td>{', '.join(f'{c * 100 + 0.0:.1f}'.replace('-0.0', '0.0') for c in m.corners[k])}</td></tr>"
-                        for k, (a, b) in enumerate(m.rests))
-    warn = "".join(f"<li>{e(w)}</li>" for w in m.warnings) or "<li>none</li>"
+    rests = "".join(f"<tr><td>{e(names[k])}</td><td>{a:.2f} – {b:.2f} s</td>"
+                    f"<td>{', '.join(f'{c * 100 + 0.0:.1f}'.replace('-0.0', '0.0') for c in m.corners[k])}</td></tr>"
+                    for k, (a, b) in enumerate(m.rests_s))
+    warn = "".join(f"<li>{e(w.message)} <code>{e(w.code)}</code></li>" for w in m.warnings) or "<li>none</li>"
+    state = "" if m.reliable else "<p class=\"bad\"><b>Not a reliable measurement:</b> " + e("; ".join(
+        n.message for n in m.warnings if n.severity == "unreliable")) + "</p>"
     figs = "".join(f'<figure><img src="{ea(name)}" alt="{ea(cap)}"><figcaption>{e(cap)}</figcaption></figure>'
                    for name, cap in figures)
     fit = ""
@@ -122,21 +134,30 @@ th {{ background: #eef3f8; }}
 figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; border: 1px solid #ddd; }}
 figcaption {{ color: #555; font-size: 0.9em; }}
 .warn li {{ color: #8a5300; }}
+.bad {{ color: #a00; }}
 </style></head><body>
 <h1>{e(title)}</h1>
-<p>Shape <b>{e(m.shape)}</b>, {m.n_rests} rests. Uncertainties are 1σ from the joint covariance of the corners.</p>
+{state}<p>Shape <b>{e(m.shape.name)}</b>, {m.n_rests} rests. Uncertainties are 1σ from the joint covariance of the corners.
+Axes: {e(FRAME)}.</p>
 <table class="big">{head}{body}</table>
 {fit}
 <h2>Sides</h2><table><tr><th>side</th><th>length ± 1σ</th></tr>{sides}</table>
-<h2>Rests</h2><table><tr><th>corner</th><th>time</th><th>position E, N, U [cm]</th></tr>{rests}</table>
+<h2>Rests</h2><table><tr><th>corner</th><th>time</th><th>position x, y, z [cm]</th></tr>{rests}</table>
 <h2>Warnings</h2><ul class="warn">{warn}</ul>
 <h2>Figures</h2>{figs}
 </body></html>
 """
 
 
-def write_report(out_dir: str, m: Measurement, title: str = "phonenav measurement", truth: dict | None = None) -> str:
-    """Write the figures and ``index.html`` into ``out_dir``; returns the index path."""
+def write_report(out_dir: str, m: MeasureResult, title: str = "phonenav measurement", truth: dict | None = None) -> str:
+    """Write the figures and ``index.html`` into ``out_dir``; returns the index path.
+
+    Args:
+        out_dir: the folder (made if missing).
+        m: the measurement.
+        title: the page title.
+        truth: optional true values under the JSON names (``length_m``, ...).
+    """
     figures = write_figures(out_dir, m)
     index = os.path.join(out_dir, "index.html")
     with open(index, "w", encoding="utf-8") as fh:

@@ -14,18 +14,30 @@ LEVER_ARM = (0.035, 0.05, 0.0)
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="simulate a box, measure it, show truth vs measurement and a report")
+    """Add the ``demo`` sub-command to the sub-parsers.
+
+    Args:
+        sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
+    """
+    p = sub.add_parser("demo", help="simulate a box, measure it, show truth vs measurement and a report",
+                       description="Simulate a 40 x 30 x 20 cm box measured with a smartphone (phyphox zip), "
+                                   "measure it and write the truth, the measurement JSON and an HTML report.")
     p.add_argument("--out", default="demo-out", metavar="DIR", help="output folder (default demo-out)")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--size", nargs=3, type=float, default=[0.40, 0.30, 0.20], metavar=("L", "W", "H"))
+    p.add_argument("--seed", type=int, default=1, help="random seed of the simulation (default 1)")
+    p.add_argument("--size", nargs=3, type=float, default=[0.40, 0.30, 0.20], metavar=("L", "W", "H"),
+                   help="box length, width, height, m (default 0.40 0.30 0.20)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    """Run ``phonenav demo``; returns the exit code.
+
+    Args:
+        args: the parsed arguments.
+    """
     from ..imu import preset
     from ..io import write_json
-    from ..report import write_report
-    from .measure import measure_file, summary_lines
+    from .measure import measure_file
     from .simulate import simulate_run, truth_dict, write_run
 
     os.makedirs(args.out, exist_ok=True)
@@ -41,8 +53,8 @@ def run(args) -> int:
           f"corner that touches the box (measured with --lever-arm {' '.join(f'{x:g}' for x in LEVER_ARM)})")
     m = measure_file(rec, "box", profile, lever_arm=LEVER_ARM)
     truth = truth_dict(motion, "box")
-    print("\n".join(summary_lines(m, rec, truth)))
-    write_json(os.path.join(args.out, "measurement.json"), m.to_json_dict())
-    index = write_report(os.path.join(args.out, "report"), m, title="phonenav demo: a simulated box", truth=truth)
+    print(m.summary(truth))
+    write_json(os.path.join(args.out, "measurement.json"), m.to_json())
+    index = m.report(os.path.join(args.out, "report"), title="phonenav demo: a simulated box", truth=truth)
     print(f"wrote {truth_path}, {os.path.join(args.out, 'measurement.json')} and {index}")
     return 0

@@ -1,8 +1,9 @@
 """The ``phonenav`` command: one sub-command per module in :mod:`phonenav.cli`.
 
 Every sub-command module defines ``register(subparsers)`` (adds its parser and sets
-``func``) and a ``run(args) -> int``. Bad input surfaces as a one-line ``phonenav: error: ...``
-message and exit code 2; no tracebacks.
+``func``) and a ``run(args) -> int``; :data:`COMMANDS` lists them (add a line there for a new one).
+Bad input surfaces as a one-line ``phonenav: error: ...`` message and exit code 2; no tracebacks.
+Figures are drawn off-screen (matplotlib's Agg backend, chosen here, not by the plot modules).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import sys
 
 from ..data import RecordingError
 
+#: The sub-commands, each a module phonenav.cli.<name> with register() and run().
 COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo",
             "record", "phyphox_experiment"]
 
@@ -22,6 +24,7 @@ class UsageError(Exception):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every sub-command of :data:`COMMANDS` registered."""
     parser = argparse.ArgumentParser(
         prog="phonenav",
         description="Inertial navigation with a smartphone: simulate, filter and measure.",
@@ -31,17 +34,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"phonenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"phonenav.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"phonenav.cli.{name}":
-                continue
-            raise
-        module.register(sub)
+        importlib.import_module(f"phonenav.cli.{name}").register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``phonenav`` command line; returns the exit code.
+
+    Args:
+        argv: the arguments (default: ``sys.argv[1:]``).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

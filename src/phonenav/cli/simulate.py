@@ -12,7 +12,8 @@ import os
 
 import numpy as np
 
-from ..geometry import SHAPES, polygon_area
+from ..geometry import polygon_area
+from ..shapes import NAMES
 
 
 def register(sub) -> None:
@@ -20,7 +21,7 @@ def register(sub) -> None:
                        description="Simulate resting a phone on the corners of a shape and write the IMU "
                                    "data as a phone app would export it, with the truth next to it.")
     p.add_argument("out", metavar="OUT", help="recording to write: .zip or folder (phyphox, sensorlogger), .csv or folder (phonenav)")
-    p.add_argument("--shape", choices=SHAPES, default="box")
+    p.add_argument("--shape", choices=NAMES, default="box")
     p.add_argument("--size", nargs="+", type=float, metavar="M", default=None,
                    help="L W (rectangle) or L W H (box), metres (default 0.40 0.30 0.20)")
     p.add_argument("--points", metavar="X,Y[,Z];...", help="corners for polygon/path, metres, e.g. '0,0;0.4,0;0.2,0.3'")

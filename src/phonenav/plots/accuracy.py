@@ -8,14 +8,10 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..accuracy import DISPLAY, SIDES  # noqa: E402
+from ..accuracy import DISPLAY, SIDES
 
 
 def plot_error_histograms(result, title: str | None = None):

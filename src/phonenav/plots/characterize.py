@@ -7,15 +7,12 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy import signal
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from scipy import signal  # noqa: E402
-
-from .common import save  # noqa: E402
-from ..characterize import AXES, BI_FACTOR, Characterization, model_adev, predicted_spread  # noqa: E402
+from .common import save
+from ..characterize import AXES, BI_FACTOR, Characterization, model_adev, predicted_spread
 
 COLORS = ("tab:red", "tab:green", "tab:blue")
 _SENSORS = (("accel", "accelerometer", "m/s$^2$"), ("gyro", "gyroscope", "rad/s"))

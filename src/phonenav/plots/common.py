@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import numpy as np  # noqa: E402
+import numpy as np
 
 REST_COLOR = "#cfe8cf"
 
 
 def save(fig, path, dpi: int = 120):
-    """Save ``fig`` to ``path`` (folders made) when ``path`` is given; return ``fig``."""
+    """Save ``fig`` to ``path`` (folders made) when ``path`` is given; return ``fig``.
+
+    Args:
+        fig: a matplotlib Figure.
+        path: file to write, or None.
+        dpi: resolution.
+    """
     if path is not None:
         os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
         fig.savefig(path, dpi=dpi, bbox_inches="tight")
@@ -22,6 +24,13 @@ def save(fig, path, dpi: int = 120):
 
 
 def shade_rests(ax, intervals, color: str = REST_COLOR, label: str | None = "rest"):
-    """Shade ``[t_start, t_end]`` intervals (s) on a time axis; the first one is labelled."""
+    """Shade ``[t_start, t_end]`` intervals (s) on a time axis; the first one is labelled.
+
+    Args:
+        ax: matplotlib Axes.
+        intervals: (K, 2) intervals, s, or None.
+        color: fill colour.
+        label: legend label of the first interval, or None.
+    """
     for k, (a, b) in enumerate(np.asarray(intervals if intervals is not None else [], float).reshape(-1, 2)):
         ax.axvspan(a, b, color=color, lw=0, zorder=0, label=label if k == 0 else None)

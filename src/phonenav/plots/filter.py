@@ -6,13 +6,10 @@ matplotlib Figure; ``path`` saves it too when given.
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .common import save, shade_rests  # noqa: E402
+from .common import save, shade_rests
 
 
 def _rest_times(sol) -> np.ndarray:

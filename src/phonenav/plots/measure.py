@@ -5,32 +5,32 @@ Every function takes plain arrays (SI, n frame, time in s) and returns a matplot
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
+from ..shapes import get_shape
+from ..units import MG
+from .common import shade_rests
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .common import shade_rests  # noqa: E402
-
-
-
-def corner_names(n: int, shape: str) -> list[str]:
-    """Labels of the rests: A, B, C, D, A (rectangle), ..., A' (box), A..Z (path)."""
-    names = [chr(ord("A") + k % 26) for k in range(n)]
-    if shape in ("rectangle", "polygon") and n > 1:
-        names[-1] = "A"
-    if shape == "box" and n == 6:
-        names[4], names[5] = "A", "A'"
-    return names
+#: Axis names of the n frame: x = the phone's right at the first rest (levelled), z up.
+AXES = ("x", "y", "z")
 
 
 def plot_path(p, corners, sides, sides_sigma, shape: str = "rectangle", fitted=None, title=None):
-    """Top view (east-north) and 3-D view of the path, corners and sides ``+- 1 sigma`` (mm)."""
+    """Top view (x-y) and 3-D view of the path, corners and sides ``+- 1 sigma`` (mm).
+
+    Args:
+        p: (N, 3) smoothed positions, m, n frame (x = the phone's right at the first rest, z up).
+        corners: (K, 3) corners, m.
+        sides: (K-1,) side lengths, m; ``sides_sigma`` their 1-sigma.
+        sides_sigma: (K-1,) m.
+        shape: the shape name (corner labels).
+        fitted: (K, 3) corners of the fitted shape, or None.
+        title: figure title.
+    """
     p = np.asarray(p, float)
     C = np.asarray(corners, float)
-    names = corner_names(len(C), shape)
+    names = get_shape(shape).corner_labels(len(C))
     fig = plt.figure(figsize=(12, 5.5))
     ax = fig.add_subplot(1, 2, 1)
     ax.plot(p[:, 0] * 100, p[:, 1] * 100, color="0.55", lw=1, label="smoothed path")
@@ -51,9 +51,9 @@ def plot_path(p, corners, sides, sides_sigma, shape: str = "rectangle", fitted=N
         ax.annotate(f"{s * 1e3:.1f} +- {sg * 1e3:.1f} mm", mid[:2], ha="center", fontsize=8,
                     bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7", alpha=0.9))
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("east [cm]")
-    ax.set_ylabel("north [cm]")
-    ax.set_title("top view")
+    ax.set_xlabel("x: phone's right at the first rest [cm]")
+    ax.set_ylabel("y [cm]")
+    ax.set_title("top view (z up)")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
@@ -61,9 +61,9 @@ def plot_path(p, corners, sides, sides_sigma, shape: str = "rectangle", fitted=N
     ax3.scatter(C[:, 0] * 100, C[:, 1] * 100, C[:, 2] * 100, color="C3", s=25)
     for k in range(len(C)):
         ax3.text(C[k, 0] * 100, C[k, 1] * 100, C[k, 2] * 100, " " + names[k], color="C3")
-    ax3.set_xlabel("east [cm]")
-    ax3.set_ylabel("north [cm]")
-    ax3.set_zlabel("up [cm]")
+    ax3.set_xlabel("x [cm]")
+    ax3.set_ylabel("y [cm]")
+    ax3.set_zlabel("z up [cm]")
     ax3.set_title("3-D path")
     span = np.ptp(p, axis=0).max() * 100 / 2 + 1
     mid = (p.max(0) + p.min(0)) * 50
@@ -76,12 +76,19 @@ def plot_path(p, corners, sides, sides_sigma, shape: str = "rectangle", fitted=N
 
 
 def plot_velocity(t, v, rests=None, v_std=None):
-    """Smoothed velocity (east, north, up) in m/s with the rests shaded and +-1 sigma bands."""
+    """Smoothed velocity (x, y, z of the n frame) in m/s with the rests shaded and +-1 sigma bands.
+
+    Args:
+        t: (N,) time, s.
+        v: (N, 3) velocity, m/s.
+        rests: (K, 2) rest intervals, s, or None.
+        v_std: (N, 3) 1-sigma, m/s, or None.
+    """
     t = np.asarray(t, float)
     v = np.asarray(v, float)
     fig, ax = plt.subplots(figsize=(12, 3.8))
     shade_rests(ax, rests, label=None)
-    for k, lab in enumerate(("east", "north", "up")):
+    for k, lab in enumerate(AXES):
         ax.plot(t, v[:, k], lw=1, label=lab, color=f"C{k}")
         if v_std is not None:
             s = np.asarray(v_std, float)[:, k]
@@ -96,7 +103,14 @@ def plot_velocity(t, v, rests=None, v_std=None):
 
 
 def plot_raw(t, accel, gyro, rests=None):
-    """Raw specific force (m/s^2) and angular rate (deg/s), body axes, rests shaded."""
+    """Raw specific force (m/s^2) and angular rate (deg/s), body axes, rests shaded.
+
+    Args:
+        t: (N,) time, s.
+        accel: (N, 3) specific force, m/s^2.
+        gyro: (N, 3) angular rate, rad/s.
+        rests: (K, 2) rest intervals, s, or None.
+    """
     t = np.asarray(t, float)
     fig, axs = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
     for ax, x, unit, name in ((axs[0], np.asarray(accel, float), "m/s^2", "accelerometer"),
@@ -114,11 +128,19 @@ def plot_raw(t, accel, gyro, rests=None):
 
 
 def plot_biases(t, ba, bg, ba_std=None, bg_std=None):
-    """Estimated accelerometer (mg) and gyro (deg/h) biases with +-1 sigma bands."""
+    """Estimated accelerometer (mg) and gyro (deg/h) biases with +-1 sigma bands.
+
+    Args:
+        t: (N,) time, s.
+        ba: (N, 3) accelerometer bias, m/s^2; ``ba_std`` its 1-sigma or None.
+        bg: (N, 3) gyro bias, rad/s; ``bg_std`` its 1-sigma or None.
+        ba_std: (N, 3) m/s^2 or None.
+        bg_std: (N, 3) rad/s or None.
+    """
     t = np.asarray(t, float)
     fig, axs = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
     for ax, b, s, scale, unit, name in (
-            (axs[0], ba, ba_std, 1e3 / 9.81, "mg", "accelerometer bias"),
+            (axs[0], ba, ba_std, 1.0 / MG, "mg", "accelerometer bias"),
             (axs[1], bg, bg_std, np.degrees(1.0) * 3600, "deg/h", "gyro bias")):
         b = np.asarray(b, float) * scale
         for k, lab in enumerate("xyz"):
@@ -136,7 +158,13 @@ def plot_biases(t, ba, bg, ba_std=None, bg_std=None):
 
 
 def plot_zupt(t, innovations, innovation_std=None):
-    """Zero-velocity innovations (mm/s) at the update epochs, with their predicted +-2 sigma."""
+    """Zero-velocity innovations (mm/s) at the update epochs, with their predicted +-2 sigma.
+
+    Args:
+        t: (M,) update times, s.
+        innovations: (M, 3) velocity innovations, m/s.
+        innovation_std: (M, 3) their predicted 1-sigma, m/s, or None.
+    """
     t = np.asarray(t, float)
     r = np.atleast_2d(np.asarray(innovations, float))
     if r.shape[0] != t.shape[0]:
@@ -152,7 +180,7 @@ def plot_zupt(t, innovations, innovation_std=None):
         ts = np.insert(t, gap, np.nan)
         s = np.insert(s, gap, np.nan, axis=0)
     for k in range(r.shape[1]):
-        lab = ("east", "north", "up")[k] if r.shape[1] == 3 else f"{k}"
+        lab = AXES[k] if r.shape[1] == 3 else f"{k}"
         ax.plot(t, r[:, k] * 1e3, ".", ms=2, color=f"C{k}", label=lab)
         if s is not None:
             sk = s[:, min(k, s.shape[1] - 1)]

@@ -6,13 +6,10 @@ Each function takes data (:class:`~phonenav.motion.Truth`, :class:`~phonenav.dat
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .common import save, shade_rests  # noqa: E402
+from .common import save, shade_rests
 
 AXES = ("x (east)", "y (north)", "z (up)")
 COLORS = ("tab:red", "tab:green", "tab:blue")

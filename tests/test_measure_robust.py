@@ -11,8 +11,9 @@ import pytest
 
 from phonenav.imu import preset, simulate_imu
 from phonenav.motion import realistic
-from phonenav.geometry import ShapeError
-from phonenav.pipeline import JOLT_MAX_S, group_jolts, measure_imu
+from phonenav.measure import MeasureConfig, measure
+from phonenav.rests import JOLT_MAX_S, group_jolts
+from phonenav.shapes import ShapeError
 from phonenav.data import ImuData
 
 
@@ -42,26 +43,26 @@ def run():
     motion = realistic("rectangle", (0.4, 0.3, 0.0), rng)
     prof = preset("smartphone")
     imu = simulate_imu(motion, prof, rng)
-    return motion, prof, imu, measure_imu(imu, "rectangle", prof)
+    return motion, prof, imu, measure(imu, "rectangle", MeasureConfig(profile=prof))
 
 
 @pytest.mark.parametrize("where", ["start", "end"])
 def test_tap_on_a_corner_is_one_corner(run, where):
     motion, prof, imu, clean = run
     t_tap = 0.9 if where == "start" else motion.rests[-1][1] - 1.2
-    m = measure_imu(with_tap(imu, t_tap), "rectangle", prof)
-    assert len(m.details["rest_list"]) == 6  # the detector sees the split rest ...
+    m = measure(with_tap(imu, t_tap), "rectangle", MeasureConfig(profile=prof))
+    assert len(m.rests.rests) == 6  # the detector sees the split rest ...
     assert m.n_rests == 5  # ... the measurement uses five corners
     # the knock costs a little of the rest's information, far less than the reported uncertainty
     assert np.all(np.abs(np.array(m.sides) - clean.sides) < 0.3 * np.array(clean.sides_sigma))
-    assert any("jolt" in w for w in m.warnings)
-    assert not any("moved the phone" in w for w in m.warnings)
+    assert "jolt-on-corner" in m.codes
+    assert "jolt-moved-phone" not in m.codes
 
 
 def test_matching_profile_is_left_alone(run):
     _, prof, imu, clean = run
-    assert not any("noisier" in w for w in clean.warnings)
-    assert clean.details["profile"].accel_noise_density == prof.accel_noise_density
+    assert "noise-above-profile" not in clean.codes
+    assert clean.profile.accel_noise_density == prof.accel_noise_density
 
 
 def test_noisier_phone_than_profile_is_measured_with_its_own_noise():
@@ -76,15 +77,15 @@ def test_noisier_phone_than_profile_is_measured_with_its_own_noise():
         rng = np.random.default_rng(300 + s)
         motion = realistic("box", (0.4, 0.3, 0.2), rng)
         imu = simulate_imu(motion, sim, rng)
-        m = measure_imu(imu, "box", prof)
-        used = m.details["profile"]
+        m = measure(imu, "box", MeasureConfig(profile=prof))
+        used = m.profile
         assert used.accel_noise_density == pytest.approx(sim.accel_noise_density, rel=0.15)
         assert used.gyro_noise_density == pytest.approx(sim.gyro_noise_density, rel=0.15)
-        assert sum("noisier" in w for w in m.warnings) == 2
+        assert m.codes.count("noise-above-profile") == 2
         z += [(m.length - 0.4) / m.length_sigma, (m.width - 0.3) / m.width_sigma, (m.height - 0.2) / m.height_sigma]
     assert np.sqrt(np.mean(np.square(z))) < 1.5
     with pytest.raises(ShapeError, match="never rests"):
-        measure_imu(imu, "box", prof, noise_from_data=False)
+        measure(imu, "box", MeasureConfig(profile=prof, noise_from_data=False))
 
 
 def test_large_accelerometer_bias_rest_kept_by_the_local_velocity_check():
@@ -96,11 +97,11 @@ def test_large_accelerometer_bias_rest_kept_by_the_local_velocity_check():
     rng = np.random.default_rng(202)
     motion = realistic("box", (0.4, 0.3, 0.2), rng)
     imu = simulate_imu(motion, sim, rng)
-    m = measure_imu(imu, "box", prof)
+    m = measure(imu, "box", MeasureConfig(profile=prof))
     assert m.n_rests == 6
-    found = m.details["rest_result"]
+    found = m.rests
     assert found.velocity_check and not found.rejected
-    np.testing.assert_allclose(np.array(m.rests), motion.rests, atol=0.15)
+    np.testing.assert_allclose(m.rests_s, motion.rests, atol=0.15)
     assert abs(m.height - 0.2) < 4 * m.height_sigma
 
 
@@ -118,7 +119,7 @@ def test_lever_arm_puts_the_imu_off_the_contact_point():
 
 def test_contact_points_and_heading_spread_analytic():
     from phonenav.frames import rot_z
-    from phonenav.pipeline import contact_points, heading_spread
+    from phonenav.measure import contact_points, heading_spread
 
     R = rot_z(np.radians([0.0, 10.0, -4.0]))
     r_b = np.array([0.05, 0.02, 0.0])
@@ -138,14 +139,14 @@ def test_lever_arm_correction_restores_accuracy_and_honest_sigmas():
         rng = np.random.default_rng(400 + s)
         motion = realistic("box", (0.4, 0.3, 0.2), rng, heading_deg=10.0, lever_arm=r_b)
         imu = simulate_imu(motion, prof, rng)
-        a = measure_imu(imu, "box", prof, lever_arm=r_b)
-        b = measure_imu(imu, "box", prof)
+        a = measure(imu, "box", MeasureConfig(profile=prof, lever_arm=r_b))
+        b = measure(imu, "box", MeasureConfig(profile=prof))
         true = np.array([0.4, 0.3, 0.2])
         e_with.append(np.array([a.length, a.width, a.height]) - true)
         e_without.append(np.array([b.length, b.width, b.height]) - true)
         z.append(e_with[-1] / np.array([a.length_sigma, a.width_sigma, a.height_sigma]))
-        assert not any("--lever-arm" in w for w in a.warnings)
-        assert any("--lever-arm" in w for w in b.warnings)
+        assert "lever-arm-unknown" not in a.codes
+        assert "lever-arm-unknown" in b.codes
     rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
     assert rms(e_with) < 0.7 * rms(e_without)
     assert rms(z) < 1.4
@@ -155,7 +156,7 @@ def test_too_short_recording_says_so():
     t = np.arange(60) / 100.0
     imu = ImuData(t, np.tile([0.0, 0.0, 9.81], (60, 1)), np.zeros((60, 3)), None, {"source": "short.csv"})
     with pytest.raises(ShapeError, match=r"only 0.59 s long: the box needs 6 rests"):
-        measure_imu(imu, "box", preset("smartphone"))
+        measure(imu, "box", MeasureConfig(profile=preset("smartphone")))
 
 
 def test_placement_sigma_adds_to_each_side_exactly(run):
@@ -163,7 +164,7 @@ def test_placement_sigma_adds_to_each_side_exactly(run):
     every corner-to-corner distance (u' (s^2 I) u for each end)."""
     motion, prof, imu, clean = run
     sp = 0.002
-    m = measure_imu(imu, "rectangle", prof, placement_sigma=sp)
+    m = measure(imu, "rectangle", MeasureConfig(profile=prof, placement_sigma=sp))
     np.testing.assert_allclose(m.sides, clean.sides, atol=1e-12)
     np.testing.assert_allclose(np.square(m.sides_sigma), np.square(clean.sides_sigma) + 2 * sp**2, rtol=1e-9)
     assert m.area_sigma > clean.area_sigma

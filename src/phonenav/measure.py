@@ -1,0 +1,435 @@
+"""Measure an object in one call: ``measure(recording, shape, config) -> MeasureResult``.
+
+The chain: read (:func:`phonenav.io.read_recording`, unless an :class:`~phonenav.data.ImuData` is
+given) -> rests (:func:`phonenav.rests.find_rests`: detection, refinement, jolts, the noise estimate,
+one corner per jolt group) -> error-state filter + RTS smoother with zero-velocity
+updates (:func:`phonenav.eskf.run_filter`) -> corners and their joint covariance, the lever arm
+from the phone's touching point to its IMU (:func:`contact_points`), the scale/misalignment
+covariance ZUPTs cannot observe (:func:`phonenav.geometry.sensor_error_covariance`), the user's
+placement sigma -> the shape's fit (:func:`phonenav.geometry.measure_corners`).
+
+All policy numbers live in a frozen :class:`MeasureConfig`; every warning is a
+:class:`~phonenav.data.Notice` with a stable code. n frame: x = the phone's right (levelled) at
+the first rest, z up, y = z x x (there is no magnetometer, so no east or north).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .data import ImuData, Notice, RecordingError
+from .geometry import ShapeFit, measure_corners, sensor_error_covariance, sensor_error_note
+from .shapes import NAMES, Shape, ShapeError, get_shape
+
+#: The n frame in words, for JSON, tables and plots.
+FRAME = "x = the phone's right at the first rest (levelled), z up, y = z cross x (no magnetometer: not east/north)"
+
+
+@dataclass(frozen=True)
+class MeasureConfig:
+    """Everything :func:`measure` decides with, in one frozen value.
+
+    Args:
+        shape: a name from :data:`phonenav.shapes.NAMES`.
+        profile: a :class:`~phonenav.imu.SensorProfile`, a preset name or a profile JSON path.
+        rest: :class:`phonenav.rests.RestConfig` for the rest detector (None: its default).
+        filter: :class:`phonenav.eskf.FilterConfig` (None: the default, without the filter's
+            white-noise stand-in for scale errors when ``unobservable`` adds them exactly).
+        read: reader options for a path (:class:`phonenav.io.ReadOptions`, or a dict of its fields).
+        lever_arm: (3,) m, phone axes, from the phone's point touching the corners to its IMU;
+            None when unknown.
+        placement_sigma: 1-sigma (m, per axis, independent per corner) of putting the phone on
+            each corner by hand.
+        unobservable: add the scale/misalignment covariance that zero-velocity updates cannot see.
+        noise_from_data: raise the profile's noise densities to the recording's where it is noisier.
+        jolt_max_shift_m: a jolt on a corner that moved the phone by more than this (m) gets a notice.
+        typical_lever_arm_m: how far (m) a phone's IMU typically sits from its corner, for the
+            notice when the lever arm is unknown.
+        lever_arm_warn_m: warn when an unknown lever arm could move a corner by more than this, m.
+        min_protocol_rest_s: shortest rest (s) the protocol can count on (a recording shorter than
+            this times the shape's rests is refused before any filtering).
+    """
+
+    shape: str = "box"
+    profile: object = "smartphone"
+    rest: object = None
+    filter: object = None
+    read: object = None
+    lever_arm: tuple | None = None
+    placement_sigma: float = 0.0
+    unobservable: bool = True
+    noise_from_data: bool = True
+    jolt_max_shift_m: float = 0.005
+    typical_lever_arm_m: float = 0.07
+    lever_arm_warn_m: float = 0.001
+    min_protocol_rest_s: float = 0.5
+
+    def __post_init__(self):
+        get_shape(self.shape)
+        if self.lever_arm is not None:
+            arm = tuple(float(x) for x in np.asarray(self.lever_arm, float).reshape(-1))
+            if len(arm) != 3 or not all(math.isfinite(x) for x in arm):
+                raise ValueError(f"lever arm {self.lever_arm}: give 3 finite numbers, m")
+            if max(abs(x) for x in arm) > 0.5:
+                raise ValueError(f"lever arm {' '.join(f'{x:g}' for x in arm)} m: a phone's IMU is within "
+                                 "0.5 m of its corner (give metres, not mm)")
+            object.__setattr__(self, "lever_arm", arm)
+        if not (math.isfinite(self.placement_sigma) and 0.0 <= self.placement_sigma < 0.1):
+            raise ValueError(f"placement sigma {self.placement_sigma:g}: give metres, from 0 to 0.1")
+
+
+@dataclass
+class MeasureResult:
+    """The result of :func:`measure`: the numbers, and everything they came from.
+
+    Quantities (``length``, ``width``, ``height``, ``area``, ``volume``, each with ``_sigma``;
+    ``corners``, ``sides``, ``sides_sigma``, ``chi2``, ``dof``, ``n_rests``) read through to ``fit``.
+
+    Args:
+        source: the file measured (or the recording's ``meta["source"]``).
+        config: the :class:`MeasureConfig` used.
+        shape: the :class:`~phonenav.shapes.Shape` measured.
+        fit: the :class:`~phonenav.geometry.ShapeFit` of the corners.
+        rests_s: (K, 2) each corner's rest, [start, end] s from the recording start.
+        recording: the :class:`~phonenav.data.ImuData` measured (None when built from corners).
+        rests: the :class:`phonenav.rests.RestResult` (every rest, jolt groups, ZUPT windows, noise).
+        solution: the filter/smoother :class:`phonenav.eskf.Solution` (None when built from corners).
+        profile: the sensor profile used (after noise adaptation).
+        filter_cov: (3K, 3K) the corners' covariance from the smoother, m^2.
+        sensor_cov: (3K, 3K) the unobservable scale/misalignment covariance added, m^2, or None.
+        warnings: :class:`~phonenav.data.Notice` objects; severity ``"unreliable"`` marks a number
+            that is not a measurement.
+    """
+
+    source: str
+    config: MeasureConfig
+    shape: Shape
+    fit: ShapeFit
+    rests_s: np.ndarray
+    recording: ImuData | None = None
+    rests: object = None
+    solution: object = None
+    profile: object = None
+    filter_cov: np.ndarray | None = None
+    sensor_cov: np.ndarray | None = None
+    warnings: list = field(default_factory=list)
+
+    @classmethod
+    def from_corners(cls, corners, corner_cov, shape: str = "box", rests_s=None) -> "MeasureResult":
+        """A result from corners alone (no recording, no filter): for studies and the report's tests.
+
+        Args:
+            corners: (K, 3) corners, m.
+            corner_cov: (3K, 3K) their joint covariance, m^2.
+            shape: shape name.
+            rests_s: (K, 2) rest intervals, s, or None.
+        """
+        fit = measure_corners(corners, corner_cov, shape)
+        K = fit.n_rests
+        spans = np.full((K, 2), np.nan) if rests_s is None else np.asarray(rests_s, float).reshape(K, 2)
+        return cls("<corners>", MeasureConfig(shape=fit.shape.name), fit.shape, fit, spans,
+                   filter_cov=fit.corner_cov, warnings=list(fit.notices))
+
+    @property
+    def reliable(self) -> bool:
+        """False when any notice says the number is not a measurement (severity ``"unreliable"``)."""
+        return not any(n.severity == "unreliable" for n in self.warnings)
+
+    @property
+    def codes(self) -> list[str]:
+        """The notices' codes, in order."""
+        return [n.code for n in self.warnings]
+
+    @property
+    def labels(self) -> list[str]:
+        """Corner labels (A, B, ..., A')."""
+        return self.shape.corner_labels(self.fit.n_rests)
+
+    def to_json(self) -> dict:
+        """The ``measure`` JSON (DESIGN.md): quantities in SI with ``_sigma``, ``rests_s``, ``frame``,
+        ``reliable`` with its ``reasons``, ``warnings`` as ``{code, severity, message}``."""
+        d = self.fit.quantities_json()
+        d["rests_s"] = [[None if not np.isfinite(x) else float(x) for x in row] for row in self.rests_s]
+        d["frame"] = FRAME
+        d["reliable"] = self.reliable
+        d["reasons"] = [n.message for n in self.warnings if n.severity == "unreliable"]
+        d["warnings"] = [n.to_dict() for n in self.warnings]
+        return d
+
+    def summary(self, truth: dict | None = None) -> str:
+        """The human summary: dimensions +- 1 sigma (mm, cm^2, litres), sides, rests, warnings.
+
+        Args:
+            truth: optional true values under the JSON names (``length_m``, ...) to show the error.
+        """
+        return "\n".join(summary_lines(self, truth))
+
+    def report(self, out_dir: str, title: str | None = None, truth: dict | None = None) -> str:
+        """Write figures and ``index.html`` into ``out_dir`` (:mod:`phonenav.report`); returns the index path.
+
+        Args:
+            out_dir: the folder (made if missing).
+            title: the page title (default: names the source).
+            truth: optional true values under the JSON names.
+        """
+        from .report import write_report
+
+        return write_report(out_dir, self, title=title or f"phonenav measure: {self.source}", truth=truth)
+
+    def _repr_html_(self) -> str:
+        from .report import summary_html
+
+        return summary_html(self)
+
+    def __repr__(self) -> str:
+        return f"<MeasureResult {self.shape.name}, {self.fit.n_rests} corners, source {self.source!r}>"
+
+
+def _read_through(name: str):
+    return property(lambda self: getattr(self.fit, name), doc=f"``fit.{name}``")
+
+
+for _name in ("corners", "corner_cov", "sides", "sides_sigma", "length", "length_sigma", "width",
+              "width_sigma", "height", "height_sigma", "area", "area_sigma", "volume", "volume_sigma",
+              "fitted_corners", "chi2", "dof", "n_rests", "closure_m"):
+    setattr(MeasureResult, _name, _read_through(_name))
+
+
+# ---------------------------------------------------------------------------------------------
+# pieces of the chain
+
+
+def contact_points(corners: np.ndarray, R_nb: np.ndarray, lever_arm) -> np.ndarray:
+    """Corners of the object from the IMU's rest positions: ``c_k = p_k - R_nb,k @ r_b``.
+
+    The attitude error (~1 mrad in yaw over a run) moves ``R r_b`` by ~0.1 mm for a 7 cm lever
+    arm, well below the corners' own sigma, so the covariance is left as it is.
+
+    Args:
+        corners: (K, 3) IMU positions at the rests, m, n frame.
+        R_nb: (K, 3, 3) attitude at the rests.
+        lever_arm: (3,) ``r_b``, m, body frame, from the phone's touching point to the IMU.
+    """
+    r_b = np.asarray(lever_arm, float).reshape(3)
+    return np.asarray(corners, float) - np.einsum("kij,j->ki", np.asarray(R_nb, float), r_b)
+
+
+def heading_spread(R_nb: np.ndarray) -> float:
+    """Largest rotation (rad) about the vertical between any rest attitude and the first one.
+
+    Args:
+        R_nb: (K, 3, 3) attitudes.
+    """
+    x = np.asarray(R_nb, float)[:, :2, 0]
+    yaw = np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
+    return float(np.max(np.abs(yaw - yaw[0]))) if len(yaw) else 0.0
+
+
+def _profile(spec):
+    from .imu import PRESETS, SensorProfile, preset
+
+    if isinstance(spec, SensorProfile):
+        return spec
+    if isinstance(spec, str) and spec in PRESETS:
+        return preset(spec)
+    if isinstance(spec, str):
+        from .io import read_profile
+
+        return read_profile(spec)
+    raise ValueError(f"profile {spec!r}: give a SensorProfile, a preset name ({', '.join(PRESETS)}) or a JSON path")
+
+
+def _read(source, options) -> ImuData:
+    from .io import ReadOptions, read_recording
+
+    if isinstance(options, dict):
+        options = ReadOptions(**options)
+    return read_recording(source, options)
+
+
+def _check_long_enough(imu: ImuData, shape: Shape, min_rest_s: float) -> None:
+    need = shape.n_rests
+    if imu.duration < need * min_rest_s:
+        raise ShapeError(f"the recording is only {imu.duration:.2f} s long: the {shape.name} needs {need} rests "
+                         "of ~2 s and the moves between them (truncated export?)")
+
+
+def _jolt_notices(rests, groups, positions, t0: float, max_shift_m: float) -> list[Notice]:
+    out = []
+    for g in groups:
+        if len(g) > 1:
+            shift = max(float(np.linalg.norm(positions[k] - positions[g[0]])) for k in g)
+            gaps = ", ".join(f"{rests[k].t_end - t0:.2f}-{rests[k + 1].t_start - t0:.2f} s" for k in g[:-1])
+            out.append(Notice("jolt-on-corner", f"a jolt while the phone lay on a corner ({gaps}; e.g. a tap on the "
+                              f"screen) split its rest; used as one corner (the phone shifted {shift * 1e3:.1f} mm)",
+                              "info"))
+            if shift > max_shift_m:
+                out.append(Notice("jolt-moved-phone", f"the jolt at {gaps} moved the phone by {shift * 1e3:.1f} mm: "
+                                  "check that it stayed on its corner"))
+    return out
+
+
+def _reader_notices(imu: ImuData) -> list[Notice]:
+    out = []
+    for w in imu.meta.get("warnings", []):
+        out.append(w if isinstance(w, Notice) else Notice("recording", str(w)))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the one call
+
+
+def measure(source, shape: str | None = None, config: MeasureConfig | None = None, *,
+            rests=None, progress=None) -> MeasureResult:
+    """Measure an object from a phone recording: rests -> filter + smoother -> the shape's fit.
+
+    Args:
+        source: a recording path (folder, .zip, CSV/JSON; format detected) or an :class:`ImuData`.
+        shape: a shape name (:data:`phonenav.shapes.NAMES`); None takes ``config.shape``.
+        config: a :class:`MeasureConfig` (default: ``MeasureConfig()``, the ``smartphone`` profile).
+        rests: use these rests (:class:`phonenav.rests.Rest`, in order) instead of detecting them,
+            e.g. the true rests in a study.
+        progress: optional ``progress(stage, fraction)`` callable for the filter.
+
+    Returns:
+        A :class:`MeasureResult`.
+
+    Raises:
+        RecordingError: the file cannot be read, or its rests do not fit the shape (a path source;
+            the message names the file).
+        ShapeError: the rests do not fit the shape (an ImuData source).
+    """
+    config = config or MeasureConfig()
+    if shape is not None and shape != config.shape:
+        config = replace(config, shape=shape)
+    sh = get_shape(config.shape)
+    if isinstance(source, ImuData):
+        return _measure_imu(source, sh, config, rests, progress)
+    imu = _read(source, config.read)
+    try:
+        return _measure_imu(imu, sh, config, rests, progress, name=str(source))
+    except ShapeError as exc:
+        raise RecordingError(str(source), str(exc)) from None
+
+
+def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress, name: str | None = None):
+    from .eskf import FilterConfig, run_filter
+
+    from .rests import find_rests
+
+    profile = _profile(config.profile)
+    if rests is None:
+        _check_long_enough(imu, sh, config.min_protocol_rest_s)
+    found = find_rests(imu, config.rest, profile=profile, n_expected=sh.n_rests, exact=sh.exact, rests=rests,
+                       adapt_noise=config.noise_from_data)
+    profile = found.profile
+    rest_list = list(found.rests)
+    groups = [list(g) for g in found.groups]
+    t0 = float(imu.t[0])
+    try:
+        sh.check_count(len(groups))
+    except ShapeError as exc:
+        if rest_list:
+            when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s" for r in rest_list[:12])
+            raise ShapeError(f"{exc} [rests at {when}{', ...' if len(rest_list) > 12 else ''}]") from None
+        raise
+    # the scale/misalignment errors are added after the filter as one correlated draw per
+    # recording; the filter's white-noise stand-in for them would count them twice
+    filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable)
+    zupt = list(found.zupt_rests)
+    sol = run_filter(imu, zupt, profile, config=filter_config, smooth=True, progress=progress)
+    R_nb = sol.R  # computed once: (N, 3, 3)
+    pick = np.asarray(found.corners, int)
+    rows = (3 * pick[:, None] + np.arange(3)).ravel()  # the picked rests' rows of the joint covariance
+    corners = np.asarray(sol.corners, float)[pick]
+    C = np.asarray(sol.corner_cov, float)[np.ix_(rows, rows)]
+    sensor_cov = None
+    if config.unobservable:
+        idx = np.array([[zupt[k].i_start, zupt[k].i_end - 1] for k in pick])
+        sensor_cov = sensor_error_covariance(sol.t, R_nb, imu.accel, imu.gyro, idx, profile)
+    R_corner = R_nb[np.asarray(sol.corner_index)[pick]]
+    if config.lever_arm is not None:
+        corners = contact_points(corners, R_corner, config.lever_arm)
+    filter_cov = C
+    if config.placement_sigma > 0:
+        C = C + config.placement_sigma**2 * np.eye(C.shape[0])
+    fit = measure_corners(corners, C, sh, extra_cov=sensor_cov)
+    notices = list(fit.notices)
+    notices += _jolt_notices(rest_list, groups, np.asarray(sol.corners, float), t0, config.jolt_max_shift_m)
+    notices += [n for n in found.notices if n.code != "rest-doubtful"]
+    turn = heading_spread(R_corner)
+    if config.lever_arm is None:
+        worst = 2.0 * np.sin(turn / 2.0) * config.typical_lever_arm_m
+        if worst > config.lever_arm_warn_m:
+            notices.append(Notice(
+                "lever-arm-unknown",
+                f"the phone's heading changed by up to {np.degrees(turn):.1f} deg between corners: unless the IMU "
+                f"sits at the phone's point that touches the corners, corners may be off by up to {worst * 1e3:.1f} mm "
+                f"(IMU {config.typical_lever_arm_m * 100:.0f} cm away); keep the phone pointing the same way, "
+                "or pass --lever-arm"))
+    note = sensor_error_note(profile) if config.unobservable else None
+    if note:
+        notices.append(note)
+    notices += [n for n in found.notices if n.code == "rest-doubtful"]
+    notices += _reader_notices(imu)
+    return MeasureResult(source=name or imu.source, config=config, shape=sh, fit=fit,
+                         rests_s=np.array(found.spans(t0), float), recording=imu, rests=found, solution=sol,
+                         profile=profile, filter_cov=filter_cov, sensor_cov=sensor_cov, warnings=notices)
+
+
+# ---------------------------------------------------------------------------------------------
+# the printed summary
+
+
+def _fmt_len(x, s) -> str:
+    return f"{x * 1e3:9.1f} mm  +- {s * 1e3:.1f} mm"
+
+
+#: (JSON key, label, display factor, unit, decimals) of the summary's quantities.
+SUMMARY_ROWS = (("length_m", "length", 1e3, "mm", 1), ("width_m", "width", 1e3, "mm", 1),
+                ("height_m", "height", 1e3, "mm", 1), ("area_m2", "area", 1e4, "cm^2", 1),
+                ("volume_m3", "volume", 1e3, "L", 3))
+
+
+def summary_lines(result: MeasureResult, truth: dict | None = None) -> list[str]:
+    """The printed summary of ``result`` as lines (see :meth:`MeasureResult.summary`).
+
+    Args:
+        result: the measurement.
+        truth: optional true values under the JSON names (``length_m``, ...).
+    """
+    d = result.fit.quantities_json()
+    names = result.labels
+    lines = [f"{result.source}: {result.shape.name}, {result.n_rests} rests"]
+    rows = []
+    for key, label, scale, unit, dec in SUMMARY_ROWS:
+        v, s = d[key], d[key.replace("_m", "_sigma_m")]
+        if v is None:
+            continue
+        if result.shape.name == "path" and label == "length":
+            label = "total"
+        row = f"  {label:<7}{v * scale:12.{dec}f} {unit:<5}+- {s * scale:.{dec}f} {unit}"
+        if truth and truth.get(key) is not None:
+            tv = truth[key]
+            err = v - tv
+            rel = 100 * err / tv if tv else float("nan")
+            row += f"   true {tv * scale:.{dec}f}  error {err * scale:+.{dec}f} {unit} ({rel:+.2f} %)"
+        rows.append(row)
+    lines += rows
+    lines.append("  sides:")
+    for k, (s, sg) in enumerate(zip(result.sides, result.sides_sigma)):
+        lines.append(f"    {names[k]}->{names[k + 1]:<3}{_fmt_len(s, sg)}")
+    if np.isfinite(result.rests_s).all():
+        lines.append("  rests: " + ", ".join(f"{names[k]} {a:.1f}-{b:.1f} s" for k, (a, b) in enumerate(result.rests_s)))
+    if result.warnings:
+        lines.append("warnings:")
+        lines += [f"  - {w.message}" for w in result.warnings]
+    return lines
+
+
+__all__ = ["FRAME", "MeasureConfig", "MeasureResult", "measure", "contact_points", "heading_spread",
+           "summary_lines", "NAMES"]

@@ -1,0 +1,209 @@
+"""Every public function and class of phonenav documents each of its parameters (Google style).
+
+A function's docstring has an ``Args:`` section naming every parameter (``name:`` or
+``name (type):``; several names may share one entry, ``a, b: ...``); a class documents its
+constructor's parameters under ``Args:`` or ``Attributes:``. Public means: defined in a phonenav
+module (not imported into it), name without a leading underscore, module-level. ``KNOWN_GAPS``
+lists what still misses documentation, by module; it may only shrink: an entry that exists and no
+longer fails makes the test fail too, so it is removed when fixed (entries whose object was moved
+or renamed are ignored; the moved object is checked under its new name).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import re
+
+import phonenav
+
+#: Public objects that do not document every parameter yet, grouped by module; the module's owner
+#: empties its group (document the parameters under ``Args:``, then delete the names here).
+KNOWN_GAPS: set[str] = {
+    # phonenav.accuracy
+    'phonenav.accuracy.BudgetResult', 'phonenav.accuracy.StudyConfig', 'phonenav.accuracy.StudyResult',
+    'phonenav.accuracy.budget_studies', 'phonenav.accuracy.build_run', 'phonenav.accuracy.error_stats',
+    'phonenav.accuracy.format_budget', 'phonenav.accuracy.format_table', 'phonenav.accuracy.match_rests',
+    'phonenav.accuracy.measure_known', 'phonenav.accuracy.measure_run', 'phonenav.accuracy.run_budget',
+    'phonenav.accuracy.run_rngs', 'phonenav.accuracy.run_size', 'phonenav.accuracy.run_studies',
+    'phonenav.accuracy.run_study', 'phonenav.accuracy.simulate_run', 'phonenav.accuracy.true_values',
+    # phonenav.characterize
+    'phonenav.characterize.AllanResult', 'phonenav.characterize.Calibration',
+    'phonenav.characterize.Characterization', 'phonenav.characterize.NoiseFit',
+    'phonenav.characterize.SensorStats', 'phonenav.characterize.StaticSegment',
+    'phonenav.characterize.TemperatureFit', 'phonenav.characterize.allan_deviation',
+    'phonenav.characterize.allan_fit', 'phonenav.characterize.calibrate_multiposition',
+    'phonenav.characterize.characterize', 'phonenav.characterize.check_static',
+    'phonenav.characterize.find_static_segments', 'phonenav.characterize.gm_adev',
+    'phonenav.characterize.group_poses', 'phonenav.characterize.integrated_spread',
+    'phonenav.characterize.model_adev', 'phonenav.characterize.octave_taus',
+    'phonenav.characterize.predicted_spread', 'phonenav.characterize.standard_error_of_mean',
+    'phonenav.characterize.temperature_regression', 'phonenav.characterize.trim_handling',
+    'phonenav.characterize.window_stats',
+    # phonenav.cli.accuracy
+    'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
+    # phonenav.cli.calibrate
+    'phonenav.cli.calibrate.register', 'phonenav.cli.calibrate.run', 'phonenav.cli.calibrate.summary',
+    # phonenav.cli.characterize
+    'phonenav.cli.characterize.register', 'phonenav.cli.characterize.run',
+    'phonenav.cli.characterize.summary',
+    # phonenav.cli.common
+    'phonenav.cli.common.add_reader_options', 'phonenav.cli.common.load_profile',
+    'phonenav.cli.common.reader_options',
+    # phonenav.cli.seed
+    'phonenav.cli.seed.filter_experiment', 'phonenav.cli.seed.format_summary',
+    'phonenav.cli.seed.navigation_experiment', 'phonenav.cli.seed.register', 'phonenav.cli.seed.run',
+    'phonenav.cli.seed.run_experiments',
+    # phonenav.cli.simulate
+    'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
+    'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.simulate_run',
+    'phonenav.cli.simulate.truth_dict', 'phonenav.cli.simulate.write_run',
+    # phonenav.data
+    'phonenav.data.align_streams',
+    # phonenav.eskf
+    'phonenav.eskf.Solution', 'phonenav.eskf.bias_driving_density', 'phonenav.eskf.bias_initial_sigma',
+    'phonenav.eskf.discretize', 'phonenav.eskf.error_model', 'phonenav.eskf.white_density',
+    # phonenav.frames
+    'phonenav.frames.attitude_error', 'phonenav.frames.dcm_to_euler', 'phonenav.frames.dcm_to_quat',
+    'phonenav.frames.euler_rate_matrix', 'phonenav.frames.euler_to_dcm', 'phonenav.frames.gravity_n',
+    'phonenav.frames.orthonormalize', 'phonenav.frames.quat_to_dcm', 'phonenav.frames.rot_x',
+    'phonenav.frames.rot_y', 'phonenav.frames.rot_z', 'phonenav.frames.skew', 'phonenav.frames.so3_exp',
+    'phonenav.frames.so3_log', 'phonenav.frames.unskew',
+    # phonenav.imu
+    'phonenav.imu.SensorProfile', 'phonenav.imu.TrueErrors', 'phonenav.imu.deg_per_hr',
+    'phonenav.imu.deg_per_rthr', 'phonenav.imu.dps', 'phonenav.imu.dps_per_rthz', 'phonenav.imu.draw_errors',
+    'phonenav.imu.gauss_markov', 'phonenav.imu.lsb', 'phonenav.imu.mg', 'phonenav.imu.mps_per_rthr',
+    'phonenav.imu.mrad', 'phonenav.imu.percent', 'phonenav.imu.preset', 'phonenav.imu.random_walk',
+    'phonenav.imu.sample_times', 'phonenav.imu.ug', 'phonenav.imu.ug_per_rthz',
+    # phonenav.motion
+    'phonenav.motion.Motion', 'phonenav.motion.box', 'phonenav.motion.bump', 'phonenav.motion.minjerk',
+    'phonenav.motion.path', 'phonenav.motion.polygon', 'phonenav.motion.realistic',
+    'phonenav.motion.rectangle', 'phonenav.motion.scenario', 'phonenav.motion.sine_profile',
+    # phonenav.platforms
+    'phonenav.platforms.PlatformRun', 'phonenav.platforms.one_axis', 'phonenav.platforms.one_axis_error',
+    'phonenav.platforms.one_axis_error_rhs', 'phonenav.platforms.one_axis_rhs', 'phonenav.platforms.rot2',
+    'phonenav.platforms.two_axis', 'phonenav.platforms.two_axis_error', 'phonenav.platforms.two_axis_rhs',
+    # phonenav.plots.accuracy
+    'phonenav.plots.accuracy.plot_budget', 'phonenav.plots.accuracy.plot_error_histograms',
+    'phonenav.plots.accuracy.plot_error_vs_size', 'phonenav.plots.accuracy.plot_sigma_vs_error',
+    'phonenav.plots.accuracy.save_report',
+    # phonenav.plots.characterize
+    'phonenav.plots.characterize.plot_allan', 'phonenav.plots.characterize.plot_histograms',
+    'phonenav.plots.characterize.plot_integrated_spread', 'phonenav.plots.characterize.plot_psd',
+    'phonenav.plots.characterize.plot_temperature', 'phonenav.plots.characterize.save_all',
+    # phonenav.plots.filter
+    'phonenav.plots.filter.plot_biases', 'phonenav.plots.filter.plot_path',
+    'phonenav.plots.filter.plot_velocity',
+    # phonenav.plots.rests
+    'phonenav.plots.rests.plot_rest_statistic',
+    # phonenav.plots.seed
+    'phonenav.plots.seed.fig_5_1_path', 'phonenav.plots.seed.fig_5_2_position_x',
+    'phonenav.plots.seed.fig_5_3_velocity_x', 'phonenav.plots.seed.fig_5_4_acceleration_x',
+    'phonenav.plots.seed.fig_5_5_specific_force', 'phonenav.plots.seed.fig_5_6_angular_rate',
+    'phonenav.plots.seed.fig_5_7_euler_method', 'phonenav.plots.seed.fig_nav_run',
+    # phonenav.recording
+    'phonenav.recording.read_profile', 'phonenav.recording.read_recording', 'phonenav.recording.read_truth',
+    'phonenav.recording.write_json', 'phonenav.recording.write_profile',
+    'phonenav.recording.write_recording', 'phonenav.recording.write_truth',
+    # phonenav.rests.config
+    'phonenav.rests.config.Rest',
+    # phonenav.rests.report
+    'phonenav.rests.report.RestSummary',
+    # phonenav.seed_experiments
+    'phonenav.seed_experiments.seed_filter_experiment', 'phonenav.seed_experiments.seed_filter_runs',
+    # phonenav.strapdown
+    'phonenav.strapdown.earth_rate_n',
+}
+
+_ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?:\([^)]*\))?\s*:")
+
+
+def documented_names(doc: str, headers=("Args:",)) -> set[str]:
+    """Parameter names listed under the given section headers of a Google-style docstring."""
+    names: set[str] = set()
+    lines = inspect.cleandoc(doc or "").splitlines()
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        if line.strip() in headers:
+            head_indent = len(line) - len(line.lstrip())
+            entry_indent = None
+            i += 1
+            while i < len(lines):
+                cur = lines[i]
+                if cur.strip():
+                    indent = len(cur) - len(cur.lstrip())
+                    if indent <= head_indent:
+                        break
+                    if entry_indent is None:
+                        entry_indent = indent
+                    if indent == entry_indent:
+                        m = _ENTRY.match(cur)
+                        if m:
+                            names |= {n.strip().lstrip("*") for n in m.group(1).split(",")}
+                i += 1
+            continue
+        i += 1
+    return names
+
+
+def _parameters(func) -> list[str]:
+    try:
+        sig = inspect.signature(func)
+    except (TypeError, ValueError):
+        return []
+    return [p.name for p in sig.parameters.values() if p.name not in ("self", "cls")]
+
+
+def public_objects():
+    """(qualified name, object) of every public module-level function and class in phonenav."""
+    for info in pkgutil.walk_packages(phonenav.__path__, "phonenav."):
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != module.__name__:
+                continue
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                yield f"{module.__name__}.{name}", obj
+
+
+def missing(obj) -> list[str]:
+    """Parameters of ``obj`` its docstring does not name (``["<no docstring>"]`` without one)."""
+    doc = inspect.getdoc(obj) if inspect.isfunction(obj) else obj.__doc__
+    if not doc or not doc.strip():
+        return ["<no docstring>"]
+    if inspect.isclass(obj):
+        if issubclass(obj, BaseException) or issubclass(obj, tuple) and not hasattr(obj, "_fields"):
+            return []
+        params = _parameters(obj)
+        names = documented_names(doc, ("Args:", "Attributes:"))
+    else:
+        params = _parameters(obj)
+        names = documented_names(doc)
+    return [p for p in params if p not in names]
+
+
+def test_docstring_parser_reads_google_sections():
+    doc = """Title.
+
+    Args:
+        a: first.
+        b (int): second,
+            continued.
+        c, d: two at once.
+        *args: more.
+
+    Returns:
+        x: not a parameter.
+    """
+    assert documented_names(doc) == {"a", "b", "c", "d", "args"}
+
+
+def test_every_public_function_and_class_documents_its_parameters():
+    failing = {name: miss for name, obj in public_objects() if (miss := missing(obj))}
+    new = {k: v for k, v in failing.items() if k not in KNOWN_GAPS}
+    existing = {name for name, _ in public_objects()}
+    fixed = sorted((KNOWN_GAPS & existing) - set(failing))
+    assert not new, "undocumented parameters (Google style, Args: section):\n" + "\n".join(
+        f"  {k}: {', '.join(v)}" for k, v in sorted(new.items()))
+    assert not fixed, f"documented now, remove from KNOWN_GAPS: {fixed}"
