@@ -48,9 +48,6 @@ KNOWN_GAPS: set[str] = {
     # phonenav.cli.characterize
     'phonenav.cli.characterize.register', 'phonenav.cli.characterize.run',
     'phonenav.cli.characterize.summary',
-    # phonenav.cli.common
-    'phonenav.cli.common.add_reader_options', 'phonenav.cli.common.load_profile',
-    'phonenav.cli.common.reader_options',
     # phonenav.cli.seed
     'phonenav.cli.seed.filter_experiment', 'phonenav.cli.seed.format_summary',
     'phonenav.cli.seed.navigation_experiment', 'phonenav.cli.seed.register', 'phonenav.cli.seed.run',
@@ -76,6 +73,8 @@ KNOWN_GAPS: set[str] = {
     'phonenav.imu.gauss_markov', 'phonenav.imu.lsb', 'phonenav.imu.mg', 'phonenav.imu.mps_per_rthr',
     'phonenav.imu.mrad', 'phonenav.imu.percent', 'phonenav.imu.preset', 'phonenav.imu.random_walk',
     'phonenav.imu.sample_times', 'phonenav.imu.ug', 'phonenav.imu.ug_per_rthz',
+    # phonenav.io.profile
+    'phonenav.io.profile.check_profile_values',
     # phonenav.motion
     'phonenav.motion.Motion', 'phonenav.motion.box', 'phonenav.motion.bump', 'phonenav.motion.minjerk',
     'phonenav.motion.path', 'phonenav.motion.polygon', 'phonenav.motion.realistic',
@@ -102,10 +101,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.plots.seed.fig_5_3_velocity_x', 'phonenav.plots.seed.fig_5_4_acceleration_x',
     'phonenav.plots.seed.fig_5_5_specific_force', 'phonenav.plots.seed.fig_5_6_angular_rate',
     'phonenav.plots.seed.fig_5_7_euler_method', 'phonenav.plots.seed.fig_nav_run',
-    # phonenav.recording
-    'phonenav.recording.read_profile', 'phonenav.recording.read_recording', 'phonenav.recording.read_truth',
-    'phonenav.recording.write_json', 'phonenav.recording.write_profile',
-    'phonenav.recording.write_recording', 'phonenav.recording.write_truth',
     # phonenav.rests.config
     'phonenav.rests.config.Rest',
     # phonenav.rests.report

@@ -1,0 +1,51 @@
+"""The public API in ``phonenav/__init__.py``: every promised name, and the README's one call
+``phonenav.measure("box.zip", shape="box").summary()`` on a simulated phyphox export."""
+
+import json
+
+import numpy as np
+import pytest
+
+import phonenav
+from phonenav.cli.main import main
+
+PUBLIC = ("read_recording", "ImuData", "SensorProfile", "preset", "simulate", "detect_rests", "run_filter",
+          "measure", "MeasureConfig", "MeasureResult", "characterize", "calibrate", "StudyConfig", "run_study")
+
+
+def test_public_names_are_the_functions_even_after_their_modules_load():
+    import phonenav.characterize  # noqa: F401  (a submodule import must not replace the function)
+    import phonenav.measure  # noqa: F401
+
+    for name in PUBLIC:
+        assert name in phonenav.__all__ and getattr(phonenav, name) is not None, name
+    assert callable(phonenav.measure) and phonenav.measure.__module__ == "phonenav.measure"
+    assert callable(phonenav.characterize) and phonenav.characterize.__module__ == "phonenav.characterize"
+    with pytest.raises(AttributeError):
+        phonenav.no_such_name  # noqa: B018
+
+
+def test_measure_a_file_in_one_call(tmp_path, capsys):
+    rec = str(tmp_path / "box.zip")
+    assert main(["simulate", "--shape", "box", "--size", "0.4", "0.3", "0.2", "--seed", "7", rec]) == 0
+    truth = json.load(open(tmp_path / "box.truth.json"))
+    result = phonenav.measure(rec, shape="box")
+    text = result.summary()
+    assert text.startswith(f"{rec}: box, 6 rests") and "volume" in text
+    for q in ("length", "width", "height"):
+        assert abs(getattr(result, q) - truth[f"{q}_m"]) < 4 * getattr(result, f"{q}_sigma")
+    d = result.to_json()
+    assert d["reliable"] is True and d["length_m"] == result.length and len(d["rests_s"]) == 6
+    np.testing.assert_allclose(d["rests_s"], truth["rests_s"], atol=0.3)
+    assert "<table>" in result._repr_html_()
+
+
+def test_config_refuses_non_physical_options():
+    with pytest.raises(ValueError, match="3 finite numbers"):
+        phonenav.MeasureConfig(lever_arm=(float("nan"),) * 3)
+    with pytest.raises(ValueError, match="within 0.5 m"):
+        phonenav.MeasureConfig(lever_arm=(1e6, 0, 0))
+    with pytest.raises(ValueError, match="placement sigma"):
+        phonenav.MeasureConfig(placement_sigma=-0.001)
+    with pytest.raises(ValueError, match="unknown shape"):
+        phonenav.MeasureConfig(shape="sphere")
