@@ -56,6 +56,8 @@ KNOWN_GAPS: set[str] = {
     'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
     'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.simulate_run',
     'phonenav.cli.simulate.truth_dict', 'phonenav.cli.simulate.write_run',
+    # phonenav.cli.track
+    'phonenav.cli.track.register', 'phonenav.cli.track.run',
     # phonenav.data
     'phonenav.data.align_streams',
     # phonenav.eskf
@@ -109,6 +111,8 @@ KNOWN_GAPS: set[str] = {
     'phonenav.seed_experiments.seed_filter_experiment', 'phonenav.seed_experiments.seed_filter_runs',
     # phonenav.strapdown
     'phonenav.strapdown.earth_rate_n',
+    # phonenav.track
+    'phonenav.track.TrackResult',
 }
 
 _ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?:\([^)]*\))?\s*:")

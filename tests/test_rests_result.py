@@ -177,7 +177,7 @@ def test_still_rest_dropped_by_the_check_comes_back(shape):
 # ------------------------------------------------------------------------ long first/last rests
 
 def _long_rest_box(seed, first, last):
-    from phonenav.pipeline import measure_imu
+    from phonenav.measure import MeasureConfig, measure
 
     rng = np.random.default_rng(700 + seed)
     rd = rng.uniform(1.6, 3.0, 6)
@@ -185,8 +185,8 @@ def _long_rest_box(seed, first, last):
     m = motion.box(0.4, 0.3, 0.2, move_durations=rng.uniform(1.2, 2.8, 5), rest_durations=rd,
                    wobble=np.radians([2.0, 2.0, 2.0]), wobble_cycles=1.0)
     d = imum.simulate_imu(m, PROFILE, rng)
-    res = measure_imu(d, "box", PROFILE)
-    r = res.details["rest_result"]
+    res = measure(d, "box", MeasureConfig(profile=PROFILE))
+    r = res.rests
     # the ZUPT reaches the recording's ends, and within 0.25 s of the move from a long rest
     assert r.zupt_rests[0].t_start == r.rests[0].t_start and r.zupt_rests[-1].t_end == r.rests[-1].t_end
     if first > 10:
