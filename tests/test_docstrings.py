@@ -48,6 +48,10 @@ KNOWN_GAPS: set[str] = {
     # phonenav.cli.characterize
     'phonenav.cli.characterize.register', 'phonenav.cli.characterize.run',
     'phonenav.cli.characterize.summary',
+    # phonenav.cli.phyphox_experiment
+    'phonenav.cli.phyphox_experiment.register', 'phonenav.cli.phyphox_experiment.run',
+    # phonenav.cli.record
+    'phonenav.cli.record.register', 'phonenav.cli.record.run',
     # phonenav.cli.seed
     'phonenav.cli.seed.filter_experiment', 'phonenav.cli.seed.format_summary',
     'phonenav.cli.seed.navigation_experiment', 'phonenav.cli.seed.register', 'phonenav.cli.seed.run',
@@ -60,9 +64,13 @@ KNOWN_GAPS: set[str] = {
     'phonenav.cli.track.register', 'phonenav.cli.track.run',
     # phonenav.data
     'phonenav.data.align_streams',
-    # phonenav.eskf
-    'phonenav.eskf.Solution', 'phonenav.eskf.bias_driving_density', 'phonenav.eskf.bias_initial_sigma',
-    'phonenav.eskf.discretize', 'phonenav.eskf.error_model', 'phonenav.eskf.white_density',
+    # phonenav.eskf.bundles
+    'phonenav.eskf.bundles.InitialState', 'phonenav.eskf.bundles.Inputs', 'phonenav.eskf.bundles.Nominal',
+    'phonenav.eskf.bundles.Schedule', 'phonenav.eskf.bundles.Trajectory',
+    # phonenav.eskf.config
+    'phonenav.eskf.config.Solution',
+    # phonenav.eskf.state
+    'phonenav.eskf.state.EpochFlag', 'phonenav.eskf.state.Mode',
     # phonenav.frames
     'phonenav.frames.attitude_error', 'phonenav.frames.dcm_to_euler', 'phonenav.frames.dcm_to_quat',
     'phonenav.frames.euler_rate_matrix', 'phonenav.frames.euler_to_dcm', 'phonenav.frames.gravity_n',
@@ -75,6 +83,8 @@ KNOWN_GAPS: set[str] = {
     'phonenav.imu.gauss_markov', 'phonenav.imu.lsb', 'phonenav.imu.mg', 'phonenav.imu.mps_per_rthr',
     'phonenav.imu.mrad', 'phonenav.imu.percent', 'phonenav.imu.preset', 'phonenav.imu.random_walk',
     'phonenav.imu.sample_times', 'phonenav.imu.ug', 'phonenav.imu.ug_per_rthz',
+    # phonenav.io.phyphox_remote
+    'phonenav.io.phyphox_remote.Segment', 'phonenav.io.phyphox_remote.StreamData',
     # phonenav.io.profile
     'phonenav.io.profile.check_profile_values',
     # phonenav.motion

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .data import ImuData, align_streams
-from .geometry import REQUIRED_RESTS
+from .shapes import SHAPES
 
 #: Hold the phone still this long on each corner before moving on, s (the protocol's ~2 s).
 TARGET_REST_S = 2.0
@@ -53,8 +53,8 @@ def rests_needed(shape: str, n_rests: int | None = None) -> int | None:
         shape: the shape measured.
         n_rests: the user's count for a polygon (corners + 1, closing at the first) or a path.
     """
-    if shape in ("rectangle", "box"):
-        return REQUIRED_RESTS[shape]
+    if SHAPES[shape].exact:
+        return SHAPES[shape].n_rests
     return n_rests
 
 

@@ -247,7 +247,7 @@ def run(args) -> int:
     from ..io import write_json
     from .common import load_profile
     from .main import UsageError
-    from .measure import measure_file, summary_lines
+    from .measure import measure_file
 
     try:
         host, port = parse_address(args.phyphox)
@@ -287,9 +287,9 @@ def run(args) -> int:
     if args.no_measure:
         return 0
     m = measure_file(out, args.shape, profile, progress=False)
-    print("\n".join(summary_lines(m, out)))
+    print(m.summary())
     if args.json:
-        write_json(args.json, m.to_json_dict())
+        write_json(args.json, m.to_json())
         print(f"wrote {args.json}")
     return 0
 
