@@ -84,3 +84,13 @@ def test_cli_track_json_csv_and_bad_input(tmp_path, capsys):
     assert main(["track", str(bad), "--mount", "foot"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "still.csv" in err[0] and "not a walk" in err[0]
+
+
+def test_level_floor_aid_only_on_a_level_walk():
+    truth, imu = simulate_walk(21, n_strides=5, rate_hz=100.0, rise_m=0.34)  # stairs: 2 x 17 cm per stride
+    res = track(imu, "foot")
+    assert not res.level_floor and "level-floor" not in [w.code for w in res.warnings]
+    assert res.final_displacement[2] == pytest.approx(5 * 0.34, abs=3 * res.std_p[-1, 2] + 0.01)
+    truth, imu = simulate_walk(21, n_strides=5, rate_hz=100.0)
+    res = track(imu, "foot")
+    assert res.level_floor and "level-floor" in [w.code for w in res.warnings]

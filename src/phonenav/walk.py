@@ -53,7 +53,7 @@ def foot_walk(rng, n_strides: int = 10, rate_hz: float = 200.0, stand_s: float =
               toe_deg=(35.0, 50.0), heel_deg=(15.0, 25.0), roll_deg=(1.0, 4.0),
               clearance_m=(0.08, 0.14), impact_g=(1.5, 3.0), impact_hz=(15.0, 25.0),
               impact_tau_s=0.008, micro_m=(0.1e-3, 0.3e-3), micro_hz=(3.0, 8.0),
-              settle_mps: float = 0.01) -> Truth:
+              settle_mps: float = 0.01, rise_m: float = 0.0) -> Truth:
     """A foot-mounted walk, all random draws from ``rng`` (module docstring for the model).
 
     Args:
@@ -74,6 +74,7 @@ def foot_walk(rng, n_strides: int = 10, rate_hz: float = 200.0, stand_s: float =
         micro_m: range of the stance micro-motion amplitude per axis, m.
         micro_hz: range of its frequency, Hz.
         settle_mps: a stance starts when the impact's velocity envelope falls below this, m/s.
+        rise_m: height gained per stride (stairs: two steps of ~0.17 m per stride), m.
     """
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)
@@ -95,7 +96,7 @@ def foot_walk(rng, n_strides: int = 10, rate_hz: float = 200.0, stand_s: float =
     P = np.zeros((K + 1, 3))
     for k in range(K):
         h = psi[k] + 0.5 * dpsi[k]
-        P[k + 1] = P[k] + length[k] * np.array([np.cos(h), np.sin(h), 0.0])
+        P[k + 1] = P[k] + length[k] * np.array([np.cos(h), np.sin(h), 0.0]) + [0.0, 0.0, rise_m]
     t_off = np.empty(K)  # heel-off (swing start) times
     t = stand_s
     for k in range(K):
