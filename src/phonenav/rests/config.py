@@ -33,6 +33,8 @@ class RestConfig:
         noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
         quiet_window_s: window of the noise estimate from data, s.
         quiet_quantile: quantile of window variances taken as the rest noise.
+        tremor_smooth_s: sigma of the Gaussian smoothing under which a hand-held phone is still
+            (its tremor is at 5-10 Hz), s; rests are also sought there (:mod:`.handheld`); 0: not.
     """
 
     window_s: float = 0.1
@@ -57,6 +59,7 @@ class RestConfig:
     noise_scale: float = 1.0
     quiet_window_s: float = 0.5
     quiet_quantile: float = 0.1
+    tremor_smooth_s: float = 0.12
 
     @classmethod
     def phone(cls, **kw) -> "RestConfig":
@@ -76,7 +79,7 @@ class RestConfig:
         """
         base = dict(window_s=0.03, p_false=1e-3, p_seed=0.5, ref_window_s=0.0, p_velocity=0.0,
                     min_rest_s=0.04, refine_s=0.03, refine_out_s=0.03, refine_ref_s=0.02,
-                    refine_max_shift_s=0.03, quiet_window_s=0.1, quiet_quantile=0.1)
+                    refine_max_shift_s=0.03, quiet_window_s=0.1, quiet_quantile=0.1, tremor_smooth_s=0.0)
         base.update(kw)
         return cls(**base)
 

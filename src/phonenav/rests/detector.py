@@ -55,7 +55,7 @@ O(N) numpy plus one numba loop for ``C_k`` (about 1 s per 10^6 samples).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
@@ -178,7 +178,7 @@ def _reference_statistic(F, sa, cand_sums, mask, short, long):
     return D
 
 
-def _velocity_check(F, wb, t, mask, sa, cfg, g):
+def _velocity_check(F, wb, t, mask, sa, cfg, g, impacts=()):
     """Drop rests reached with a velocity or with an unexplained jump of the reference ``F``.
 
     The test between two rests ``i < j`` (means ``F_1`` over the last ``ref_samples`` of ``i``,
@@ -201,7 +201,8 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
     (or with its only one, at the end) while they fail with each other too is kept but reported:
     the test cannot tell which is wrong (a large accelerometer bias turning with the phone does
     this). Returns ``(mask, flagged)``, ``flagged`` the ``(i_start, i_end, reason, dropped)`` of the
-    dropped and the doubtful candidates.
+    dropped and the doubtful candidates. A gap holding an impact (sample indices ``impacts``) is
+    not tested: the velocity across an impact is unknown.
     """
     seg = _segments(mask)
     if len(seg) < 2:
@@ -213,10 +214,13 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g):
     cdt2 = _csum(dt**2)
     cth = _csum(np.linalg.norm(wb, axis=1) * dt)
     thr = stats.chi2.isf(cfg.p_velocity, 3)
+    hits = np.sort(np.asarray(impacts, dtype=np.int64))
 
     def fails(i, j):
         a0, a1 = seg[i]
         b0, b1 = seg[j]
+        if np.searchsorted(hits, a1 - 1) < np.searchsorted(hits, b0, side="right"):
+            return None
         na, nb = min(a1 - a0, cfg.ref_samples), min(b1 - b0, cfg.ref_samples)
         ga = F[a1 - na:a1].mean(axis=0)
         gb = F[b0:b0 + nb].mean(axis=0)
@@ -271,7 +275,8 @@ def _confirm_gaps(mask, ratio):
 
 
 def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
-                   noise: NoiseLevels | None = None) -> RestStatistic:
+                   noise: NoiseLevels | None = None, compensated: np.ndarray | None = None,
+                   impacts=()) -> RestStatistic:
     """Per-sample window statistic ``T_k``, reference statistic ``D_k``, thresholds and the rest mask.
 
     The gyro bias is estimated twice: from the quiet windows, then as the mean gyro over the window
@@ -283,14 +288,17 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
         profile: sensor profile giving the noise sigmas, or None to estimate them from the data.
         noise: noise levels already estimated (:func:`~phonenav.rests.noise.estimate_noise`);
             overrides ``profile``.
+        compensated: (N, 3) the gyro-compensated specific force ``F`` (m/s^2) to test instead of
+            computing it from ``imu`` (e.g. low-passed at full rate, then decimated).
+        impacts: sample indices of impacts: the velocity check does not test across them.
     """
     cfg = config or RestConfig()
     if noise is None:
         noise = estimate_noise(imu, cfg, profile)
-    cand = _candidates(imu, cfg, noise)[-1]
+    cand = _candidates(imu, cfg, noise, compensated)[-1]
     if cand.sum() >= 2:
         noise = replace(noise, gyro_bias=imu.gyro[cand].mean(axis=0))
-    F, wb, T, dof, thr, ratio_T, cand = _candidates(imu, cfg, noise)
+    F, wb, T, dof, thr, ratio_T, cand = _candidates(imu, cfg, noise, compensated)
     t = imu.t
     fs = imu.rate_hz
     sa = noise.sigma_accel
@@ -318,7 +326,7 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
     rejected = ()
     if cfg.p_velocity > 0:
         g = float(np.median(np.linalg.norm(imu.accel[::max(1, n // 10000)], axis=1)))
-        mask, rejected = _velocity_check(F, wb, t, mask, sa, cfg, g)
+        mask, rejected = _velocity_check(F, wb, t, mask, sa, cfg, g, impacts)
     for _ in range(cfg.refine_passes if cfg.refine_s > 0 else 0):
         mask = _refine_boundaries(F, wb, t, mask, sa, noise.sigma_gyro, cfg, fs)
     return RestStatistic(t, T, dof, thr, D, dthr, mask, noise, rejected)
@@ -386,11 +394,12 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
     return _mask_from(out, n)
 
 
-def _candidates(imu: ImuData, cfg: RestConfig, noise: NoiseLevels):
+def _candidates(imu: ImuData, cfg: RestConfig, noise: NoiseLevels, F=None):
     """Window test: ``F``, bias-free gyro, ``T``, dof, threshold, ``T``/confirm level, candidate mask."""
     t = imu.t
     wb = imu.gyro - noise.gyro_bias
-    F = gyro_compensated_accel(imu, noise.gyro_bias)
+    if F is None:
+        F = gyro_compensated_accel(imu, noise.gyro_bias)
     w = _samples(cfg.window_s, imu.rate_hz, 2)
     T, dof = _window_statistic(F, wb, noise.sigma_accel, noise.sigma_gyro, w)
     thr = _chi2_isf(cfg.p_false, dof)

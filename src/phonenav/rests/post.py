@@ -30,23 +30,33 @@ REFINE_EDGE_S = 1.0
 #: the velocity check drops it, where no rest count can decide (path, polygon).
 STILL_EVIDENCE_S = 1.0
 
+#: A move between corners longer than this (s) is slow: its error grows as T^1.5.
+SLOW_MOVE_S = 3.0
+
 #: Rests whose detector confidence is below this get a notice.
 LOW_CONFIDENCE = 0.5
 
 
-def group_jolts(rests, max_gap_s: float = JOLT_MAX_S) -> list[list[int]]:
+def group_jolts(rests, max_gap_s: float = JOLT_MAX_S, impacts=(), impact_gap_s: float = 1.0) -> list[list[int]]:
     """Consecutive rests separated by less than ``max_gap_s`` of motion, as groups of indices.
 
     Each group is one corner of the protocol; a group of two or more means the phone was jolted
-    while it lay there (it is still filtered as separate rests, with no ZUPT during the jolt).
+    while it lay there (it is still filtered as separate rests, with no ZUPT during the jolt). A
+    gap up to ``impact_gap_s`` that holds an impact (lifted and dropped, a bounce) joins too.
 
     Args:
         rests: rests in time order (anything with ``t_start``/``t_end`` in s).
         max_gap_s: longest motion (s) between two rests of one corner.
+        impacts: times (s) of impacts.
+        impact_gap_s: longest motion (s) holding an impact between two rests of one corner.
     """
+    hits = np.sort(np.asarray(impacts, float))
     groups: list[list[int]] = []
     for k, r in enumerate(rests):
-        if groups and r.t_start - rests[groups[-1][-1]].t_end < max_gap_s:
+        prev = rests[groups[-1][-1]] if groups else None
+        gap = r.t_start - prev.t_end if prev is not None else np.inf
+        struck = prev is not None and np.searchsorted(hits, prev.t_end) < np.searchsorted(hits, r.t_start, side="right")
+        if gap < max_gap_s or (struck and gap < impact_gap_s):
             groups[-1].append(k)
         else:
             groups.append([k])

@@ -15,8 +15,11 @@ import numpy as np
 from ..data import ImuData, Notice
 from .config import Rest, RestConfig
 from .detector import rest_statistic, rests_of
+from ..units import G0
+from .handheld import TREMOR_BAND_RATIO, TREMOR_VARIANCE_RATIO, Tremor
 from .noise import NoiseLevels, adapt_profile, noise_from_data, noise_from_profile, scaled
-from .post import JOLT_MAX_S, STILL_EVIDENCE_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
+from .impacts import IMPACT_MERGE_S, clipped_samples, find_impacts
+from .post import JOLT_MAX_S, SLOW_MOVE_S, STILL_EVIDENCE_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
 
 
 @dataclass(frozen=True)
@@ -79,8 +82,11 @@ class RestResult:
         rests: the rests in time order (detector boundaries), each a :class:`Rest`.
         zupt_rests: the same rests (same order and length) cut back to the samples on which a
             zero-velocity update is safe (refined and trimmed next to moves).
-        zupt_sigma: per rest (aligned with ``rests``), the velocity sigma (m/s) a ZUPT there
-            should use, or None for the filter's default.
+        zupt_sigma: per rest (aligned with ``rests``), the velocity sigma (m/s, per axis) a ZUPT
+            there should allow: the tremor velocity measured in its ZUPT interval for a hand-held
+            rest, 0.0 for a still one (the filter's own default applies).
+        hold_sigma: per rest, the rms displacement (m, per axis) of the hand's tremor in its ZUPT
+            interval: the phone held its corner to within this (0.0 for a still rest).
         groups: indices into ``rests``, one tuple per corner (more than one: a jolt split it).
         corners: per group, the index of its longest rest (the one that gives the corner).
         jolts: the jolts merged into corners.
@@ -99,6 +105,7 @@ class RestResult:
     zupt_sigma: tuple
     groups: tuple
     corners: tuple
+    hold_sigma: tuple = ()
     jolts: tuple = ()
     rejected: tuple = ()
     impacts: tuple = ()
@@ -120,6 +127,21 @@ class RestResult:
             t0: time origin, s (the recording's first sample for ``rests_s``).
         """
         return [[self.rests[g[0]].t_start - t0, self.rests[g[-1]].t_end - t0] for g in self.groups]
+
+
+def _without_tremor(data: NoiseLevels, band: NoiseLevels | None):
+    """``(data, for_adapting)``: ``data`` with each sigma replaced by its low-passed band's where
+    it exceeds that :data:`~.handheld.TREMOR_BAND_RATIO` times (the excess is a hand's tremor, not
+    sensor noise), and the same with those sigmas 0 (such rests cannot show the sensor's noise, so
+    the profile is not adapted to them)."""
+    if band is None:
+        return data, data
+    out, adapt = data, data
+    for name in ("sigma_accel", "sigma_gyro"):
+        if getattr(data, name) > TREMOR_BAND_RATIO * getattr(band, name):
+            out = replace(out, **{name: getattr(band, name)}, warnings=())
+            adapt = replace(adapt, **{name: 0.0}, warnings=())
+    return out, adapt
 
 
 def _overlaps(rest, spans) -> bool:
@@ -152,7 +174,10 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     velocity check dropped still periods: with an exact count (``exact``) that the corners do not
     fit, a retry without the check, kept if it fits and finds more; without one, each dropped
     period lasting ``still_s`` or more is used as a rest (notice ``rest-restored``). Still periods
-    dropped in the end are reported (``rejected``, notice ``rest-rejected``). Then jolt grouping (:func:`~.post.group_jolts`, gaps below ``jolt_max_s``); the ZUPT
+    dropped in the end are reported (``rejected``, notice ``rest-rejected``). Rests of a phone
+    held by hand are sought on the low-passed data (:mod:`.handheld`) where the full-rate detector
+    found none, and each rest's tremor velocity is measured (``zupt_sigma``, notice
+    ``hand-held``). Then jolt grouping (:func:`~.post.group_jolts`, gaps below ``jolt_max_s``); the ZUPT
     intervals (:func:`~.post.refine_rests` then :func:`~.post.trim_rests` by ``margin_s``; none
     when ``margin_s <= 0``).
 
@@ -177,29 +202,44 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     fs = imu.rate_hz
     notices: list[Notice] = []
     data = noise_from_data(imu, cfg)
+    tremor = None
+    if cfg.tremor_smooth_s > 0 and len(imu) > 16:
+        tremor = Tremor(imu, data.gyro_bias, cfg.tremor_smooth_s)
+        data, for_adapting = _without_tremor(data, tremor.band_noise(cfg))
+    else:
+        for_adapting = data
     if profile is not None and adapt_noise:
-        profile, adapted = adapt_profile(profile, data, fs)
+        profile, adapted = adapt_profile(profile, for_adapting, fs)
         notices += adapted
     if profile is not None:
         noise = scaled(noise_from_profile(profile, fs, data.gyro_bias), cfg.noise_scale)
     else:
         noise = scaled(data, cfg.noise_scale)
         notices += [Notice("noise-implausible", w) for w in data.warnings]
+    t = imu.t
+    t0 = float(t[0])
+    clip = clipped_samples(imu)
+    hits = find_impacts(imu, clip)
+    impacts = tuple(Impact(float(t[i]), peak, c, i) for i, peak, c in hits)
+    hit_idx = [x.i for x in impacts]
+
+    def grouped(rs):
+        return group_jolts(list(rs), jolt_max_s, [x.t for x in impacts], IMPACT_MERGE_S)
+
     rejected: tuple = ()
     velocity_check = True
     if rests is None:
-        st = rest_statistic(imu, cfg, noise=noise)
+        st = rest_statistic(imu, cfg, noise=noise, impacts=hit_idx)
         found = rests_of(imu, st, cfg)
         flagged = st.rejected
-        t = imu.t
         dropped = [(a, b, why) for a, b, why, gone in flagged if gone]
-        fits = count_fits(len(group_jolts(found, jolt_max_s)), n_expected, exact)
+        fits = count_fits(len(grouped(found)), n_expected, exact)
         if dropped and (not fits or not exact):
             cfg_off = replace(cfg, p_velocity=0.0)
-            st_off = rest_statistic(imu, cfg_off, noise=noise)
+            st_off = rest_statistic(imu, cfg_off, noise=noise, impacts=hit_idx)
             retry = rests_of(imu, st_off, cfg_off)
             if exact:
-                if count_fits(len(group_jolts(retry, jolt_max_s)), n_expected, exact) and len(retry) > len(found):
+                if count_fits(len(grouped(retry)), n_expected, exact) and len(retry) > len(found):
                     notices.append(Notice(
                         "velocity-check-off",
                         f"{len(retry) - len(found)} rest(s) were found only without the detector's velocity "
@@ -212,7 +252,6 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
                 still = [(a, b, why) for a, b, why in dropped if t[b - 1] - t[a] >= still_s]
                 back = [r for r in retry if _overlaps(r, [(a, b) for a, b, _ in still])]
                 if back:
-                    t0 = float(t[0])
                     when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s" for r in back)
                     notices.append(Notice(
                         "rest-restored",
@@ -221,10 +260,14 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
                     found = sorted([r for r in retry if _overlaps(r, [(x.i_start, x.i_end) for x in found])] + back,
                                    key=lambda r: r.i_start)
                     dropped = [d for d in dropped if d not in still]
+        if tremor is not None:
+            taken = [(x.i_start, x.i_end) for x in found] + [(a, b) for a, b, _ in dropped]
+            held = [h for h in tremor.rests(cfg, profile, [x.t for x in impacts]) if not _overlaps(h, taken)
+                    and tremor.variance_ratio(h, st.noise.sigma_accel) > TREMOR_VARIANCE_RATIO]
+            found = sorted(list(found) + held, key=lambda r: r.i_start)
         rests = found
         noise = st.noise
         rejected = tuple(RejectedRest(float(t[a]), float(t[b - 1]), a, b, why) for a, b, why in dropped)
-        t0 = float(t[0])
         if rejected:
             when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s ({r.reason})" for r in rejected[:12])
             notices.append(Notice(
@@ -239,17 +282,45 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
                 f"the detector's velocity check could not decide whether {len(doubt)} rest(s) were still "
                 f"({when}; a large accelerometer bias turning with the phone?): used as rests"))
     rests = tuple(rests)
-    groups = tuple(tuple(g) for g in group_jolts(list(rests), jolt_max_s))
+    groups = tuple(tuple(g) for g in grouped(rests))
     corners = tuple(max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups)
     jolts = tuple(Jolt(rests[k].t_end, rests[k + 1].t_start, gi)
                   for gi, g in enumerate(groups) for k in g[:-1])
     zupt = tuple(trim_rests(refine_rests(imu, rests), imu.t, margin_s)) if margin_s > 0 else rests
-    t0 = float(imu.t[0])
+    sigma = hold = (0.0,) * len(rests)
+    if tremor is not None and rests:
+        sigma = tuple(tremor.velocity_sigma(z, noise.sigma_accel) for z in zupt)
+        hold = tuple(tremor.displacement_sigma(z, noise.sigma_accel) for z in zupt)
+        shaky = [k for k, s in enumerate(sigma) if s > 0]
+        if shaky:
+            when = ", ".join(f"{rests[k].t_start - t0:.1f}-{rests[k].t_end - t0:.1f} s" for k in shaky[:12])
+            notices.append(Notice(
+                "hand-held",
+                f"{len(shaky)} rest(s) were held by hand ({when}{', ...' if len(shaky) > 12 else ''}; tremor "
+                f"velocity {min(sigma[k] for k in shaky) * 1e3:.1f}-{max(sigma[k] for k in shaky) * 1e3:.1f} mm/s "
+                "rms): their zero-velocity updates allow that velocity", "info"))
     for k, r in enumerate(rests):
         if r.confidence < LOW_CONFIDENCE:
             notices.append(Notice(
                 "rest-doubtful", f"rest {k + 1} ({r.t_start - t0:.1f}-{r.t_end - t0:.1f} s) is doubtful "
                 f"(confidence {r.confidence:.2f}): the phone may not have been still"))
-    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=(None,) * len(rests), groups=groups,
-                      corners=corners, jolts=jolts, rejected=rejected, noise=noise, noise_data=data,
+    if impacts:
+        what = ", ".join(f"{x.t - t0:.2f} s ({'>= ' if x.clipped else ''}{x.peak_g:.1f} g{', clipped' if x.clipped else ''})"
+                         for x in impacts[:12])
+        clipped_note = (f"; {int(clip.sum())} accelerometer sample(s) at its range "
+                        f"(+-{np.abs(imu.accel[clip]).max() / G0:.1f} g)") if clip.any() else ""
+        notices.append(Notice(
+            "impact", f"{len(impacts)} impact(s) at {what}{', ...' if len(impacts) > 12 else ''}{clipped_note}: "
+            "the phone was set down hard; the velocity across an impact is not measured (set it down gently)"))
+    slow = [(rests[g[-1]].t_end, rests[h[0]].t_start) for g, h in zip(groups[:-1], groups[1:])
+            if rests[h[0]].t_start - rests[g[-1]].t_end > SLOW_MOVE_S]
+    if slow:
+        longest = max(b - a for a, b in slow)
+        notices.append(Notice(
+            "slow-move", f"{len(slow)} move(s) between corners took over {SLOW_MOVE_S:.0f} s (longest "
+            f"{longest:.1f} s, {', '.join(f'{a - t0:.1f}-{b - t0:.1f} s' for a, b in slow[:6])}): the position "
+            f"error from the sensor biases and the tilt grows as T^1.5 ({(longest / 1.5) ** 1.5:.1f} times that of a "
+            "1.5 s move); move briskly from corner to corner (1-2 s)"))
+    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=sigma, hold_sigma=hold, groups=groups,
+                      corners=corners, jolts=jolts, rejected=rejected, impacts=impacts, noise=noise, noise_data=data,
                       profile=profile, velocity_check=velocity_check, notices=tuple(notices))
