@@ -9,6 +9,7 @@ Usage: ``python benchmarks/bench_montecarlo.py [N_RUNS]`` (default 200).
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 
@@ -35,7 +36,7 @@ def run(n_runs: int = N_RUNS) -> dict:
     res = accuracy.run_study(cfg, workers=workers)
     wall = time.perf_counter() - t0
     t1 = time.perf_counter()
-    accuracy.run_study(accuracy.dataclasses.replace(cfg, n_runs=20), workers=1)
+    accuracy.run_study(dataclasses.replace(cfg, n_runs=20), workers=1)
     serial = (time.perf_counter() - t1) / 20
     durations = [r["duration_s"] for r in res.runs]
     sides = res.stats("sides")

@@ -227,15 +227,13 @@ class FakePhyphoxServer:
 def simulated_box(seed: int = 4, size=(0.35, 0.25, 0.15)):
     """A simulated box recording (smartphone preset) as phyphox would hold it: separately clocked
     ``{"accel": (t, xyz), "gyro": (t, xyz)}`` from t = 0, and the ImuData."""
-    from phonenav.imu import preset, simulate_imu
+    from phonenav.imu import preset, simulate
     from phonenav.motion import realistic
 
     rng = np.random.default_rng(seed)
     motion = realistic("box", size, rng)
-    imu = simulate_imu(motion, preset("smartphone"), rng)
-    s = imu.meta["streams"]
-    return {"accel": (np.asarray(s["t_accel"]), np.asarray(s["accel"])),
-            "gyro": (np.asarray(s["t_gyro"]), np.asarray(s["gyro"]))}, imu
+    sim = simulate(motion, preset("smartphone"), rng)
+    return sim.truth.streams.as_dict(), sim.imu
 
 
 def as_received(streams):

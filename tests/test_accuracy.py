@@ -3,6 +3,7 @@ matching, the error budget's one-source-on configurations, a small seeded Monte 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -29,10 +30,10 @@ def test_same_seed_same_results_whatever_the_worker_count():
     two = acc.run_study(cfg, workers=2)
     assert _json(one) == _json(two)
     # a run depends on (seed, index) only: the first 3 runs of a 3-run study are the same runs
-    three = acc.run_study(acc.dataclasses.replace(cfg, n_runs=3), workers=1)
+    three = acc.run_study(dataclasses.replace(cfg, n_runs=3), workers=1)
     assert json.dumps(three.runs) == json.dumps(one.runs[:3])
     # and a different seed gives different sizes
-    other = acc.run_study(acc.dataclasses.replace(cfg, n_runs=2, seed=12), workers=1)
+    other = acc.run_study(dataclasses.replace(cfg, n_runs=2, seed=12), workers=1)
     assert other.runs[0]["size"] != one.runs[0]["size"]
 
 

@@ -251,9 +251,10 @@ def test_temperature_with_simulate_imu():
     z = np.zeros((n, 3))
     truth = Truth(t, z, z, z, np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z)
     prof = imu_mod.SensorProfile(accel_noise_density=NA, gyro_noise_density=NG, accel_bias_temp_coeff=1e-3, gyro_bias_temp_coeff=2e-5)
-    imu = imu_mod.simulate_imu(truth, prof, np.random.default_rng(11), temperature=lambda tt: 20 + 10 * tt / tt[-1])
+    sim = imu_mod.simulate(truth, prof, np.random.default_rng(11), temperature=lambda tt: 20 + 10 * tt / tt[-1])
+    imu = sim.imu
     c = C.characterize(imu, g=G)
-    e = imu.meta["true_errors"]
+    e = sim.truth.errors
     tf = c.temperature
     assert np.all(np.abs(tf.accel_coeff - e.accel_bias_temp_coeff) < 3 * tf.accel_sigma)
     assert np.all(np.abs(tf.gyro_coeff - e.gyro_bias_temp_coeff) < 3 * tf.gyro_sigma)
@@ -380,14 +381,15 @@ def test_profile_round_trip_through_simulate_imu():
         accel_noise_density=NA, gyro_noise_density=NG, accel_bias_instability=2e-3, gyro_bias_instability=1e-4,
         accel_bias_tau=60.0, gyro_bias_tau=60.0, accel_bias_sigma=0.05, gyro_bias_sigma=5e-3,
     )
-    imu = imu_mod.simulate_imu(truth, P, np.random.default_rng(18))
+    sim = imu_mod.simulate(truth, P, np.random.default_rng(18))
+    imu = sim.imu
     c = C.characterize(imu, g=G)
     q = c.to_profile(base=P)
     assert abs(q.accel_noise_density / NA - 1) < 0.1 and abs(q.gyro_noise_density / NG - 1) < 0.1
     assert abs(q.accel_bias_instability / 2e-3 - 1) < 0.3 and abs(q.gyro_bias_instability / 1e-4 - 1) < 0.3
     assert 30 < q.accel_bias_tau < 120 and 30 < q.gyro_bias_tau < 120
     assert q.accel_rate_random_walk == 0.0 and q.sources["accel_bias_tau"].startswith("measured")
-    e = imu.meta["true_errors"]
+    e = sim.truth.errors
     assert np.all(np.abs(c.gyro.bias - e.gyro_bias) < 3 * c.gyro.bias_se)
     assert np.all(np.abs(c.accel.bias - e.accel_bias) < 3 * c.accel.bias_se)
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from phonenav.cli.main import main
-from phonenav.imu import preset, simulate_imu
+from phonenav.imu import preset, simulate, simulate_imu
 from phonenav.measure import MeasureConfig, measure
 from phonenav.motion import realistic
 from phonenav.rests import trim_rests
@@ -335,10 +335,11 @@ def test_sensor_error_jacobian_matches_the_filtered_effect():
     for seed in range(6):
         mo = realistic("box", np.random.default_rng([seed, 7]).uniform(0.1, 0.6, 3), np.random.default_rng(seed))
         i0 = simulate_imu(mo, base, np.random.default_rng(1000 + seed))
-        i1 = simulate_imu(mo, full, np.random.default_rng(1000 + seed))
+        sim1 = simulate(mo, full, np.random.default_rng(1000 + seed))
+        i1 = sim1.imu
         m0 = measure(i0, "box", MeasureConfig(profile=full))
         m1 = measure(i1, "box", MeasureConfig(profile=full), rests=m0.rests.rests)
-        te = i1.meta["true_errors"]
+        te = sim1.truth.errors
         e = np.r_[(te.accel_matrix() - np.eye(3)).ravel(), (te.gyro_matrix() - np.eye(3)).ravel()]
         zr = trim_rests(refine_rests(i1, m0.rests.rests), i1.t)
         idx = np.array([[r.i_start, r.i_end - 1] for r in zr])

@@ -21,13 +21,34 @@ import phonenav
 #: Public objects that do not document every parameter yet, grouped by module; the module's owner
 #: empties its group (document the parameters under ``Args:``, then delete the names here).
 KNOWN_GAPS: set[str] = {
-    # phonenav.accuracy
-    'phonenav.accuracy.BudgetResult', 'phonenav.accuracy.StudyConfig', 'phonenav.accuracy.StudyResult',
-    'phonenav.accuracy.budget_studies', 'phonenav.accuracy.build_run', 'phonenav.accuracy.error_stats',
-    'phonenav.accuracy.format_budget', 'phonenav.accuracy.format_table', 'phonenav.accuracy.match_rests',
-    'phonenav.accuracy.measure_known', 'phonenav.accuracy.measure_run', 'phonenav.accuracy.run_budget',
-    'phonenav.accuracy.run_rngs', 'phonenav.accuracy.run_size', 'phonenav.accuracy.run_studies',
-    'phonenav.accuracy.run_study', 'phonenav.accuracy.simulate_run', 'phonenav.accuracy.true_values',
+    # phonenav.accuracy.budget
+    'phonenav.accuracy.budget.BudgetResult', 'phonenav.accuracy.budget.budget_studies',
+    'phonenav.accuracy.budget.format_budget', 'phonenav.accuracy.budget.run_budget',
+    # phonenav.accuracy.stats
+    'phonenav.accuracy.stats.StudyResult', 'phonenav.accuracy.stats.error_stats',
+    'phonenav.accuracy.stats.format_table',
+    # phonenav.accuracy.study
+    'phonenav.accuracy.study.match_rests', 'phonenav.accuracy.study.measure_known',
+    'phonenav.accuracy.study.measure_run', 'phonenav.accuracy.study.run_rngs',
+    'phonenav.accuracy.study.run_size', 'phonenav.accuracy.study.run_studies',
+    'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
+    # phonenav.imu.errors
+    'phonenav.imu.errors.TrueErrors', 'phonenav.imu.errors.draw_errors', 'phonenav.imu.errors.gauss_markov',
+    'phonenav.imu.errors.random_walk',
+    # phonenav.imu.profiles
+    'phonenav.imu.profiles.SensorProfile', 'phonenav.imu.profiles.deg_per_hr',
+    'phonenav.imu.profiles.deg_per_rthr', 'phonenav.imu.profiles.dps', 'phonenav.imu.profiles.dps_per_rthz',
+    'phonenav.imu.profiles.lsb', 'phonenav.imu.profiles.mg', 'phonenav.imu.profiles.mps_per_rthr',
+    'phonenav.imu.profiles.mrad', 'phonenav.imu.profiles.percent', 'phonenav.imu.profiles.preset',
+    'phonenav.imu.profiles.ug', 'phonenav.imu.profiles.ug_per_rthz',
+    # phonenav.imu.simulate
+    'phonenav.imu.simulate.sample_times',
+    # phonenav.motion.core
+    'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
+    'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',
+    # phonenav.motion.scenes
+    'phonenav.motion.scenes.box', 'phonenav.motion.scenes.path', 'phonenav.motion.scenes.polygon',
+    'phonenav.motion.scenes.realistic', 'phonenav.motion.scenes.rectangle',
     # phonenav.characterize
     'phonenav.characterize.AllanResult', 'phonenav.characterize.Calibration',
     'phonenav.characterize.Characterization', 'phonenav.characterize.NoiseFit',
@@ -77,20 +98,10 @@ KNOWN_GAPS: set[str] = {
     'phonenav.frames.orthonormalize', 'phonenav.frames.quat_to_dcm', 'phonenav.frames.rot_x',
     'phonenav.frames.rot_y', 'phonenav.frames.rot_z', 'phonenav.frames.skew', 'phonenav.frames.so3_exp',
     'phonenav.frames.so3_log', 'phonenav.frames.unskew',
-    # phonenav.imu
-    'phonenav.imu.SensorProfile', 'phonenav.imu.TrueErrors', 'phonenav.imu.deg_per_hr',
-    'phonenav.imu.deg_per_rthr', 'phonenav.imu.dps', 'phonenav.imu.dps_per_rthz', 'phonenav.imu.draw_errors',
-    'phonenav.imu.gauss_markov', 'phonenav.imu.lsb', 'phonenav.imu.mg', 'phonenav.imu.mps_per_rthr',
-    'phonenav.imu.mrad', 'phonenav.imu.percent', 'phonenav.imu.preset', 'phonenav.imu.random_walk',
-    'phonenav.imu.sample_times', 'phonenav.imu.ug', 'phonenav.imu.ug_per_rthz',
     # phonenav.io.phyphox_remote
     'phonenav.io.phyphox_remote.Segment', 'phonenav.io.phyphox_remote.StreamData',
     # phonenav.io.profile
     'phonenav.io.profile.check_profile_values',
-    # phonenav.motion
-    'phonenav.motion.Motion', 'phonenav.motion.box', 'phonenav.motion.bump', 'phonenav.motion.minjerk',
-    'phonenav.motion.path', 'phonenav.motion.polygon', 'phonenav.motion.realistic',
-    'phonenav.motion.rectangle', 'phonenav.motion.scenario', 'phonenav.motion.sine_profile',
     # phonenav.platforms
     'phonenav.platforms.PlatformRun', 'phonenav.platforms.one_axis', 'phonenav.platforms.one_axis_error',
     'phonenav.platforms.one_axis_error_rhs', 'phonenav.platforms.one_axis_rhs', 'phonenav.platforms.rot2',

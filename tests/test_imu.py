@@ -21,7 +21,7 @@ from phonenav.frames import euler_to_dcm, so3_exp
 from phonenav.imu import (
     PRESETS, SOURCES, UNITS, SensorProfile, deg_per_hr, deg_per_rthr, dps, dps_per_rthz, draw_errors,
     gauss_markov, lsb, mg, mps_per_rthr, mrad, percent, preset, random_walk, sample_times,
-    simulate_imu, ug, ug_per_rthz,
+    simulate, simulate_imu, ug, ug_per_rthz,
 )
 from phonenav.motion import Truth
 
@@ -84,10 +84,11 @@ def test_unit_helpers_give_the_stated_factors():
 def test_white_noise_per_sample_sigma_is_density_times_sqrt_fs(fs):
     prof = single_clock(preset("smartphone").only("white_noise"), accel_rate_hz=fs, gyro_rate_hz=fs,
                         output_rate_hz=fs)
-    data = simulate_imu(Rotating(250.0, R_TILT), prof, np.random.default_rng(1))
+    sim = simulate(Rotating(250.0, R_TILT), prof, np.random.default_rng(1))
+    data = sim.imu
     n = len(data)
     assert n == int(250 * fs) + 1
-    np.testing.assert_array_equal(data.t, data.meta["streams"]["t_accel"])  # no resampling
+    np.testing.assert_array_equal(data.t, sim.truth.streams.t_accel)  # no resampling
     sa = prof.accel_noise_density * math.sqrt(fs)
     sg = prof.gyro_noise_density * math.sqrt(fs)
     # sample std of n iid normals: relative standard error 1/sqrt(2 (n - 1))
@@ -117,8 +118,8 @@ def test_allan_deviation_at_one_second_equals_the_density():
 
 def test_mean_of_static_record_recovers_the_bias():
     prof = single_clock(preset("smartphone").only("white_noise", "bias"))
-    data = simulate_imu(Rotating(120.0, R_TILT), prof, np.random.default_rng(3))
-    e = data.meta["true_errors"]
+    sim = simulate(Rotating(120.0, R_TILT), prof, np.random.default_rng(3))
+    data, e = sim.imu, sim.truth.errors
     n = len(data)
     assert np.all(np.abs(e.accel_bias) > 0) and np.all(np.abs(e.gyro_bias) > 0)
     se_a = prof.accel_noise_density * math.sqrt(100.0) / math.sqrt(n)
@@ -147,18 +148,19 @@ def test_turn_on_errors_have_the_profile_sigmas():
 
 def test_switching_a_source_off_leaves_the_others_realisation_unchanged():
     full = preset("smartphone")
-    d1 = simulate_imu(Rotating(5.0), full, np.random.default_rng(5))
-    d2 = simulate_imu(Rotating(5.0), full.only("bias"), np.random.default_rng(5))
-    np.testing.assert_array_equal(d1.meta["true_errors"].accel_bias, d2.meta["true_errors"].accel_bias)
-    np.testing.assert_array_equal(d1.meta["true_errors"].gyro_bias, d2.meta["true_errors"].gyro_bias)
-    assert np.all(d2.meta["true_errors"].accel_scale == 0)
+    e1 = simulate(Rotating(5.0), full, np.random.default_rng(5)).truth.errors
+    e2 = simulate(Rotating(5.0), full.only("bias"), np.random.default_rng(5)).truth.errors
+    np.testing.assert_array_equal(e1.accel_bias, e2.accel_bias)
+    np.testing.assert_array_equal(e1.gyro_bias, e2.gyro_bias)
+    assert np.all(e2.accel_scale == 0)
 
 
 def test_errors_argument_reuses_the_same_sensor():
     prof = single_clock(preset("smartphone").only("white_noise", "bias", "scale_misalignment"))
-    d1 = simulate_imu(Rotating(5.0), prof, np.random.default_rng(6))
-    d2 = simulate_imu(Rotating(5.0), prof, np.random.default_rng(7), errors=d1.meta["true_errors"].static())
-    e1, e2 = d1.meta["true_errors"], d2.meta["true_errors"]
+    s1 = simulate(Rotating(5.0), prof, np.random.default_rng(6))
+    s2 = simulate(Rotating(5.0), prof, np.random.default_rng(7), errors=s1.truth.errors.static())
+    d1, d2 = s1.imu, s2.imu
+    e1, e2 = s1.truth.errors, s2.truth.errors
     np.testing.assert_array_equal(e1.accel_bias, e2.accel_bias)
     np.testing.assert_array_equal(e1.gyro_misalignment, e2.gyro_misalignment)
     assert not np.allclose(d1.accel, d2.accel)  # fresh noise
@@ -172,8 +174,8 @@ def test_scale_factor_and_misalignment_applied_exactly():
                          gyro_misalignment_sigma=0.005)
     w = np.array([0.4, -0.3, 0.7])
     mot = Rotating(3.0, R_TILT, w)
-    data = simulate_imu(mot, prof, np.random.default_rng(8))
-    e = data.meta["true_errors"]
+    sim = simulate(mot, prof, np.random.default_rng(8))
+    data, e = sim.imu, sim.truth.errors
     s, M = e.accel_scale, e.accel_misalignment
     Ta = np.array([[1 + s[0], M[0, 1], M[0, 2]], [M[1, 0], 1 + s[1], M[1, 2]], [M[2, 0], M[2, 1], 1 + s[2]]])
     R = np.stack([R_TILT @ so3_exp(w * t) for t in data.t])
@@ -190,8 +192,8 @@ def test_temperature_dependence_of_bias_and_scale():
     def T(t):
         return 20.0 + 2.0 * np.sin(0.5 * t) + 0.3 * t
 
-    data = simulate_imu(Rotating(10.0, R_TILT, w), prof, np.random.default_rng(9), temperature=T)
-    e = data.meta["true_errors"]
+    sim = simulate(Rotating(10.0, R_TILT, w), prof, np.random.default_rng(9), temperature=T)
+    data, e = sim.imu, sim.truth.errors
     np.testing.assert_allclose(data.temperature, T(data.t), rtol=0, atol=1e-12)
     dT = T(data.t)[:, None] - 20.0
     R = np.stack([R_TILT @ so3_exp(w * t) for t in data.t])
@@ -267,8 +269,8 @@ def test_bias_series_holds_the_drifting_bias_and_endpoints():
     prof = single_clock(dataclasses.replace(preset("smartphone"), accel_rate_random_walk=1e-3,
                                             gyro_rate_random_walk=1e-4)
                         .only("bias", "bias_instability", "rate_random_walk"))
-    data = simulate_imu(Rotating(20.0, R_TILT), prof, np.random.default_rng(13))
-    e = data.meta["true_errors"]
+    sim = simulate(Rotating(20.0, R_TILT), prof, np.random.default_rng(13))
+    data, e = sim.imu, sim.truth.errors
     np.testing.assert_allclose(data.accel - f_static(R_TILT), e.accel_bias_series, atol=1e-12)
     np.testing.assert_allclose(data.gyro, e.gyro_bias_series, atol=1e-15)
     np.testing.assert_allclose(e.accel_bias_series[0], e.accel_bias + e.accel_gm_start, atol=1e-15)
@@ -330,8 +332,8 @@ def test_jittered_clock_is_increasing_with_the_requested_jitter():
 def test_separate_clocks_are_aligned_onto_one_time_base():
     prof = preset("smartphone").only("jitter")
     w = np.array([0.3, -0.2, 0.5])
-    data = simulate_imu(Rotating(30.0, R_TILT, w), prof, np.random.default_rng(17))
-    e = data.meta["true_errors"]
+    sim = simulate(Rotating(30.0, R_TILT, w), prof, np.random.default_rng(17))
+    data, e = sim.imu, sim.truth.errors
     assert e.t_gyro[0] == pytest.approx(prof.gyro_time_offset)
     assert np.all(np.diff(e.t_accel) > 0) and np.all(np.diff(e.t_gyro) > 0)
     assert not np.array_equal(np.diff(e.t_accel), np.diff(e.t_gyro))
@@ -483,11 +485,13 @@ def test_ideal_imu_on_the_seed_square_equals_the_truths_specific_force():
     mot = seed_square()
     truth = mot.truth(100.0)
     for source in (mot, truth):
-        data = simulate_imu(source, preset("ideal"), 0)
+        sim = simulate(source, preset("ideal"), 0)
+        data = sim.imu
         np.testing.assert_array_equal(data.t, truth.t)
         np.testing.assert_allclose(data.accel, truth.specific_force(G), rtol=0, atol=1e-12)
         np.testing.assert_allclose(data.gyro, truth.w_b, rtol=0, atol=1e-15)
-        np.testing.assert_array_equal(data.meta["true_rests"], truth.rests)
+        np.testing.assert_array_equal(sim.truth.rests, truth.rests)
+        assert "true_rests" not in data.meta and "true_errors" not in data.meta
     # at rest the seed's phone (R = I) reads +g on z
     i = np.searchsorted(truth.t, 3.0)
     np.testing.assert_allclose(data.accel[i], [0.0, 0.0, G], atol=1e-12)

@@ -730,7 +730,7 @@ def test_simulated_recording_header_is_small(tmp_path):
 
     rng = np.random.default_rng(3)
     imu = simulate_imu(realistic("box", [0.4, 0.3, 0.2], rng), preset("smartphone"), rng)
-    assert "streams" in imu.meta and "true_errors" in imu.meta
+    assert "streams" not in imu.meta and "true_errors" not in imu.meta  # the truth travels next to it (imu.simulate)
     out = tmp_path / "sim.csv"
     write_recording(out, imu)
     header = out.read_text().split("\n", 1)[0]

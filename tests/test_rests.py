@@ -83,12 +83,16 @@ def test_slow_level_move_is_invisible_to_the_accelerometer_norm_but_detected():
     assert np.abs(e).max() <= TOL
 
 
-def _static(n, rng, rate=100.0):
+def _static_sim(n, rng, rate=100.0):
     t = np.arange(n) / rate
     z = np.zeros((n, 3))
     truth = Truth(t, z, z, z, np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z,
                   rests=np.array([[0.0, t[-1]]]))
-    return imum.simulate_imu(truth, PROFILE, rng)
+    return imum.simulate(truth, PROFILE, rng)
+
+
+def _static(n, rng, rate=100.0):
+    return _static_sim(n, rng, rate).imu
 
 
 def test_static_record_is_one_rest_covering_it():
@@ -175,9 +179,11 @@ def test_noise_estimated_from_data_matches_profile():
     sa = PROFILE.accel_noise_density * 10.0
     sg = np.hypot(PROFILE.gyro_noise_density * 10.0, PROFILE.gyro_resolution / np.sqrt(12))
     # white (one clock) and resampled (two jittered clocks, interpolated) static records
-    white = _static(20000, np.random.default_rng(4))
+    white_sim = _static_sim(20000, np.random.default_rng(4))
+    white, white_errors = white_sim.imu, white_sim.truth.errors
     m = motion.rectangle(0.1, 0.1, move_durations=1.0, rest_durations=[150.0, 0, 0, 0, 1.0])
-    resampled = imum.simulate_imu(m, PROFILE, np.random.default_rng(4))
+    resampled_sim = imum.simulate(m, PROFILE, np.random.default_rng(4))
+    resampled = resampled_sim.imu
     for d in (white, resampled):
         nz = estimate_noise(d)
         assert nz.source == "data" and not nz.warnings
@@ -186,7 +192,8 @@ def test_noise_estimated_from_data_matches_profile():
         # the quiet-window median leans to a quantisation level; the refined bias does not
         st = rest_statistic(d)
         assert st.rest_mask[d.t < 149].mean() > 0.99
-        true_bias = d.meta["true_errors"].gyro_bias_series[st.rest_mask].mean(axis=0)
+        errors = resampled_sim.truth.errors if d is resampled else white_errors
+        true_bias = errors.gyro_bias_series[st.rest_mask].mean(axis=0)
         se = sg / np.sqrt(st.rest_mask.sum())  # white-noise standard error of the mean
         assert np.all(np.abs(st.noise.gyro_bias - true_bias) < 5 * se + 1e-5)
 

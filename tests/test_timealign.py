@@ -18,7 +18,8 @@ def _streams(seed: int, wobble_deg=(1.0, 5.0)):
     mot = motion.realistic("box", rng=rng, wobble_deg=wobble_deg)
     prof = imu_mod.preset("smartphone")
     prof.accel_rate_hz, prof.gyro_rate_hz = 100.0, 59.0
-    return imu_mod.simulate_imu(mot, prof, rng).meta["streams"]
+    st = imu_mod.simulate(mot, prof, rng).truth.streams
+    return {"t_accel": st.t_accel, "accel": st.accel, "t_gyro": st.t_gyro, "gyro": st.gyro}
 
 
 def _recording(s, gyro_late_s=0.0, accel=None):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .eskf import FilterConfig, Solution, run_filter
-from .imu import preset, simulate_imu
+from .imu import preset, simulate
 from .motion import seed_square
 
 SIDE = 0.3
@@ -34,13 +34,15 @@ def seed_filter_runs(rng_seed: int = 0) -> dict:
 
     m = seed_square()
     prof = preset("seed2012")
-    imu = simulate_imu(m, prof, np.random.default_rng(rng_seed))
+    sim = simulate(m, prof, np.random.default_rng(rng_seed))
+    imu = sim.imu
     truth = m.sample(imu.t)
     true_rests = np.searchsorted(imu.t, m.rests)
     seed_cfg = FilterConfig(mode="linearized", cov_step=1, rest_step=1, rest_update="start",
                             zaru=False, R0=np.eye(3), sigma_p0=1e-3, sigma_v0=1e-3,
                             sigma_att0=np.radians(1.0))
-    out = {"motion": m, "imu": imu, "truth": truth, "profile": prof, "true_rests": true_rests}
+    out = {"motion": m, "imu": imu, "truth": truth, "profile": prof, "true_rests": true_rests,
+           "true_errors": sim.truth.errors}
     out["seed_pseudocode"] = run_filter(imu, true_rests, prof, seed_cfg, smooth=False)
     out["smoothed_true_rests"] = run_filter(imu, true_rests, prof, FilterConfig(R0=np.eye(3)))
     detected = detect_rests(imu, profile=prof)

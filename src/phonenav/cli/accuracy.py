@@ -8,6 +8,9 @@
   of known size and prints the same table.
 - ``--budget``: the Monte Carlo again with one error source at a time; which source dominates
   each dimension, and what the zero-velocity updates can and cannot observe.
+- ``--artefact NAME=VALUE`` (repeatable): what real phones do (:mod:`phonenav.artefacts`), e.g.
+  ``--artefact gyro_delay=20ms --artefact gyro_rate=59Hz``; the runs go through the reader and
+  rests are detected automatically.
 """
 
 from __future__ import annotations
@@ -52,6 +55,11 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--budget", action="store_true", help="error budget: one error source at a time")
+    p.add_argument("--artefact", action="append", default=[], metavar="NAME=VALUE",
+                   help="a real-phone artefact, repeatable, e.g. gyro_delay=20ms, accel_lowpass=20Hz, clump=5, "
+                        "dropout=7, tremor=0.3..1mm, drift=1mm, clack=10mm, accel_scale=1%%, "
+                        "accel_misalignment=5mrad, accel_bias=50mg, move_time=3..5s, calibrate=12 "
+                        "(list: phonenav.artefacts.ARTEFACTS)")
     p.add_argument("--json", metavar="OUT", help="write the table (and every run) as JSON")
     p.add_argument("--report", metavar="DIR", help="write figures (PNG) to DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -77,6 +85,7 @@ def _range(name, v, lo_ok=0.0):
 def build_config(args):
     """The :class:`~phonenav.accuracy.StudyConfig` the arguments ask for (UsageError if inconsistent)."""
     from ..accuracy import StudyConfig
+    from ..artefacts import parse_artefacts
     from .main import UsageError
 
     shape = args.shape or "box"
@@ -106,9 +115,10 @@ def build_config(args):
         raise UsageError(f"--tilt must be in [0, 45) deg, got {args.tilt:g}")
     motion = {"move_range": move, "rest_range": rest, "wobble_deg": wob, "tilt_deg": float(args.tilt)}
     try:
+        artefacts = parse_artefacts(args.artefact)
         return StudyConfig(shape=shape, size=size, size_range=size_range, profile=_profile(args.profile),
                            filter_profile=_profile(args.filter_profile, "--filter-profile"), motion=motion, n_runs=args.runs,
-                           seed=args.seed, true_rests=args.true_rests)
+                           seed=args.seed, true_rests=args.true_rests, artefacts=artefacts or None)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 
@@ -149,8 +159,9 @@ def _write(args, result, budget=None, extra=None):
 def _title(cfg) -> str:
     size = (f"sides U({cfg.size_range[0]:g}, {cfg.size_range[1]:g}) m" if cfg.size_range
             else "size " + " x ".join(f"{s:g}" for s in cfg.size) + " m")
+    art = f", artefacts {' '.join(cfg.artefacts.describe())}" if cfg.artefacts else ""
     return (f"phonenav accuracy: {cfg.n_runs} simulated {cfg.shape} runs, {size}, profile '{cfg.profile.name}', "
-            f"seed {cfg.seed}" + (", true rests" if cfg.true_rests else ""))
+            f"seed {cfg.seed}" + (", true rests" if cfg.true_rests else "") + art)
 
 
 def run(args) -> int:
@@ -162,6 +173,8 @@ def run(args) -> int:
         args.recordings = more + list(args.recordings)
         if args.budget:
             raise UsageError("--budget is a simulation; it does not combine with --truth")
+        if args.artefact:
+            raise UsageError("--artefact is a simulation option; it does not combine with --truth")
         if not args.recordings:
             raise UsageError("--truth L W [H] needs one or more RECORDINGs of the object")
         if len(args.truth) not in (2, 3) or any(s <= 0 for s in args.truth):

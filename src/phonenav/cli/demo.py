@@ -42,9 +42,10 @@ def run(args) -> int:
 
     os.makedirs(args.out, exist_ok=True)
     profile = preset("smartphone")
-    motion, imu = simulate_run("box", args.size, profile, args.seed, lever_arm=LEVER_ARM)
+    motion, sim = simulate_run("box", args.size, profile, args.seed, lever_arm=LEVER_ARM)
+    imu = sim.imu
     rec = os.path.join(args.out, "box.zip")
-    truth_path = write_run(rec, "phyphox", motion, imu, "box", profile, args.seed,
+    truth_path = write_run(rec, "phyphox", motion, sim, "box", profile, args.seed,
                            os.path.join(args.out, "truth.json"))
     L, W, H = args.size
     print(f"simulated a {L * 100:g} x {W * 100:g} x {H * 100:g} cm box, smartphone IMU, seed {args.seed}: "

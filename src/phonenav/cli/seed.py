@@ -51,7 +51,7 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     position error norm after 16 s per method, the Euler - high difference and what the
     constant biases alone would give).
     """
-    from ..imu import preset, simulate_imu
+    from ..imu import preset, simulate, simulate_imu
     from ..motion import seed_square
     from ..plots import seed as plots
     from ..strapdown import mechanise
@@ -66,7 +66,8 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     rngs = np.random.default_rng(seed).spawn(runs)
     noisy, noisy_sols, run_summary = [], [], []
     for k, rng in enumerate(rngs, start=1):
-        imu = simulate_imu(truth, preset(PROFILE), rng, g=g)
+        sim = simulate(truth, preset(PROFILE), rng, g=g)
+        imu = sim.imu
         sols = {m: mechanise(imu, method=m, **x0) for m in methods}
         noisy.append(imu)
         noisy_sols.append(sols)
@@ -76,7 +77,7 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
             "euler_drift_m": drift["euler"],
             "high_drift_m": drift["high"],
             "euler_minus_high_m": float(np.linalg.norm(sols["euler"].p[-1] - sols["high"].p[-1])),
-            "bias_drift_estimate_m": _bias_drift(imu.meta["true_errors"], truth.t[-1] - truth.t[0], g),
+            "bias_drift_estimate_m": _bias_drift(sim.truth.errors, truth.t[-1] - truth.t[0], g),
         })
 
     summary = {
@@ -112,7 +113,7 @@ def filter_experiment(seed: int = DEFAULT_SEED):
 
     runs = seed_filter_runs(seed)
     summary = seed_filter_experiment(seed, runs)
-    te = runs["imu"].meta.get("true_errors")
+    te = runs.get("true_errors")
     sols = {"seed pseudocode (LKF, ZUPT at rest start)": runs["seed_pseudocode"],
             "TKF + RTS, true rests": runs["smoothed_true_rests"],
             "TKF + RTS, detected rests": runs["smoothed_detected_rests"]}

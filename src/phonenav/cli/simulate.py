@@ -1,9 +1,12 @@
 """``phonenav simulate``: a realistic hand-held measuring run as a phone export, plus its truth.
 
 A :func:`phonenav.motion.realistic` run (minimum-jerk moves, rests, wobble, heading changes,
-curved paths) through :func:`phonenav.imu.simulate_imu` (separate accelerometer and gyro clocks),
+curved paths) through :func:`phonenav.imu.simulate` (separate accelerometer and gyro clocks),
 written with :func:`phonenav.io.write_recording` in the chosen app format, and a truth
 JSON (corners, sides, dimensions, area, volume, rest times, profile, seed, the drawn sensor errors).
+``--artefact NAME=VALUE`` adds what real phones do (:mod:`phonenav.artefacts`). ``--still
+MINUTES`` writes a phone lying still (for ``characterize``), ``--poses 6|12`` a multi-position
+calibration recording (for ``calibrate``).
 """
 
 from __future__ import annotations
@@ -31,6 +34,15 @@ def register(sub) -> None:
     p.add_argument("--truth", metavar="PATH", help="truth JSON (default: OUT without extension + .truth.json)")
     p.add_argument("--lever-arm", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="put the IMU this far (m, phone axes) from the phone's point that touches the corners")
+    p.add_argument("--artefact", action="append", default=[], metavar="NAME=VALUE",
+                   help="a real-phone artefact, repeatable (e.g. gyro_delay=20ms, gyro_rate=59Hz, accel_lowpass=20Hz, "
+                        "clump=5, dropout=7, tremor=0.3..1mm, drift=1mm, clack=10mm, accel_scale=1%%, "
+                        "accel_misalignment=5mrad, accel_bias=50mg, move_time=3..5s)")
+    what = p.add_mutually_exclusive_group()
+    what.add_argument("--still", type=float, metavar="MINUTES",
+                      help="a phone lying still, screen up, for MINUTES (a recording for characterize)")
+    what.add_argument("--poses", type=int, choices=(6, 12), metavar="6|12",
+                      help="a multi-position calibration: 6 or 12 orientations held 4 s each (for calibrate)")
     p.set_defaults(func=run)
 
 
@@ -69,15 +81,27 @@ def truth_dict(motion, shape: str) -> dict:
     return d
 
 
-def simulate_run(shape: str, size, profile, seed: int, points=None, lever_arm=None):
-    """(motion, imu) of one seeded realistic run."""
-    from ..imu import simulate_imu
+def simulate_run(shape: str, size, profile, seed: int, points=None, lever_arm=None, artefacts=None):
+    """``(motion, simulation)`` of one seeded realistic run.
+
+    Args:
+        shape: rectangle, box, polygon or path.
+        size: (L, W[, H]) m for rectangle/box.
+        profile: the simulated sensor.
+        seed: the run's seed.
+        points: corners for polygon/path, m.
+        lever_arm: (3,) m, phone axes.
+        artefacts: :class:`phonenav.artefacts.Artefacts` (None: none).
+    """
+    from ..imu import simulate
     from ..motion import realistic
 
     rng = np.random.default_rng(seed)
-    motion = realistic(shape, size, rng, points=points, lever_arm=lever_arm)
-    imu = simulate_imu(motion, profile, rng)
-    return motion, imu
+    kw = artefacts.motion_kwargs() if artefacts else {}
+    motion = realistic(shape, size, rng, points=points, lever_arm=lever_arm, **kw)
+    sensor = artefacts.sensor(profile) if artefacts else profile
+    sim = simulate(motion, sensor, rng, artefacts=artefacts.stream() if artefacts else None)
+    return motion, sim
 
 
 def default_truth_path(out: str) -> str:
@@ -86,23 +110,35 @@ def default_truth_path(out: str) -> str:
     return (root if ext.lower() in (".zip", ".csv") else base) + ".truth.json"
 
 
-def write_run(out: str, fmt: str, motion, imu, shape: str, profile, seed: int, truth_path: str | None = None) -> str:
-    """Write the recording and the truth JSON; returns the truth path."""
-    from ..data import ImuData
+def write_run(out: str, fmt: str, motion, sim, shape: str, profile, seed: int, truth_path: str | None = None,
+              artefacts=None) -> str:
+    """Write the recording (the delivered streams for the app formats) and the truth JSON; returns
+    the truth path.
+
+    Args:
+        out: recording path.
+        fmt: phyphox, sensorlogger or phonenav.
+        motion: the simulated motion.
+        sim: its :class:`phonenav.imu.Simulation`.
+        shape: the shape name (or "still", "poses").
+        profile: the sensor profile (for its name).
+        seed: the seed.
+        truth_path: where to write the truth (default next to ``out``).
+        artefacts: the artefacts used (recorded in the truth).
+    """
     from ..io import write_json, write_recording
 
-    s = imu.meta.get("streams")
-    streams = None
-    if s is not None and fmt != "phonenav":
-        streams = {"accel": (s["t_accel"], s["accel"]), "gyro": (s["t_gyro"], s["gyro"])}
-    meta = {k: v for k, v in imu.meta.items() if k not in ("streams", "true_errors")}
-    clean = ImuData(imu.t, imu.accel, imu.gyro, imu.temperature, meta)
-    write_recording(out, clean, fmt, streams=streams)
-    truth = truth_dict(motion, shape)
-    truth.update(profile=getattr(profile, "name", "custom"), seed=int(seed), format=fmt, recording=out)
-    te = imu.meta.get("true_errors")
-    if te is not None and hasattr(te, "to_dict"):
-        truth["true_errors"] = te.to_dict()
+    streams = sim.truth.streams.as_dict() if fmt != "phonenav" else None
+    write_recording(out, sim.imu, fmt, streams=streams)
+    truth = truth_dict(motion, shape) if shape not in ("still", "poses") else {
+        "shape": shape, "rests_s": np.asarray(motion.rests, float).tolist(), **motion.meta}
+    truth.update(profile=getattr(sim.truth.profile, "name", getattr(profile, "name", "custom")), seed=int(seed),
+                 format=fmt, recording=out, true_errors=sim.truth.errors.to_dict())
+    if artefacts:
+        truth["artefacts"] = artefacts.to_json_dict()
+        truth["accel_gyro_offset_s"] = sim.truth.accel_gyro_offset
+        truth["dropouts_s"] = sim.truth.dropouts.tolist()
+        truth["impacts_s"] = sim.truth.impacts.tolist()
     truth_path = truth_path or default_truth_path(out)
     write_json(truth_path, truth)
     return truth_path
@@ -122,19 +158,58 @@ def _size_for(shape: str, size):
     return size[:need]
 
 
+#: Longest still recording ``--still`` writes, min.
+MAX_STILL_MINUTES = 240.0
+
+
+def _calibration_run(args, profile, artefacts):
+    """``(name, motion, simulation)`` of ``--still`` / ``--poses``."""
+    from ..imu import simulate
+    from ..motion import poses, still
+    from .main import UsageError
+
+    if args.still is not None:
+        if not (0 < args.still <= MAX_STILL_MINUTES):
+            raise UsageError(f"--still: minutes must be in (0, {MAX_STILL_MINUTES:g}], got {args.still:g}")
+        name, motion = "still", still(args.still)
+    else:
+        name, motion = "poses", poses(args.poses)
+    if artefacts and (artefacts.motion_kwargs() or artefacts.calibrate_poses):
+        raise UsageError(f"--{name}: only sensor and stream artefacts apply, not "
+                         + ", ".join(artefacts.describe(target="motion") + artefacts.describe(target="study")))
+    sensor = artefacts.sensor(profile) if artefacts else profile
+    sim = simulate(motion, sensor, np.random.default_rng(args.seed), artefacts=artefacts.stream() if artefacts else None)
+    return name, motion, sim
+
+
 def run(args) -> int:
+    from ..artefacts import parse_artefacts
     from .main import UsageError
     from .common import load_profile
 
     profile = load_profile(args.profile)
-    size = _size_for(args.shape, args.size)
-    points = None
-    if args.shape in ("polygon", "path"):
-        if not args.points:
-            raise UsageError(f"the {args.shape} needs --points 'x,y;x,y;...'")
-        points = parse_points(args.points)
-    motion, imu = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm)
-    truth_path = write_run(args.out, args.format, motion, imu, args.shape, profile, args.seed, args.truth)
-    print(f"wrote {args.out} ({args.format}, {imu.duration:.1f} s, {len(motion.rests)} rests, "
-          f"profile {getattr(profile, 'name', 'custom')}, seed {args.seed}) and {truth_path}")
+    try:
+        artefacts = parse_artefacts(args.artefact)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    try:
+        if args.still is not None or args.poses is not None:
+            shape, motion, sim = _calibration_run(args, profile, artefacts)
+        else:
+            shape = args.shape
+            size = _size_for(args.shape, args.size)
+            points = None
+            if args.shape in ("polygon", "path"):
+                if not args.points:
+                    raise UsageError(f"the {args.shape} needs --points 'x,y;x,y;...'")
+                points = parse_points(args.points)
+            motion, sim = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm, artefacts)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    truth_path = write_run(args.out, args.format, motion, sim, shape, profile, args.seed, args.truth, artefacts)
+    extra = f", artefacts {' '.join(artefacts.describe())}" if artefacts else ""
+    print(f"wrote {args.out} ({args.format}, {sim.imu.duration:.1f} s, {len(motion.rests)} rests, "
+          f"profile {getattr(profile, 'name', 'custom')}, seed {args.seed}{extra}) and {truth_path}")
     return 0

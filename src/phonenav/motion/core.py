@@ -9,7 +9,9 @@ bulge. Both start and end with zero velocity and acceleration. Attitude
 during each move, the hand wobble (321 Euler angles, ``A bump(u) cos(2 pi c u + phi)``) is zero
 at both ends of a move. ``v``, ``a`` and ``w_b`` are analytic derivatives, so ``dp/dt = v``,
 ``dv/dt = a`` and ``dR/dt = R S(w_b)`` hold to rounding. Before 0 and after ``duration`` the
-phone rests at the first / last waypoint.
+phone rests at the first / last waypoint. Position perturbations (:meth:`Motion.perturb`: a
+hand's tremor at the rests, a lift and drop onto each corner, see :mod:`phonenav.motion.handheld`)
+add their own analytic ``dp, dv, da`` in n.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .frames import GRAVITY, dcm_to_euler, euler_to_dcm, gravity_n, rot_z
+from ..frames import GRAVITY, dcm_to_euler, euler_to_dcm, gravity_n, rot_z
 
 
 @dataclass
@@ -163,6 +165,27 @@ class Motion:
         self.rate_hz = float(rate_hz)
         self.meta = dict(meta or {})
         self.meta.setdefault("profile", profile)
+        self.perturbations: list = []
+        self.impact_windows = np.zeros((0, 2))
+
+    def perturb(self, perturbation) -> None:
+        """Add a position perturbation to the motion.
+
+        Args:
+            perturbation: an object with ``displacement(t) -> (dp, dv, da)`` ((N, 3) each, n frame,
+                m, m/s, m/s^2, analytic derivatives of each other) and, optionally,
+                ``rest_delay`` ((K,) s: how much later each rest of :attr:`rests` begins) and
+                ``impact_windows`` ((I, 2) s: intervals of impact pulses, which the IMU model
+                samples with its interval average).
+        """
+        self.perturbations.append(perturbation)
+        delay = getattr(perturbation, "rest_delay", None)
+        if delay is not None:
+            self.rests = self.rests.copy()
+            self.rests[:, 0] += np.asarray(delay, float)
+        windows = getattr(perturbation, "impact_windows", None)
+        if windows is not None:
+            self.impact_windows = np.vstack([self.impact_windows, np.asarray(windows, float).reshape(-1, 2)])
 
     def at_rest(self, t) -> np.ndarray:
         """(N,) bool: True where the phone is still: in a closed rest interval, before 0, after the end."""
@@ -217,6 +240,9 @@ class Motion:
         w_b[i, 1] = cp * de[:, 1] + sp * ct * de[:, 2]
         w_b[i, 2] = -sp * de[:, 1] + cp * ct * de[:, 2]
         w_b[i] += X[:, :, 2] * dpsi[:, None]
+        for pert in self.perturbations:
+            dp, dv, da = pert.displacement(t)
+            p, v, a = p + dp, v + dv, a + da
         return Truth(t=t, p=p, v=v, a=a, R=R, w_b=w_b, rests=self.rests.copy(),
                      corners=self.corners.copy(), meta=dict(self.meta))
 
@@ -287,129 +313,3 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
     return Motion(W_n, move_durations, rest_durations, profile=profile, headings=headings,
                   wobble=wobble, wobble_cycles=wobble_cycles, wobble_phase=wobble_phase,
                   bulge=B_n, R_tilt=R_tilt, R_0=R_0, rate_hz=rate_hz, meta=info)
-
-
-SEED_SIDE = 0.3
-"""Seed square side, m."""
-SEED_OMEGA = np.pi
-"""Seed ``w``, rad/s: one period of ``a = f sin(w t)`` per 2-s side."""
-SEED_F = 0.3 * np.pi / 2
-"""Seed ``f = 0.4712 m/s^2``, so that ``p(2 s) = (f/w)(2 - sin(2w)/w) = 0.3 m``."""
-
-
-def seed_square() -> Motion:
-    """The seed's run (ch. 5): 0.3 m square in x-y, ``a = f sin(pi t)`` along each 2-s side, R = I.
-
-    t = 0..16 s: +x [0,2], rest, +y [4,6], rest, -x [8,10], rest, -y [12,14], rest. It moves first
-    (t = 0 is a stop with v = a = 0, not a rest), so ``rests`` = [2,4], [6,8], [10,12], [14,16] and
-    ``corners`` = (0.3,0,0), (0.3,0.3,0), (0,0.3,0), (0,0,0). 100 Hz by default.
-    """
-    L = SEED_SIDE
-    W = [[0, 0, 0], [L, 0, 0], [L, L, 0], [0, L, 0], [0, 0, 0]]
-    return scenario(W, 2.0, [0.0, 2.0, 2.0, 2.0, 2.0], profile="sine", rate_hz=100.0,
-                    meta={"shape": "seed_square", "size": [L, L]})
-
-
-def seed_square_truth() -> Truth:
-    """:func:`seed_square` sampled at 100 Hz: 1601 samples, t = 0, 0.01, ..., 16 s."""
-    return seed_square().truth(100.0)
-
-
-def _shape(W, shape, kw):
-    meta = dict(kw.pop("meta", None) or {})
-    meta.update(shape)
-    return scenario(W, meta=meta, **kw)
-
-
-def rectangle(L: float, W: float, **kw) -> Motion:
-    """Rests at A=(0,0,0), B=(L,0,0), C=(L,W,0), D=(0,W,0), A: 5 rests. ``kw`` -> :func:`scenario`."""
-    pts = [[0, 0, 0], [L, 0, 0], [L, W, 0], [0, W, 0], [0, 0, 0]]
-    return _shape(pts, {"shape": "rectangle", "size": [float(L), float(W)]}, kw)
-
-
-def box(L: float, W: float, H: float, **kw) -> Motion:
-    """Top face A, B, C, D, A as :func:`rectangle`, then down to A'=(0,0,-H): 6 rests."""
-    pts = [[0, 0, 0], [L, 0, 0], [L, W, 0], [0, W, 0], [0, 0, 0], [0, 0, -H]]
-    return _shape(pts, {"shape": "box", "size": [float(L), float(W), float(H)]}, kw)
-
-
-def _points3(points) -> np.ndarray:
-    P = np.asarray(points, dtype=float)
-    if P.ndim != 2 or P.shape[1] not in (2, 3):
-        raise ValueError(f"points: expected (K, 2) or (K, 3), got shape {P.shape}")
-    return np.hstack([P, np.zeros((len(P), 1))]) if P.shape[1] == 2 else P
-
-
-def polygon(points, **kw) -> Motion:
-    """Rests on each of the (K, 2|3) points in turn and back on the first: K + 1 rests."""
-    P = _points3(points)
-    if len(P) < 3:
-        raise ValueError(f"polygon: need at least 3 points, got {len(P)}")
-    return _shape(np.vstack([P, P[:1]]), {"shape": "polygon", "points": P.tolist()}, kw)
-
-
-def path(points, **kw) -> Motion:
-    """Rests on each of the (K, 2|3) points in order (a measuring tape): K rests."""
-    P = _points3(points)
-    return _shape(P, {"shape": "path", "points": P.tolist()}, kw)
-
-
-def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=None,
-              move_range=(1.2, 2.8), rest_range=(1.6, 3.0), wobble_deg=(1.0, 5.0),
-              wobble_cycles=(0.5, 2.0), heading_deg=5.0, bulge_side_m=(0.003, 0.02),
-              bulge_up_m=(0.0, 0.01), tilt_deg=0.0, lever_arm=None, rate_hz=100.0) -> Motion:
-    """A hand-held run of ``shape`` ("rectangle", "box", "polygon", "path"), all drawn from ``rng``.
-
-    Minimum-jerk moves of U(move_range) s, rests of U(rest_range) s; per move and axis a wobble of
-    amplitude U(wobble_deg) deg (random sign, U(wobble_cycles) cycles, random phase); heading change
-    U(-heading_deg, heading_deg) deg per move; bulge U(bulge_side_m) m sideways (random side,
-    horizontal and perpendicular to the move) plus U(bulge_up_m) m up (sideways only, in a random
-    horizontal direction, for vertical moves); table tilt roll, pitch U(-tilt_deg, tilt_deg) deg;
-    ``lever_arm`` (body frame, m) puts the IMU that far from the phone's contact point (see :func:`scenario`).
-    ``size`` is (L, W[, H]) for rectangle/box; ``points`` the corners for polygon/path.
-    """
-    if rng is None:
-        raise TypeError("realistic: pass a numpy Generator (or an int seed) as rng")
-    if not isinstance(rng, np.random.Generator):
-        rng = np.random.default_rng(rng)
-    from .shapes import SHAPES
-
-    spec = SHAPES.get(shape)
-    if spec is not None and spec.is_cuboid:
-        need = len(spec.size_names)
-        if len(size) < need:
-            raise ValueError(f"realistic: shape {shape!r} needs size ({', '.join(spec.size_names)}), got {size!r}")
-        W = spec.waypoints(size)
-        info = {"size": [float(x) for x in size[:need]]}
-    elif shape in ("polygon", "path"):
-        if points is None:
-            raise ValueError(f"realistic: shape {shape!r} needs points")
-        P = _points3(points)
-        W = np.vstack([P, P[:1]]) if shape == "polygon" else P
-        info = {"points": P.tolist()}
-    else:
-        raise ValueError(f"realistic: unknown shape {shape!r} (rectangle, box, polygon, path)")
-    K = len(W)
-    M = K - 1
-    moves = rng.uniform(*move_range, size=M)
-    rests = rng.uniform(*rest_range, size=K)
-    amp = np.radians(rng.uniform(*wobble_deg, size=(M, 3))) * rng.choice([-1.0, 1.0], size=(M, 3))
-    cyc = rng.uniform(*wobble_cycles, size=(M, 3))
-    phase = rng.uniform(-np.pi, np.pi, size=(M, 3))
-    dpsi = np.radians(rng.uniform(-heading_deg, heading_deg, size=M))
-    side = rng.uniform(*bulge_side_m, size=M) * rng.choice([-1.0, 1.0], size=M)
-    up = rng.uniform(*bulge_up_m, size=M)
-    az = rng.uniform(-np.pi, np.pi, size=M)
-    tilt = np.radians(rng.uniform(-tilt_deg, tilt_deg, size=2)) if tilt_deg > 0 else np.zeros(2)
-    bulge = np.zeros((M, 3))
-    for k in range(M):
-        d = W[k + 1] - W[k]
-        h = np.hypot(d[0], d[1])
-        if h > 1e-9 and h > 1e-6 * abs(d[2]):
-            bulge[k] = side[k] * np.array([-d[1], d[0], 0.0]) / h + [0.0, 0.0, up[k]]
-        else:
-            bulge[k] = side[k] * np.array([np.cos(az[k]), np.sin(az[k]), 0.0])
-    info.update({"shape": shape, "realistic": True})
-    return scenario(W, moves, rests, "minjerk", heading_changes=dpsi, wobble=amp, bulge=bulge,
-                    tilt=tilt, wobble_cycles=cyc, wobble_phase=phase, lever_arm=lever_arm,
-                    rate_hz=rate_hz, meta=info)

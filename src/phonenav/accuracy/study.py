@@ -1,0 +1,425 @@
+"""Monte Carlo accuracy studies: configuration, seeded runs, the process pool, known geometry.
+
+One simulated run ``i`` of a study: sizes (fixed or drawn), a hand-held motion
+(:func:`phonenav.motion.realistic`) and the sensor's output (:func:`phonenav.imu.simulate`),
+then rests (:func:`phonenav.rests.detect_rests`) and :func:`phonenav.measure.measure`.
+With artefacts (:class:`phonenav.artefacts.Artefacts`: what real phones do) the simulated
+streams are written as a phone export and read back (:func:`through_reader`), so the run goes
+through exactly the cleaning, re-timing and alignment a real recording gets; with
+``calibrate=6|12`` the same phone is first calibrated on a pose recording (same realised
+errors) and measured with the profile :func:`phonenav.characterize.calibrate_multiposition` gives.
+Its random numbers come from ``SeedSequence(seed, spawn_key=(i,))`` (the i-th child of
+``SeedSequence(seed).spawn``), split into one stream for the sizes, one for the motion and one for
+the sensor: a run depends on ``(seed, i)`` only, never on the worker count or on the order in
+which the runs finish.
+
+Rests: a true rest and a detected rest are paired when they overlap by more than half of the
+shorter one (greedily, largest overlap first); unpaired true rests are *missed*, unpaired detected
+ones *invented*. A run with a wrong rest count cannot be measured (:class:`~phonenav.geometry.ShapeError`)
+and is counted as failed, not dropped silently.
+
+Statistics live in :mod:`phonenav.accuracy.stats`, the error budget in
+:mod:`phonenav.accuracy.budget`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import multiprocessing as mp
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..artefacts import Artefacts
+from ..imu import SensorProfile, preset, simulate
+from .stats import QUANTITIES, StudyResult
+
+#: Motion settings of :func:`phonenav.motion.realistic` a study may set.
+MOTION_KEYS = ("move_range", "rest_range", "wobble_deg", "wobble_cycles", "heading_deg",
+               "bulge_side_m", "bulge_up_m", "tilt_deg", "tremor_m", "tremor_hz", "drift_m",
+               "clack_lift_m", "clack_peak_g")
+#: Phone export format the artefact path writes and reads back.
+READER_FORMAT = "phyphox"
+
+
+# ---------------------------------------------------------------------------------------------
+# configuration
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """One Monte Carlo study.
+
+    ``size``: (L, W, H) m (rectangle: (L, W)); with ``size_range = (lo, hi)`` each side is drawn
+    U(lo, hi) per run instead. ``profile``: the simulated sensor; ``filter_profile``: what the
+    filter and rest detector are told (default: ``profile``). ``motion``: keyword arguments of
+    :func:`phonenav.motion.realistic` (:data:`MOTION_KEYS`). ``true_rests``: give the filter the
+    true rests instead of detecting them (isolates the navigation errors). ``artefacts``: what a
+    real phone does (:class:`phonenav.artefacts.Artefacts`; motion artefacts override ``motion``;
+    the simulated sensor gets the uncalibrated sigmas, the filter is not told; the runs go through
+    the reader, :func:`through_reader`).
+
+    Args:
+        shape: "box" or "rectangle".
+        size: true (L, W[, H]), m.
+        size_range: (lo, hi) m: each side drawn U(lo, hi) per run instead of ``size``.
+        profile: the simulated sensor (default the ``smartphone`` preset).
+        filter_profile: what the filter and the rest detector are told (default ``profile``).
+        motion: keywords of :func:`phonenav.motion.realistic`.
+        n_runs: number of runs.
+        seed: the study's seed.
+        rate_hz: rate of the motion's default grid, Hz.
+        true_rests: give the filter the true rests.
+        label: a name for tables.
+        artefacts: real-phone artefacts (None: none, the plain simulation).
+    """
+
+    shape: str = "box"
+    size: tuple = (0.40, 0.30, 0.20)
+    size_range: tuple | None = None
+    profile: SensorProfile | None = None
+    filter_profile: SensorProfile | None = None
+    motion: dict = field(default_factory=dict)
+    n_runs: int = 100
+    seed: int = 0
+    rate_hz: float = 100.0
+    true_rests: bool = False
+    label: str = ""
+    artefacts: Artefacts | None = None
+
+    def __post_init__(self):
+        if self.shape not in QUANTITIES:
+            raise ValueError(f"accuracy studies support shapes {list(QUANTITIES)}, got {self.shape!r}")
+        need = 3 if self.shape == "box" else 2
+        if self.size_range is None:
+            if len(self.size) < need or any(not (float(s) > 0) for s in self.size[:need]):
+                raise ValueError(f"size: the {self.shape} needs {need} positive lengths (m), got {self.size!r}")
+        else:
+            lo, hi = (float(x) for x in self.size_range)
+            if not 0 < lo <= hi:
+                raise ValueError(f"size_range: expected 0 < lo <= hi (m), got {self.size_range!r}")
+        unknown = sorted(set(self.motion) - set(MOTION_KEYS))
+        if unknown:
+            raise ValueError(f"unknown motion setting(s) {unknown}; known: {list(MOTION_KEYS)}")
+        if int(self.n_runs) < 1:
+            raise ValueError(f"n_runs must be >= 1, got {self.n_runs!r}")
+        if self.profile is None:
+            object.__setattr__(self, "profile", preset("smartphone"))
+
+    @property
+    def sensor_for_filter(self) -> SensorProfile:
+        return self.filter_profile if self.filter_profile is not None else self.profile
+
+    def to_json_dict(self) -> dict:
+        return {"shape": self.shape, "size_m": [float(s) for s in self.size],
+                "size_range_m": None if self.size_range is None else [float(s) for s in self.size_range],
+                "profile": self.profile.name, "filter_profile": self.sensor_for_filter.name,
+                "active_sources": list(self.profile.active_sources()),
+                "motion": {k: (list(v) if isinstance(v, (tuple, list)) else v) for k, v in self.motion.items()},
+                "n_runs": int(self.n_runs), "seed": int(self.seed), "rate_hz": float(self.rate_hz),
+                "true_rests": bool(self.true_rests), "label": self.label,
+                "artefacts": self.artefacts.to_json_dict() if self.artefacts else None}
+
+
+def run_rngs(seed: int, index: int) -> dict:
+    """The generators of run ``index``: child ``index`` of ``SeedSequence(seed)``, split three ways."""
+    ss = np.random.SeedSequence(int(seed), spawn_key=(int(index),))
+    size, motion, sensor, calibration = ss.spawn(4)
+    return {"size": np.random.default_rng(size), "motion": np.random.default_rng(motion),
+            "sensor": np.random.default_rng(sensor), "calibration": np.random.default_rng(calibration)}
+
+
+def run_size(config: StudyConfig, rng: np.random.Generator) -> tuple:
+    """The true (L, W[, H]) of a run, m: ``config.size`` or U(size_range) per side."""
+    n = 3 if config.shape == "box" else 2
+    if config.size_range is None:
+        return tuple(float(s) for s in config.size[:n])
+    return tuple(float(s) for s in rng.uniform(*config.size_range, size=n))
+
+
+def build_run(config: StudyConfig, index: int):
+    """``(size, motion, sensor_rng)`` of run ``index`` (deterministic in ``(config.seed, index)``).
+
+    Args:
+        config: the study.
+        index: the run number.
+    """
+    from ..motion import realistic
+
+    rngs = run_rngs(config.seed, index)
+    size = run_size(config, rngs["size"])
+    kw = dict(config.motion)
+    if config.artefacts:
+        kw.update(config.artefacts.motion_kwargs())
+    mot = realistic(config.shape, size, rngs["motion"], rate_hz=config.rate_hz, **kw)
+    return size, mot, rngs["sensor"]
+
+
+def true_values(shape: str, size) -> dict:
+    """True length, width, (height), area, (volume) of a cuboid of ``size`` (m, m^2, m^3)."""
+    L, W = float(size[0]), float(size[1])
+    out = {"length": L, "width": W, "area": L * W}
+    if shape == "box":
+        H = float(size[2])
+        out.update(height=H, volume=L * W * H)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# one run
+
+
+def match_rests(true_rests, detected_rests) -> tuple[int, int, int]:
+    """``(paired, missed, invented)``: intervals (K, 2) s paired when they overlap by > half the shorter."""
+    T = np.asarray(true_rests, float).reshape(-1, 2)
+    D = np.asarray(detected_rests, float).reshape(-1, 2)
+    if len(T) == 0 or len(D) == 0:
+        return 0, len(T), len(D)
+    ov = np.minimum(T[:, None, 1], D[None, :, 1]) - np.maximum(T[:, None, 0], D[None, :, 0])
+    shorter = np.minimum((T[:, 1] - T[:, 0])[:, None], (D[:, 1] - D[:, 0])[None, :])
+    ok = ov > 0.5 * shorter
+    score = np.where(ok, ov, -np.inf)
+    paired = 0
+    while np.isfinite(score).any():
+        i, j = np.unravel_index(np.argmax(score), score.shape)
+        paired += 1
+        score[i, :] = -np.inf
+        score[:, j] = -np.inf
+    return paired, len(T) - paired, len(D) - paired
+
+
+def _measurement_record(m, shape: str, truth: dict) -> dict:
+    rec = {"value": {}, "sigma": {}}
+    for q in QUANTITIES[shape]:
+        rec["value"][q] = float(getattr(m, q))
+        s = getattr(m, f"{q}_sigma")
+        rec["sigma"][q] = float("nan") if s is None else float(s)
+    rec["chi2"] = None if m.chi2 is None else float(m.chi2)
+    rec["dof"] = None if m.dof is None else int(m.dof)
+    return rec
+
+
+def _empty_record(shape: str) -> dict:
+    nan = float("nan")
+    return {"value": {q: nan for q in QUANTITIES[shape]}, "sigma": {q: nan for q in QUANTITIES[shape]},
+            "chi2": None, "dof": None}
+
+
+def measure_run(imu, shape: str, profile, truth: dict, true_rests=None, use_true_rests: bool = False) -> dict:
+    """Measure one recording against known ``truth`` (see :func:`true_values`); a JSON-able record.
+
+    Keys: ``truth``, ``value``, ``sigma`` (per quantity, SI), ``n_detected``, ``n_true``, ``missed``,
+    ``invented`` (None without ``true_rests``), ``ok``, ``error`` (why a run failed), ``chi2``, ``dof``.
+    """
+    from ..measure import MeasureConfig, measure
+    from ..rests import Rest, detect_rests
+    from ..shapes import SHAPES, ShapeError
+
+    rec = {"truth": dict(truth), "ok": False, "error": None}
+    if use_true_rests:
+        t = imu.t
+        rests = []
+        for a, b in np.asarray(true_rests, float):
+            i0, i1 = int(np.searchsorted(t, a)), int(np.searchsorted(t, b, side="right"))
+            rests.append(Rest(float(t[i0]), float(t[i1 - 1]), i0, i1, 1.0))
+    else:
+        rests = detect_rests(imu, profile=profile)
+    rec["n_detected"] = len(rests)
+    if true_rests is not None:
+        T = np.asarray(true_rests, float)
+        _, rec["missed"], rec["invented"] = match_rests(T, [[r.t_start, r.t_end] for r in rests])
+        rec["n_true"] = len(T)
+    else:
+        need = SHAPES[shape].n_rests
+        rec["n_true"] = need
+        rec["missed"], rec["invented"] = max(need - len(rests), 0), max(len(rests) - need, 0)
+    try:
+        m = measure(imu, shape, MeasureConfig(profile=profile), rests=rests)
+    except (ShapeError, ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        rec.update(_empty_record(shape))
+        rec["error"] = f"{type(exc).__name__}: {exc}"
+        return rec
+    rec.update(_measurement_record(m, shape, truth))
+    rec["ok"] = all(math.isfinite(v) for v in rec["value"].values())
+    if not rec["ok"]:
+        rec["error"] = "non-finite measurement"
+    return rec
+
+
+def through_reader(sim, fmt: str = READER_FORMAT):
+    """The simulated streams as a real recording would reach ``measure``: written as a ``fmt``
+    phone export (each stream with its own, possibly clumped or gappy, time stamps) into a
+    temporary folder and read back with :func:`phonenav.io.read_recording`, so that the
+    reader's cleaning (duplicates, clumps, gaps, units) and alignment act on them.
+
+    Args:
+        sim: a :class:`phonenav.imu.Simulation`.
+        fmt: the export format written ("phyphox" or "sensorlogger").
+
+    Raises:
+        phonenav.data.RecordingError: when the reader refuses the recording.
+    """
+    from ..io import read_recording, write_recording
+
+    with tempfile.TemporaryDirectory(prefix="phonenav-artefacts-") as folder:
+        path = os.path.join(folder, "recording")
+        write_recording(path, sim.imu, fmt, streams=sim.truth.streams.as_dict())
+        return read_recording(path)
+
+
+def calibrated_profile(sim, profile: SensorProfile, filter_profile: SensorProfile, n_poses: int,
+                       rng: np.random.Generator, artefacts: Artefacts | None = None) -> SensorProfile:
+    """What the user gets from ``phonenav calibrate`` on an ``n_poses`` recording of the same phone.
+
+    The pose recording (:func:`phonenav.motion.poses`) is simulated with the realised errors of
+    ``sim`` (``errors=sim.truth.errors.static()``) and the same stream artefacts, read through
+    the reader like the measuring run, calibrated by
+    :func:`phonenav.characterize.calibrate_multiposition`, and turned into a profile on top of
+    ``filter_profile`` (``Calibration.to_profile``).
+
+    Args:
+        sim: the measuring run's :class:`phonenav.imu.Simulation`.
+        profile: the simulated sensor.
+        filter_profile: the profile the user would otherwise give.
+        n_poses: 6 or 12.
+        rng: generator of the pose recording's noise.
+        artefacts: the study's artefacts (their stream part acts on the pose recording too).
+    """
+    from ..characterize import calibrate_multiposition
+    from ..motion import poses
+
+    stream = artefacts.stream() if artefacts else None
+    cal_sim = simulate(poses(n_poses), profile, rng, errors=sim.truth.errors.static(), artefacts=stream)
+    imu = through_reader(cal_sim) if artefacts else cal_sim.imu
+    return calibrate_multiposition(imu).to_profile(filter_profile)
+
+
+def simulate_run(config: StudyConfig, index: int) -> dict:
+    """Simulate and measure run ``index`` of ``config``: a :func:`measure_run` record plus ``index``,
+    ``size``, ``duration_s`` and ``refused`` (the reader refused the recording: not measured).
+
+    Args:
+        config: the study.
+        index: the run number.
+    """
+    from ..data import RecordingError
+
+    size, mot, sensor_rng = build_run(config, index)
+    art = config.artefacts
+    sensor = art.sensor(config.profile) if art else config.profile
+    sim = simulate(mot, sensor, sensor_rng, artefacts=art.stream() if art else None)
+    truth = true_values(config.shape, size)
+    extra = {"index": int(index), "size": [float(s) for s in size], "duration_s": float(mot.duration),
+             "refused": False}
+    try:
+        imu = through_reader(sim) if art else sim.imu
+        filter_profile = config.sensor_for_filter
+        if art and art.calibrate_poses:
+            filter_profile = calibrated_profile(sim, sensor, filter_profile, art.calibrate_poses,
+                                                run_rngs(config.seed, index)["calibration"], art)
+    except (RecordingError, ValueError, np.linalg.LinAlgError) as exc:
+        rec = {"truth": dict(truth), "ok": False, "error": f"{type(exc).__name__}: {exc}",
+               "n_detected": 0, "n_true": len(sim.truth.rests), "missed": len(sim.truth.rests), "invented": 0}
+        rec.update(_empty_record(config.shape))
+        rec.update(extra, refused=True)
+        return rec
+    rec = measure_run(imu, config.shape, filter_profile, truth,
+                      true_rests=sim.truth.rests, use_true_rests=config.true_rests)
+    rec.update(extra)
+    return rec
+
+
+# ---------------------------------------------------------------------------------------------
+# running many (a process pool initialised once; numba code stays compiled in its workers)
+
+_WORKER_CONFIGS: list = []
+
+
+def _init_worker(configs):
+    global _WORKER_CONFIGS
+    _WORKER_CONFIGS = list(configs)
+
+
+def _task(job):
+    ci, i = job
+    return ci, i, simulate_run(_WORKER_CONFIGS[ci], i)
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(os.cpu_count() or 1, 1)
+
+
+def run_studies(configs, workers: int | None = None, progress: bool = False, desc: str = "runs") -> list:
+    """Run every study of ``configs`` (one shared pool of ``workers`` processes); a list of :class:`StudyResult`.
+
+    Results are ordered by run index whatever the worker count or finishing order.
+    """
+    configs = list(configs)
+    jobs = [(ci, i) for ci, c in enumerate(configs) for i in range(int(c.n_runs))]
+    workers = default_workers() if workers is None else int(workers)
+    workers = max(1, min(workers, len(jobs)))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc=desc, unit="run", dynamic_ncols=True)
+    out = [dict() for _ in configs]
+    try:
+        if workers == 1:
+            _init_worker(configs)
+            for job in jobs:
+                ci, i, rec = _task(job)
+                out[ci][i] = rec
+                if bar is not None:
+                    bar.update()
+        else:
+            methods = mp.get_all_start_methods()
+            ctx = mp.get_context("fork" if "fork" in methods else None)
+            chunk = max(1, min(8, len(jobs) // (4 * workers)))
+            with ctx.Pool(workers, initializer=_init_worker, initargs=(configs,)) as pool:
+                for ci, i, rec in pool.imap_unordered(_task, jobs, chunksize=chunk):
+                    out[ci][i] = rec
+                    if bar is not None:
+                        bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
+    return [StudyResult(c, [runs[i] for i in range(int(c.n_runs))]) for c, runs in zip(configs, out)]
+
+
+def run_study(config: StudyConfig, workers: int | None = None, progress: bool = False) -> "StudyResult":
+    """Run one Monte Carlo study (see :func:`run_studies`)."""
+    return run_studies([config], workers, progress)[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# known geometry (real recordings of an object of known size)
+
+
+def measure_known(imus, size, shape: str | None = None, profile=None, names=None) -> StudyResult:
+    """Measure recordings of one object of known ``size`` (L, W[, H], m); the same table as a study.
+
+    ``shape`` defaults to "box" for three sizes, "rectangle" for two. ``profile`` is what the filter
+    is told (default the ``smartphone`` preset). Rests missed/invented come from the rest count only.
+    """
+    size = tuple(float(s) for s in size)
+    shape = shape or ("box" if len(size) >= 3 else "rectangle")
+    if shape not in QUANTITIES:
+        raise ValueError(f"known-geometry mode supports {list(QUANTITIES)}, got {shape!r}")
+    if len(size) < (3 if shape == "box" else 2):
+        raise ValueError(f"the {shape} needs {3 if shape == 'box' else 2} true lengths, got {len(size)}")
+    profile = profile if profile is not None else preset("smartphone")
+    truth = true_values(shape, size)
+    runs = []
+    for k, imu in enumerate(imus):
+        rec = measure_run(imu, shape, profile, truth)
+        rec.update(index=k, size=list(size), duration_s=float(imu.t[-1] - imu.t[0]))
+        runs.append(rec)
+    return StudyResult(None, runs, shape=shape, mode="known_geometry", names=list(names) if names else None)

@@ -1,0 +1,295 @@
+"""Real-phone artefacts as ``NAME=VALUE`` options (``--artefact`` of ``simulate`` and ``accuracy``).
+
+Each artefact is a documented physical quantity with a unit; values may carry a unit suffix
+(``gyro_delay=20ms``, ``tremor=0.3..1mm``, ``accel_bias=50mg``); without one the artefact's own
+unit (the "unit" column of :data:`ARTEFACTS`) is meant. Ranges are written ``LO..HI`` (or
+``LO-HI``) and drawn uniformly per rest or per move. :class:`Artefacts` splits a parsed set into
+what the sensor stream model takes (:class:`~phonenav.imu.artefacts.StreamArtefacts`), the motion
+keywords of :func:`phonenav.motion.realistic`, and an uncalibrated sensor profile.
+
+| name | unit | what it does |
+|---|---|---|
+| gyro_delay | s (ms) | gyro time stamps late relative to the accelerometer's |
+| accel_rate, gyro_rate | Hz | per-stream output rates |
+| accel_lowpass, gyro_lowpass | Hz | the phone's 2nd-order Butterworth low-pass at that cut-off |
+| clump, clump_spacing | samples, s | stamps in batches of N samples 0.1 ms apart, then a jump |
+| dropout, dropout_count | samples, 1 | drop-outs of N samples (both streams), how many |
+| tremor, tremor_hz, drift | m, Hz, m | hand-held rests: tremor amplitude and frequency, slow drift |
+| clack, clack_peak | m, g | lift and drop onto each corner; impact peak (clipped at the accelerometer's range) |
+| accel_scale, accel_misalignment, accel_bias | 1, rad, m/s^2 | uncalibrated accelerometer (1-sigma per axis) |
+| gyro_scale, gyro_misalignment, gyro_bias | 1, rad, rad/s | uncalibrated gyro (1-sigma per axis) |
+| move_time | s | duration of each move (slow, careful moves: 3..5 s) |
+| calibrate | poses | the user calibrates the same phone on a 6- or 12-pose recording first |
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from dataclasses import dataclass
+
+from .imu import SensorProfile, StreamArtefacts
+from .units import G0
+
+#: Unit suffixes accepted per dimension, with the factor to SI.
+UNIT_FACTORS = {
+    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6},
+    "frequency": {"hz": 1.0, "khz": 1e3},
+    "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6},
+    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "g": G0, "mg": 1e-3 * G0},
+    "fraction": {"": 1.0, "%": 1e-2, "ppm": 1e-6},
+    "angle": {"rad": 1.0, "mrad": 1e-3, "deg": math.pi / 180.0},
+    "rate": {"rad/s": 1.0, "deg/s": math.pi / 180.0, "dps": math.pi / 180.0},
+    "count": {"": 1.0, "samples": 1.0, "poses": 1.0},
+    "peak": {"g": 1.0},
+}
+
+
+@dataclass(frozen=True)
+class ArtefactKind:
+    """One artefact option.
+
+    Attributes:
+        name: the option name (``NAME`` in ``NAME=VALUE``).
+        dimension: a key of :data:`UNIT_FACTORS`.
+        unit: the unit meant without a suffix.
+        target: ``stream``, ``motion``, ``sensor`` or ``study``.
+        field: the field or keyword it sets.
+        doc: what it means, one line.
+        allow_range: whether ``LO..HI`` is accepted.
+        integer: whether the value is a whole number.
+        example: a typical value, as written on the command line.
+    """
+
+    name: str
+    dimension: str
+    unit: str
+    target: str
+    field: str
+    doc: str
+    allow_range: bool = False
+    integer: bool = False
+    example: str = ""
+
+
+ARTEFACTS: dict[str, ArtefactKind] = {k.name: k for k in (
+    ArtefactKind("gyro_delay", "time", "s", "stream", "gyro_delay",
+                 "gyro time stamps late relative to the accelerometer (negative: early)", example="20ms"),
+    ArtefactKind("accel_rate", "frequency", "Hz", "stream", "accel_rate_hz", "accelerometer output rate", example="100Hz"),
+    ArtefactKind("gyro_rate", "frequency", "Hz", "stream", "gyro_rate_hz", "gyro output rate", example="59Hz"),
+    ArtefactKind("accel_lowpass", "frequency", "Hz", "stream", "accel_lowpass_hz",
+                 "accelerometer's own 2nd-order Butterworth low-pass cut-off (group delay sqrt(2)/(2 pi f))",
+                 example="20Hz"),
+    ArtefactKind("gyro_lowpass", "frequency", "Hz", "stream", "gyro_lowpass_hz",
+                 "gyro's own 2nd-order Butterworth low-pass cut-off", example="20Hz"),
+    ArtefactKind("clump", "count", "samples", "stream", "clump",
+                 "time stamps delivered in batches of N samples (stamped at arrival)", integer=True, example="5"),
+    ArtefactKind("clump_spacing", "time", "s", "stream", "clump_spacing",
+                 "stamp spacing inside a batch (default 0.1 ms)", example="0.1ms"),
+    ArtefactKind("dropout", "count", "samples", "stream", "dropout",
+                 "drop-outs of N samples of the faster stream, lost from both streams", integer=True, example="7"),
+    ArtefactKind("dropout_count", "count", "", "stream", "dropout_count",
+                 "number of drop-outs per recording (default 3)", integer=True, example="3"),
+    ArtefactKind("tremor", "length", "m", "motion", "tremor_m",
+                 "hand-held rests: translational tremor amplitude (peak, per axis, drawn per rest)",
+                 allow_range=True, example="0.3..1mm"),
+    ArtefactKind("tremor_hz", "frequency", "Hz", "motion", "tremor_hz",
+                 "tremor frequency (default 5..10 Hz)", allow_range=True, example="5..10Hz"),
+    ArtefactKind("drift", "length", "m", "motion", "drift_m",
+                 "hand-held rests: slow drift out and back during each rest (peak)", example="1mm"),
+    ArtefactKind("clack", "length", "m", "motion", "clack_lift_m",
+                 "lifted this far and dropped onto each corner", example="10mm"),
+    ArtefactKind("clack_peak", "peak", "g", "motion", "clack_peak_g",
+                 "peak deceleration of the impact (default 14 g)", example="14g"),
+    ArtefactKind("accel_scale", "fraction", "", "sensor", "accel_scale_sigma",
+                 "uncalibrated accelerometer: scale-factor error, 1-sigma per axis", example="1%"),
+    ArtefactKind("accel_misalignment", "angle", "rad", "sensor", "accel_misalignment_sigma",
+                 "uncalibrated accelerometer: misalignment, 1-sigma per element", example="5mrad"),
+    ArtefactKind("accel_bias", "acceleration", "m/s^2", "sensor", "accel_bias_sigma",
+                 "uncalibrated accelerometer: bias, 1-sigma per axis", example="50mg"),
+    ArtefactKind("gyro_scale", "fraction", "", "sensor", "gyro_scale_sigma",
+                 "uncalibrated gyro: scale-factor error, 1-sigma per axis", example="1%"),
+    ArtefactKind("gyro_misalignment", "angle", "rad", "sensor", "gyro_misalignment_sigma",
+                 "uncalibrated gyro: misalignment, 1-sigma per element", example="5mrad"),
+    ArtefactKind("gyro_bias", "rate", "rad/s", "sensor", "gyro_bias_sigma",
+                 "uncalibrated gyro: bias, 1-sigma per axis", example="0.5deg/s"),
+    ArtefactKind("move_time", "time", "s", "motion", "move_range",
+                 "duration of each move, drawn per move (slow, careful moves: 3..5 s)", allow_range=True,
+                 example="3..5s"),
+    ArtefactKind("calibrate", "count", "poses", "study", "calibrate_poses",
+                 "calibrate the same phone first on a 6- or 12-pose recording and measure with its profile",
+                 integer=True, example="12"),
+)}
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_VALUE = re.compile(rf"^({_NUMBER})\s*([a-zA-Z%/^0-9]*)$")
+_RANGE = re.compile(rf"^({_NUMBER})\s*([a-zA-Z%/^0-9]*)\s*(?:\.\.|-)\s*({_NUMBER})\s*([a-zA-Z%/^0-9]*)$")
+
+
+def _to_si(kind: ArtefactKind, number: str, unit: str, item: str) -> float:
+    units = UNIT_FACTORS[kind.dimension]
+    u = unit.strip().lower()
+    if u == "" and kind.unit.lower() in units:
+        u = kind.unit.lower()
+    if u not in units:
+        raise ValueError(f"--artefact {item!r}: unit {unit!r} is not one of "
+                         f"{', '.join(x for x in units if x) or '(none)'} for {kind.name}")
+    value = float(number) * units[u]
+    if not math.isfinite(value):
+        raise ValueError(f"--artefact {item!r}: the value must be finite")
+    return value
+
+
+def parse_value(kind: ArtefactKind, text: str, item: str | None = None):
+    """The SI value of ``text`` for the artefact ``kind``: a float, an int, or a (lo, hi) pair.
+
+    Args:
+        kind: the artefact.
+        text: the value as written (``20ms``, ``0.3..1mm``, ``5``).
+        item: the whole ``NAME=VALUE`` for messages.
+    """
+    item = item or f"{kind.name}={text}"
+    text = text.strip()
+    m = _RANGE.match(text) if kind.allow_range else None
+    if m and not _VALUE.match(text):
+        lo_u, hi_u = m.group(2) or m.group(4), m.group(4) or m.group(2)
+        lo, hi = _to_si(kind, m.group(1), lo_u, item), _to_si(kind, m.group(3), hi_u, item)
+        if not 0 <= lo <= hi:
+            raise ValueError(f"--artefact {item!r}: want 0 <= LO <= HI")
+        return (lo, hi)
+    m = _VALUE.match(text)
+    if not m:
+        raise ValueError(f"--artefact {item!r}: cannot read {text!r} as a number with a unit"
+                         + (" or a range LO..HI" if kind.allow_range else ""))
+    value = _to_si(kind, m.group(1), m.group(2), item)
+    if kind.integer:
+        if value != int(value) or value < 0:
+            raise ValueError(f"--artefact {item!r}: {kind.name} must be a whole number >= 0")
+        return int(value)
+    return value
+
+
+@dataclass(frozen=True)
+class Artefacts:
+    """A parsed set of artefacts: ``values`` maps each given :data:`ARTEFACTS` name to its SI value.
+
+    Attributes:
+        values: tuple of ``(name, value)`` pairs, in the order given (a value is a float, an int
+            or a ``(lo, hi)`` pair, SI).
+    """
+
+    values: tuple = ()
+
+    def __post_init__(self):
+        d = dict(self.values)
+        if "calibrate" in d and d["calibrate"] not in (6, 12):
+            raise ValueError(f"--artefact calibrate={d['calibrate']}: 6 or 12 poses")
+        if "move_time" in d:
+            mt = d["move_time"]
+            lo = mt[0] if isinstance(mt, tuple) else mt
+            if not lo > 0:
+                raise ValueError("--artefact move_time: moves must last > 0 s")
+        for name in ("tremor_hz", "accel_rate", "gyro_rate", "accel_lowpass", "gyro_lowpass", "clack_peak"):
+            v = d.get(name)
+            if v is not None and not (min(v) if isinstance(v, tuple) else v) > 0:
+                raise ValueError(f"--artefact {name}: must be > 0 {ARTEFACTS[name].unit}")
+        for name in ("tremor", "drift", "clack", "accel_scale", "accel_misalignment", "accel_bias",
+                     "gyro_scale", "gyro_misalignment", "gyro_bias", "clump_spacing"):
+            v = d.get(name)
+            if v is not None and (min(v) if isinstance(v, tuple) else v) < 0:
+                raise ValueError(f"--artefact {name}: must be >= 0 {ARTEFACTS[name].unit}")
+        self.stream()  # validates the stream part
+
+    def __bool__(self) -> bool:
+        return bool(self.values)
+
+    def get(self, name: str, default=None):
+        """The SI value of artefact ``name`` (``default`` when not given).
+
+        Args:
+            name: an :data:`ARTEFACTS` name.
+            default: returned when the artefact is not set.
+        """
+        return dict(self.values).get(name, default)
+
+    def _of(self, target: str) -> dict:
+        return {ARTEFACTS[k].field: v for k, v in self.values if ARTEFACTS[k].target == target}
+
+    def stream(self) -> StreamArtefacts:
+        """The stream-level part, for :func:`phonenav.imu.simulate`."""
+        return StreamArtefacts(**self._of("stream"))
+
+    def motion_kwargs(self) -> dict:
+        """Keywords of :func:`phonenav.motion.realistic` (a single ``move_time`` becomes ``(T, T)``;
+        a single ``tremor`` a fixed amplitude)."""
+        kw = self._of("motion")
+        for key in ("move_range", "tremor_m", "tremor_hz"):
+            if key in kw and not isinstance(kw[key], tuple):
+                kw[key] = (kw[key], kw[key])
+        return kw
+
+    def sensor(self, profile: SensorProfile) -> SensorProfile:
+        """``profile`` with the uncalibrated-sensor sigmas set (the simulated phone; not the filter's).
+
+        Args:
+            profile: the simulated sensor's base profile.
+        """
+        changes = self._of("sensor")
+        if not changes:
+            return profile
+        out = dataclasses.replace(profile, name=f"{profile.name}-uncalibrated", **changes)
+        out.sources = {**profile.sources, **{k: "artefact (uncalibrated phone)" for k in changes}}
+        out.notes = list(profile.notes) + ["uncalibrated: " + ", ".join(self.describe(target="sensor"))]
+        return out
+
+    @property
+    def calibrate_poses(self) -> int:
+        """0, or the number of poses of the calibration the user runs first."""
+        return int(self.get("calibrate", 0))
+
+    def describe(self, target: str | None = None) -> list:
+        """``NAME=VALUE`` strings in the artefacts' own units (e.g. ``gyro_delay=0.02 s``).
+
+        Args:
+            target: only the artefacts of this target (stream, motion, sensor, study).
+        """
+        out = []
+        for k, v in self.values:
+            kind = ARTEFACTS[k]
+            if target is not None and kind.target != target:
+                continue
+            text = f"{v[0]:g}..{v[1]:g}" if isinstance(v, tuple) else f"{v:g}"
+            out.append(f"{k}={text}" + (f" {kind.unit}" if kind.unit else ""))
+        return out
+
+    def to_json_dict(self) -> dict:
+        """``{name: value}`` in SI (ranges as [lo, hi]) plus a ``units`` block."""
+        d = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.values}
+        d["units"] = {k: ARTEFACTS[k].unit or "1" for k, _ in self.values}
+        return d
+
+
+def parse_artefacts(items) -> Artefacts:
+    """Parse ``["NAME=VALUE", ...]`` (each item may hold several, comma-separated) into :class:`Artefacts`.
+
+    Args:
+        items: iterable of ``NAME=VALUE`` strings (None or empty: no artefacts).
+
+    Raises:
+        ValueError: one line naming the item and what is wrong (unknown name, unit, range).
+    """
+    values: dict = {}
+    for raw in items or ():
+        for item in str(raw).split(","):
+            item = item.strip()
+            if not item:
+                continue
+            name, sep, text = item.partition("=")
+            name = name.strip().replace("-", "_")
+            if not sep:
+                raise ValueError(f"--artefact {item!r}: want NAME=VALUE (names: {', '.join(ARTEFACTS)})")
+            if name not in ARTEFACTS:
+                raise ValueError(f"--artefact {item!r}: unknown artefact {name!r} (known: {', '.join(ARTEFACTS)})")
+            values[name] = parse_value(ARTEFACTS[name], text, item)
+    return Artefacts(tuple(values.items()))
