@@ -163,7 +163,8 @@ def test_bridged_gap_keeps_the_corners_honest():
         for use in (True, False):
             sol = run_filter(gap, rests, PROF, bridged=None if use else ())
             err = (sol.corners[2] - sol.corners[1]) - (truth[sol.corner_index[2]] - truth[sol.corner_index[1]])
-            C = sol.corner_cov[6:9, 6:9] + sol.corner_cov[3:6, 3:6] - sol.corner_cov[3:6, 6:9] - sol.corner_cov[6:9, 3:6]
+            cc = sol.corner_cov
+            C = cc[6:9, 6:9] + cc[3:6, 3:6] - cc[3:6, 6:9] - cc[6:9, 3:6]
             nees[use].append(err @ np.linalg.solve(C, err))
             sig[use].append(np.sqrt(np.trace(C)))
     lo, hi = chi2.ppf([0.005, 0.995], 3 * M) / M

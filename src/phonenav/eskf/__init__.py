@@ -68,8 +68,8 @@ Measurements (``dz = z - h(nominal) = h' dx + w``):
 
 - ZUPT, ``v = 0``: ``dz = -v~``, ``h = e_v``. ``sigma^2 = rest_velocity_sigma^2 + floor``:
   the true velocity of a resting phone (0 for a phone lying still; set it for a hand-held
-  one). The accelerometer white noise is in the process model, exactly as the mechanisation
-  integrates it: the trapezoidal rule weighs both end samples of an interval of ``m`` samples
+  one, per rest with ``run_filter(..., zupt_sigma=...)``: the tremor each rest shows). The
+  accelerometer white noise is in the process model, exactly as the mechanisation integrates it: the trapezoidal rule weighs both end samples of an interval of ``m`` samples
   by ``dt/2``, so the velocity increment has variance ``(m - 1/2) q_a^2 dt`` (used), and the
   end sample shared by two intervals is what a "white ZUPT noise ``q_a^2/(4 fs)``" would
   double count (measured: it made the normalised innovations 0.91 instead of 0.97).
@@ -80,6 +80,13 @@ Measurements (``dz = z - h(nominal) = h' dx + w``):
   ``dz = psi_ref - psi~``, ``h = e_z`` of ``eps`` (n) or ``R~[2, :]`` (b);
   ``sigma^2 = q_g^2 (t - t_ref) + heading_floor_sigma^2`` (the reference's own error is ignored).
 - aiding hook: ``(k, H, y, R)`` with ``y = H [p, v, 0, b_a, b_g] + w``, whitened by ``chol(R)``.
+
+Where the data say less than the noise model assumes (:mod:`~phonenav.eskf.events`):
+``run_filter(..., impacts=...)`` adds a velocity step of unknown size at each impact (a clipped,
+barely sampled clack; position continuous), and bridged drop-outs (``ImuData.bridged``) widen
+the covariance by an unknown input deviation over the interpolated span. A state that goes
+non-finite raises :class:`~phonenav.eskf.sanity.FilterDivergedError` naming the implausible
+profile values (:mod:`~phonenav.eskf.sanity`).
 
 Initialisation at the first rest: roll/pitch from its mean specific force, yaw 0 (the n frame's
 heading is the phone's initial heading), ``p = v = 0``. Leveling with an accelerometer bias
@@ -103,11 +110,12 @@ from .config import MODES, REST_UPDATES, FilterConfig, Solution
 from .filter import ZUPT_FLOOR, run_filter
 from .model import ATTITUDE_FRAMES, BIAS_MODELS, DISCRETIZATIONS, discretize, error_model
 from .noise import bias_driving_density, bias_initial_sigma, unmodelled_density, white_density
+from .sanity import FilterDivergedError
 from .state import IBA, IBG, IE, IP, IV, NW, NX, EpochFlag, Mode
 
 __all__ = [
     "ATTITUDE_FRAMES", "BIAS_MODELS", "DISCRETIZATIONS", "IBA", "IBG", "IE", "IP", "IV", "MODES", "NW",
-    "NX", "REST_UPDATES", "ZUPT_FLOOR", "EpochFlag", "FilterConfig", "Mode", "Solution",
+    "NX", "REST_UPDATES", "ZUPT_FLOOR", "EpochFlag", "FilterConfig", "FilterDivergedError", "Mode", "Solution",
     "bias_driving_density", "bias_initial_sigma", "discretize", "error_model", "run_filter",
     "unmodelled_density", "white_density",
 ]

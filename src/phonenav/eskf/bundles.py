@@ -115,7 +115,8 @@ class EpochStore(NamedTuple):
         dx: (E,15) error estimate after the updates (0 after feedback).
         dx_prior: (E,15) error estimate after the time update.
         fed_back: (E,15) what was fed back into the nominal at the epoch.
-        bias: (E,6) nominal ``[b_a^, b_g^]`` after the epoch.
+        bias: (E,6) nominal ``[b_a^, b_g^]`` after the epoch (:data:`~phonenav.eskf.state.B_ACCEL`,
+            :data:`~phonenav.eskf.state.B_GYRO`).
         innovation: (E,3) ZUPT innovations.
         innovation_var: (E,3) their predicted variances.
     """

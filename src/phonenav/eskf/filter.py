@@ -18,7 +18,7 @@ from .events import bridge_sigmas, bridged_epochs, impact_epochs, impact_list, i
 from .sanity import diverged, finite_rows
 from .schedule import aiding_rows, epochs, rest_flags, rest_pairs
 from .smoother import apply_errors, backward, corner_position_cov
-from .state import BRIDGED, IBA, IBG, IE, IV, NPACKED, NSEG, NX, ZUPT, Mode
+from .state import BRIDGED, IBA, IBG, IE, IP, IV, NPACKED, NSEG, NX, ZUPT, Mode
 
 #: ZUPT variance floor, as a fraction of the end-sample variance q_a^2/(4 fs) (numerical only).
 ZUPT_FLOOR = 0.01
@@ -206,7 +206,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     for m in range(K):
         unpack(store.P_post[corner_ep[m]], Pf[m])
     corners_f = p_f[mids] if K else np.zeros((0, 3))
-    cov_f = np.ascontiguousarray(Pf[:, :3, :3])
+    cov_f = np.ascontiguousarray(Pf[:, IP:IP + 3, IP:IP + 3])
     if progress:
         progress("smoother", 0.0)
 
@@ -249,7 +249,8 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         progress("done", 1.0)
     return Solution(
         t=t, p=p, v=v, q=q, ba=ba, bg=bg,
-        std_p=sd[:, 0:3], std_v=sd[:, 3:6], std_att=sd[:, 6:9], std_ba=sd[:, 9:12], std_bg=sd[:, 12:15],
+        std_p=sd[:, IP:IP + 3], std_v=sd[:, IV:IV + 3], std_att=sd[:, IE:IE + 3], std_ba=sd[:, IBA:IBA + 3],
+        std_bg=sd[:, IBG:IBG + 3],
         p_filter=p_f, v_filter=v_f, rests=rp, corner_index=mids, corners=corners,
         corner_cov=corner_cov, corner_state_cov=Pc, corners_filter=corners_f, corner_cov_filter=cov_f,
         zupt_t=t[ep_idx[zsel]], zupt_innovations=ep_innov[zsel], zupt_std=np.sqrt(ep_ivar[zsel]),

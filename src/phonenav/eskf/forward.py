@@ -19,8 +19,8 @@ from ..quat import apply_rotation_error, quat_to_dcm_into, yaw_of
 from ..strapdown import nav_step
 from .discrete import add_sensor_step_cov, build_F, discrete
 from .linalg import joseph_update, pack
-from .state import (BRIDGED, HEADING_HOLD, HEADING_REFERENCE, IBA, IBG, IE, IP, IV, NSEG, NX, SEG_A,
-                    SEG_R, SEG_T, SEG_W, ZARU, ZUPT)
+from .state import (B_ACCEL, B_GYRO, BRIDGED, HEADING_HOLD, HEADING_REFERENCE, IBA, IBG, IE, IP, IV,
+                    NSEG, NX, SEG_A, SEG_R, SEG_T, SEG_W, ZARU, ZUPT)
 
 
 @numba.njit(cache=True)
@@ -75,8 +75,8 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
     pack(P, store.P_prior[0])
     store.dx[0, :] = 0.0
     store.fed_back[0, :] = 0.0
-    store.bias[0, 0:3] = ba
-    store.bias[0, 3:6] = bg
+    store.bias[0, B_ACCEL:B_ACCEL + 3] = ba
+    store.bias[0, B_GYRO:B_GYRO + 3] = bg
     while na < n_aid and meas.aid_k[na] <= i0:
         na += 1
     for e in range(1, E):
@@ -218,8 +218,8 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
             store.fed_back[e, :] = 0.0
         store.dx[e, :] = dx
         pack(P, store.P_post[e])
-        store.bias[e, 0:3] = ba
-        store.bias[e, 3:6] = bg
+        store.bias[e, B_ACCEL:B_ACCEL + 3] = ba
+        store.bias[e, B_GYRO:B_GYRO + 3] = bg
         q_out[k1, :] = q
         v_out[k1, :] = v
         p_out[k1, :] = p

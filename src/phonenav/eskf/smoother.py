@@ -18,7 +18,7 @@ import numpy as np
 from ..quat import apply_rotation_error
 from .discrete import build_F, transition
 from .linalg import chol_solve, unpack
-from .state import IBA, IBG, IE, IP, IV, NX, SEG_T
+from .state import B_ACCEL, B_GYRO, IBA, IBG, IE, IP, IV, NX, SEG_T
 
 
 @numba.njit(cache=True)
@@ -106,8 +106,8 @@ def apply_errors(ep_idx, err0, err1, ep_std, bias, attitude_body, nominal, out):
                 p[i, j] = p_nom[i, j] + err[IP + j]
                 v[i, j] = v_nom[i, j] + err[IV + j]
                 if ba.shape[0] > 0:
-                    ba[i, j] = bias[bsrc, j] + err[IBA + j]
-                    bg[i, j] = bias[bsrc, 3 + j] + err[IBG + j]
+                    ba[i, j] = bias[bsrc, B_ACCEL + j] + err[IBA + j]
+                    bg[i, j] = bias[bsrc, B_GYRO + j] + err[IBG + j]
             if q.shape[0] > 0:
                 q[i, :] = q_nom[i, :]
                 apply_rotation_error(q[i], err[IE:IE + 3], not attitude_body, False)

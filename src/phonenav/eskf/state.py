@@ -15,6 +15,8 @@ IP, IV, IE, IBA, IBG = 0, 3, 6, 9, 12
 #: Driving-noise dimension and its blocks: accel white, gyro white, accel bias, gyro bias drive.
 NW = 12
 WA, WG, WBA, WBG = 0, 3, 6, 9
+#: Offsets of the accel and gyro bias estimates in the per-epoch bias store (6).
+B_ACCEL, B_GYRO = 0, 3
 #: Length of a packed upper-triangular NX x NX covariance.
 NPACKED = NX * (NX + 1) // 2
 
