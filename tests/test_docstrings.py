@@ -85,11 +85,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.cli.track.register', 'phonenav.cli.track.run',
     # phonenav.data
     'phonenav.data.align_streams',
-    # phonenav.eskf.bundles
-    'phonenav.eskf.bundles.InitialState', 'phonenav.eskf.bundles.Inputs', 'phonenav.eskf.bundles.Nominal',
-    'phonenav.eskf.bundles.Schedule', 'phonenav.eskf.bundles.Trajectory',
-    # phonenav.eskf.config
-    'phonenav.eskf.config.Solution',
     # phonenav.eskf.state
     'phonenav.eskf.state.EpochFlag', 'phonenav.eskf.state.Mode',
     # phonenav.frames
@@ -130,8 +125,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.rests.report.RestSummary',
     # phonenav.seed_experiments
     'phonenav.seed_experiments.seed_filter_experiment', 'phonenav.seed_experiments.seed_filter_runs',
-    # phonenav.strapdown
-    'phonenav.strapdown.earth_rate_n',
     # phonenav.track
     'phonenav.track.TrackResult',
 }

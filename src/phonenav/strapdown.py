@@ -57,7 +57,11 @@ stencil's third divided difference is this many times larger (a kink in the inpu
 
 
 def earth_rate_n(latitude: float) -> np.ndarray:
-    """Earth rate in the ENU n frame at ``latitude`` (rad): ``Omega [0, cos lat, sin lat]``, rad/s."""
+    """Earth rate in the ENU n frame at ``latitude``: ``Omega [0, cos lat, sin lat]``, rad/s.
+
+    Args:
+        latitude: geodetic latitude, rad.
+    """
     return EARTH_RATE * np.array([0.0, np.cos(latitude), np.sin(latitude)])
 
 

@@ -12,7 +12,13 @@ import numpy as np
 
 
 class Inputs(NamedTuple):
-    """The recording: ``t`` (N,) s, ``accel`` (N,3) m/s^2, ``gyro`` (N,3) rad/s, body frame."""
+    """The recording, body frame.
+
+    Attributes:
+        t: (N,) sample times, s.
+        accel: (N,3) specific force, m/s^2.
+        gyro: (N,3) rate, rad/s.
+    """
 
     t: np.ndarray
     accel: np.ndarray
@@ -86,8 +92,16 @@ class Schedule(NamedTuple):
 
 
 class InitialState(NamedTuple):
-    """Nominal state and covariance at the first epoch: ``q`` (4,) ``R_nb`` ``[x,y,z,w]``,
-    ``v``, ``p`` (3,) in n, ``ba``, ``bg`` (3,) bias estimates, ``P`` (15,15)."""
+    """Nominal state and covariance at the first epoch.
+
+    Attributes:
+        q: (4,) ``R_nb`` as ``[x, y, z, w]``.
+        v: (3,) velocity in n, m/s.
+        p: (3,) position in n, m.
+        ba: (3,) accelerometer bias estimate, m/s^2.
+        bg: (3,) gyro bias estimate, rad/s.
+        P: (15,15) error covariance.
+    """
 
     q: np.ndarray
     v: np.ndarray
@@ -98,7 +112,13 @@ class InitialState(NamedTuple):
 
 
 class Nominal(NamedTuple):
-    """Per-sample nominal trajectory, filled by the forward pass: ``q`` (N,4), ``v``, ``p`` (N,3)."""
+    """Per-sample nominal trajectory, filled by the forward pass.
+
+    Attributes:
+        q: (N,4) ``R_nb`` quaternions ``[x, y, z, w]``.
+        v: (N,3) velocity in n, m/s.
+        p: (N,3) position in n, m.
+    """
 
     q: np.ndarray
     v: np.ndarray
@@ -150,7 +170,16 @@ class Smoothed(NamedTuple):
 
 class Trajectory(NamedTuple):
     """Per-sample output of :func:`phonenav.eskf.smoother.apply_errors`; a (0, ...) array
-    skips that quantity. ``q`` (N,4), ``v``, ``p``, ``ba``, ``bg`` (N,3), ``std`` (N,15)."""
+    skips that quantity.
+
+    Attributes:
+        q: (N,4) ``R_nb`` quaternions.
+        v: (N,3) velocity in n, m/s.
+        p: (N,3) position in n, m.
+        ba: (N,3) accelerometer bias, m/s^2.
+        bg: (N,3) gyro bias, rad/s.
+        std: (N,15) error-state 1-sigma.
+    """
 
     q: np.ndarray
     v: np.ndarray

@@ -105,16 +105,38 @@ class FilterConfig:
 
 @dataclass
 class Solution:
-    """Filter + smoother output. Arrays are per sample unless said otherwise.
+    """Filter + smoother output. Arrays are per sample (N) unless said otherwise.
 
-    ``p, v, q, ba, bg`` are smoothed (forward filter when ``smooth=False``); ``std_*`` their
-    1-sigma (float32; attitude in the filter's attitude frame, rad); ``p_filter``, ``v_filter`` forward
-    only. ``corner_index`` (K,) middle sample of each rest, ``corners`` (K,3) positions there,
-    ``corner_cov`` (3K,3K) their joint covariance (None if K > ``max_joint_corners``),
-    ``corner_state_cov`` (K,15,15) the full smoothed covariance at those epochs (forward
-    filter's when not smoothed), ``corners_filter`` (K,3) and ``corner_cov_filter`` (K,3,3) the
-    forward filter's corners and their (marginal) covariances. ZUPT
-    innovations at each ZUPT epoch: ``zupt_t`` (M,), ``zupt_innovations`` (M,3), ``zupt_std`` (M,3).
+    ``p, v, q, ba, bg`` are smoothed (the forward filter's when ``smooth=False``).
+
+    Attributes:
+        t: (N,) time, s.
+        p: (N,3) position in n, m.
+        v: (N,3) velocity in n, m/s.
+        q: (N,4) ``R_nb`` quaternions ``[x, y, z, w]``.
+        ba: (N,3) accelerometer bias estimate, m/s^2.
+        bg: (N,3) gyro bias estimate, rad/s.
+        std_p, std_v, std_att, std_ba, std_bg: (N,3) their 1-sigma (float32; attitude in the
+            filter's attitude frame, rad).
+        p_filter, v_filter: (N,3) forward filter's position and velocity.
+        rests: (K,2) the rests used, ``[i_start, i_end)``, sorted.
+        corner_index: (K,) middle sample of each rest.
+        corners: (K,3) positions there, m.
+        corner_cov: (3K,3K) their joint covariance, m^2 (None if K > ``max_joint_corners``).
+        corner_state_cov: (K,15,15) the full smoothed covariance at the corner epochs (the
+            forward filter's when not smoothed).
+        corners_filter: (K,3) the forward filter's corners, m.
+        corner_cov_filter: (K,3,3) their marginal covariances, m^2.
+        zupt_t: (M,) time of each ZUPT epoch, s.
+        zupt_innovations: (M,3) ZUPT innovations, m/s.
+        zupt_std: (M,3) their predicted 1-sigma, m/s.
+        epoch_index: (E,) sample index of each covariance epoch.
+        epoch_std_filter: (E,15) forward filter's error-state 1-sigma per epoch.
+        epoch_std_smoothed: (E,15) smoothed 1-sigma per epoch (None when not smoothed).
+        chain: (K,15,15) smoother gain products between consecutive corners (None when not
+            smoothed), see :meth:`rest_cross_cov`.
+        meta: config, noise numbers, per-rest ZUPT sigma, counts of impacts and bridged spans,
+            timings, ``P0``, ``R0``, ``P_final`` (and ``epoch_P_filter`` when asked for).
     """
 
     t: np.ndarray
