@@ -94,3 +94,38 @@ def test_level_floor_aid_only_on_a_level_walk():
     truth, imu = simulate_walk(21, n_strides=5, rate_hz=100.0)
     res = track(imu, "foot")
     assert res.level_floor and "level-floor" in [w.code for w in res.warnings]
+
+
+def test_cli_reads_an_xio_style_csv_with_duplicated_rows_and_a_drop_out(tmp_path):
+    """Time (s), gyro in deg/s, accel in g with gravity, repeated rows, 7 samples lost (18 ms at 400 Hz)."""
+    truth, imu = simulate_walk(5, n_strides=4, rate_hz=400.0)
+    rng = np.random.default_rng(0)
+    keep = np.ones(len(imu), bool)
+    keep[len(imu) // 2: len(imu) // 2 + 7] = False
+    rows = np.column_stack([imu.t, np.degrees(imu.gyro), imu.accel / 9.80665])[keep]
+    dup = np.sort(rng.choice(len(rows) - 1, 40, replace=False))
+    rows = np.insert(rows, dup + 1, rows[dup], axis=0)
+    rec = tmp_path / "long_walk.csv"
+    header = ("Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),"
+              "Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)")
+    np.savetxt(rec, rows, delimiter=",", header=header, comments="", fmt="%.9g")
+    out = tmp_path / "w.json"
+    assert main(["track", str(rec), "--mount", "foot", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["n_rests"] == len(truth.rests)
+    err = np.linalg.norm(np.array(d["final_displacement_xyz_m"]) - (truth.p[-1] - truth.p[0]))
+    assert err <= 3 * d["final_displacement_sigma_m"]
+    assert d["distance_m"] == pytest.approx(truth.meta["distance_m"], rel=0.05)
+
+
+def test_hand_path_with_stops():
+    from phonenav.imu import preset, simulate_imu
+    from phonenav.motion import realistic
+
+    pts = [[0, 0, 0], [0.6, 0.1, 0], [0.6, 0.7, 0.1]]
+    motion = realistic("path", points=pts, rng=4)
+    imu = simulate_imu(motion, preset("smartphone"), 4)
+    res = track(imu, "hand")
+    assert len(res.rests) == 3
+    err = np.linalg.norm(res.final_displacement - (np.array(pts[-1], float) - pts[0]))
+    assert err <= 3 * res.final_sigma + 0.002
