@@ -57,6 +57,13 @@ def test_table_path_with_stops():
     err = np.linalg.norm(res.final_displacement - true)
     assert err <= 3 * res.final_sigma + 0.002
     assert res.distance_m == pytest.approx(0.5 + 0.4 + 0.4, abs=0.03)
+    # measure --shape path is the special case: the same rests, the same sides
+    from phonenav.measure import measure
+
+    m = measure(imu, "path")
+    k = [(r.i_start + r.i_end - 1) // 2 for r in res.rests]
+    sides = np.linalg.norm(np.diff(res.p[k], axis=0), axis=1)
+    assert sides == pytest.approx(np.asarray(m.sides), abs=1e-3)
 
 
 def test_cli_track_json_csv_and_bad_input(tmp_path, capsys):
