@@ -20,7 +20,7 @@ def test_public_names_are_the_functions_even_after_their_modules_load():
     for name in PUBLIC:
         assert name in phonenav.__all__ and getattr(phonenav, name) is not None, name
     assert callable(phonenav.measure) and phonenav.measure.__module__ == "phonenav.measure"
-    assert callable(phonenav.characterize) and phonenav.characterize.__module__ == "phonenav.characterize"
+    assert callable(phonenav.characterize) and phonenav.characterize.__module__.startswith("phonenav.characterize")
     with pytest.raises(AttributeError):
         phonenav.no_such_name  # noqa: B018
 

@@ -32,36 +32,25 @@ KNOWN_GAPS: set[str] = {
     'phonenav.accuracy.study.measure_run', 'phonenav.accuracy.study.run_rngs',
     'phonenav.accuracy.study.run_size', 'phonenav.accuracy.study.run_studies',
     'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
-    # phonenav.imu.errors
-    'phonenav.imu.errors.TrueErrors', 'phonenav.imu.errors.draw_errors', 'phonenav.imu.errors.gauss_markov',
-    'phonenav.imu.errors.random_walk',
-    # phonenav.imu.profiles
-    'phonenav.imu.profiles.SensorProfile', 'phonenav.imu.profiles.deg_per_hr',
-    'phonenav.imu.profiles.deg_per_rthr', 'phonenav.imu.profiles.dps', 'phonenav.imu.profiles.dps_per_rthz',
-    'phonenav.imu.profiles.lsb', 'phonenav.imu.profiles.mg', 'phonenav.imu.profiles.mps_per_rthr',
-    'phonenav.imu.profiles.mrad', 'phonenav.imu.profiles.percent', 'phonenav.imu.profiles.preset',
-    'phonenav.imu.profiles.ug', 'phonenav.imu.profiles.ug_per_rthz',
-    # phonenav.imu.simulate
-    'phonenav.imu.simulate.sample_times',
-    # phonenav.motion.core
-    'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
-    'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',
-    # phonenav.motion.scenes
-    'phonenav.motion.scenes.box', 'phonenav.motion.scenes.path', 'phonenav.motion.scenes.polygon',
-    'phonenav.motion.scenes.realistic', 'phonenav.motion.scenes.rectangle',
-    # phonenav.characterize
-    'phonenav.characterize.AllanResult', 'phonenav.characterize.Calibration',
-    'phonenav.characterize.Characterization', 'phonenav.characterize.NoiseFit',
-    'phonenav.characterize.SensorStats', 'phonenav.characterize.StaticSegment',
-    'phonenav.characterize.TemperatureFit', 'phonenav.characterize.allan_deviation',
-    'phonenav.characterize.allan_fit', 'phonenav.characterize.calibrate_multiposition',
-    'phonenav.characterize.characterize', 'phonenav.characterize.check_static',
-    'phonenav.characterize.find_static_segments', 'phonenav.characterize.gm_adev',
-    'phonenav.characterize.group_poses', 'phonenav.characterize.integrated_spread',
-    'phonenav.characterize.model_adev', 'phonenav.characterize.octave_taus',
-    'phonenav.characterize.predicted_spread', 'phonenav.characterize.standard_error_of_mean',
-    'phonenav.characterize.temperature_regression', 'phonenav.characterize.trim_handling',
-    'phonenav.characterize.window_stats',
+    # phonenav.characterize.allan
+    'phonenav.characterize.allan.AllanResult', 'phonenav.characterize.allan.NoiseFit',
+    'phonenav.characterize.allan.allan_deviation', 'phonenav.characterize.allan.allan_fit',
+    'phonenav.characterize.allan.gm_adev', 'phonenav.characterize.allan.model_adev',
+    'phonenav.characterize.allan.octave_taus',
+    # phonenav.characterize.calibration
+    'phonenav.characterize.calibration.StaticSegment',
+    'phonenav.characterize.calibration.find_static_segments',
+    'phonenav.characterize.calibration.group_poses',
+    # phonenav.characterize.static
+    'phonenav.characterize.static.Characterization', 'phonenav.characterize.static.SensorStats',
+    # phonenav.characterize.stillness
+    'phonenav.characterize.stillness.check_static', 'phonenav.characterize.stillness.integrated_spread',
+    'phonenav.characterize.stillness.predicted_spread',
+    'phonenav.characterize.stillness.standard_error_of_mean',
+    'phonenav.characterize.stillness.trim_handling', 'phonenav.characterize.stillness.window_stats',
+    # phonenav.characterize.temperature
+    'phonenav.characterize.temperature.TemperatureFit',
+    'phonenav.characterize.temperature.temperature_regression',
     # phonenav.cli.accuracy
     'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
     # phonenav.cli.calibrate
@@ -79,8 +68,7 @@ KNOWN_GAPS: set[str] = {
     'phonenav.cli.seed.run_experiments',
     # phonenav.cli.simulate
     'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
-    'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.simulate_run',
-    'phonenav.cli.simulate.truth_dict', 'phonenav.cli.simulate.write_run',
+    'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.truth_dict',
     # phonenav.cli.track
     'phonenav.cli.track.register', 'phonenav.cli.track.run',
     # phonenav.data
@@ -93,10 +81,27 @@ KNOWN_GAPS: set[str] = {
     'phonenav.frames.orthonormalize', 'phonenav.frames.quat_to_dcm', 'phonenav.frames.rot_x',
     'phonenav.frames.rot_y', 'phonenav.frames.rot_z', 'phonenav.frames.skew', 'phonenav.frames.so3_exp',
     'phonenav.frames.so3_log', 'phonenav.frames.unskew',
+    # phonenav.imu.errors
+    'phonenav.imu.errors.TrueErrors', 'phonenav.imu.errors.draw_errors', 'phonenav.imu.errors.gauss_markov',
+    'phonenav.imu.errors.random_walk',
+    # phonenav.imu.profiles
+    'phonenav.imu.profiles.SensorProfile', 'phonenav.imu.profiles.deg_per_hr',
+    'phonenav.imu.profiles.deg_per_rthr', 'phonenav.imu.profiles.dps', 'phonenav.imu.profiles.dps_per_rthz',
+    'phonenav.imu.profiles.lsb', 'phonenav.imu.profiles.mg', 'phonenav.imu.profiles.mps_per_rthr',
+    'phonenav.imu.profiles.mrad', 'phonenav.imu.profiles.percent', 'phonenav.imu.profiles.preset',
+    'phonenav.imu.profiles.ug', 'phonenav.imu.profiles.ug_per_rthz',
+    # phonenav.imu.simulate
+    'phonenav.imu.simulate.sample_times',
     # phonenav.io.phyphox_remote
     'phonenav.io.phyphox_remote.Segment', 'phonenav.io.phyphox_remote.StreamData',
     # phonenav.io.profile
     'phonenav.io.profile.check_profile_values',
+    # phonenav.motion.core
+    'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
+    'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',
+    # phonenav.motion.scenes
+    'phonenav.motion.scenes.box', 'phonenav.motion.scenes.path', 'phonenav.motion.scenes.polygon',
+    'phonenav.motion.scenes.realistic', 'phonenav.motion.scenes.rectangle',
     # phonenav.platforms
     'phonenav.platforms.PlatformRun', 'phonenav.platforms.one_axis', 'phonenav.platforms.one_axis_error',
     'phonenav.platforms.one_axis_error_rhs', 'phonenav.platforms.one_axis_rhs', 'phonenav.platforms.rot2',
