@@ -87,7 +87,7 @@ def test_hand_held_path_and_a_still_phone_take_the_same_path():
     d = imum.simulate_imu(m, PROFILE, np.random.default_rng(5))
     r = find_rests(d, profile=PROFILE, n_expected=6, exact=True)
     np.testing.assert_allclose([[x.t_start, x.t_end] for x in r.rests], m.rests, atol=0.15)
-    assert r.zupt_sigma == (0.0,) * 6 and r.hold_sigma == (0.0,) * 6
+    assert r.zupt_sigma == (None,) * 6 and r.hold_sigma == (0.0,) * 6
     assert "hand-held" not in [n.code for n in r.notices]
     # and the tremor search can be switched off: then the held phone never rests
     _, _, held = _held_box(1)
@@ -101,7 +101,7 @@ def test_slow_level_moves_still_found_with_the_tremor_search_on():
     d = imum.simulate_imu(m, PROFILE, np.random.default_rng(7))
     r = find_rests(d, profile=PROFILE, n_expected=5, exact=True)
     np.testing.assert_allclose([[x.t_start, x.t_end] for x in r.rests], m.rests, atol=0.15)
-    assert r.zupt_sigma == (0.0,) * 5
+    assert r.zupt_sigma == (None,) * 5
 
 
 # ------------------------------------------------------------------------------------- impacts
@@ -202,3 +202,33 @@ def test_slow_moves_get_a_notice_with_the_power_law():
     brisk = motion.rectangle(0.3, 0.2, move_durations=1.5, rest_durations=2.0)
     d = imum.simulate_imu(brisk, PROFILE, np.random.default_rng(3))
     assert "slow-move" not in [n.code for n in find_rests(d, profile=PROFILE).notices]
+
+
+# ------------------------------------------------------------------------- through measure()
+
+def _sides(res, size):
+    f = res.fit
+    e = np.array([f.length, f.width, f.height]) - size
+    return e, e / np.array([f.length_sigma, f.width_sigma, f.height_sigma])
+
+
+def test_measure_uses_the_impacts_and_the_tremor_sigma():
+    """measure() passes RestResult.impacts (a velocity step of unknown size at each) and the
+    per-rest tremor sigma to the filter. Without them (measured, 16 boxes each): clacked boxes
+    6.2 mm median, 29 % within 2 sigma; hand-held 30 mm, 4 %. With them, on 5 seeded boxes each:
+    error/sigma has an RMS under 2 (honest: ~1; measured 1.6 for the clacked boxes, whose heights
+    are off by up to 3.8 sigma) and no side beyond 4.5 sigma; the clacked
+    boxes' median error is under 3 mm."""
+    import phonenav
+
+    errs, zc, zh = [], [], []
+    for seed in range(5):
+        m, ld, hit, d = _clacked_box(seed)
+        e, z = _sides(phonenav.measure(d, shape="box"), np.array(m.meta["size"], float))
+        errs += list(np.abs(e))
+        zc += list(z)
+        m, h, d = _held_box(seed)
+        zh += list(_sides(phonenav.measure(d, shape="box"), np.array(m.meta["size"], float))[1])
+    for z in (np.array(zc), np.array(zh)):
+        assert np.sqrt(np.mean(z**2)) < 2.0 and np.abs(z).max() < 4.5, np.round(z, 2)
+    assert np.median(errs) < 3e-3

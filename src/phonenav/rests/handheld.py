@@ -13,8 +13,8 @@ full-rate detector missed, and whose high-passed accelerometer variance exceeds 
 ``TREMOR_VARIANCE_RATIO`` times, is a hand-held rest.
 
 In each rest the tremor velocity is measured: the high-passed ``F - F_lp`` integrated over the
-ZUPT interval, detrended; its rms per axis is the ZUPT velocity sigma for that rest (m/s); 0 for a
-rest without tremor (the filter's own default applies). Integrated once more, the rms tremor
+ZUPT interval, detrended; its rms per axis is the ZUPT velocity sigma for that rest (m/s; none for
+a rest without tremor: the filter's own default applies). Integrated once more, the rms tremor
 displacement (m) says how well the phone held its corner: a position-hold constraint of that
 sigma is what a filter needs to measure a hand-held box to ~mm (a white-noise ZUPT of the tremor's
 velocity sigma leaves the move's start velocity uncertain by it: ~10 mm sides, measured).

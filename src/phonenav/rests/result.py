@@ -84,7 +84,7 @@ class RestResult:
             zero-velocity update is safe (refined and trimmed next to moves).
         zupt_sigma: per rest (aligned with ``rests``), the velocity sigma (m/s, per axis) a ZUPT
             there should allow: the tremor velocity measured in its ZUPT interval for a hand-held
-            rest, 0.0 for a still one (the filter's own default applies).
+            rest, None for a still one (the filter's own default applies).
         hold_sigma: per rest, the rms displacement (m, per axis) of the hand's tremor in its ZUPT
             interval: the phone held its corner to within this (0.0 for a still rest).
         groups: indices into ``rests``, one tuple per corner (more than one: a jolt split it).
@@ -287,11 +287,11 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     jolts = tuple(Jolt(rests[k].t_end, rests[k + 1].t_start, gi)
                   for gi, g in enumerate(groups) for k in g[:-1])
     zupt = tuple(trim_rests(refine_rests(imu, rests), imu.t, margin_s)) if margin_s > 0 else rests
-    sigma = hold = (0.0,) * len(rests)
+    sigma, hold = (None,) * len(rests), (0.0,) * len(rests)
     if tremor is not None and rests:
-        sigma = tuple(tremor.velocity_sigma(z, noise.sigma_accel) for z in zupt)
+        sigma = tuple(tremor.velocity_sigma(z, noise.sigma_accel) or None for z in zupt)
         hold = tuple(tremor.displacement_sigma(z, noise.sigma_accel) for z in zupt)
-        shaky = [k for k, s in enumerate(sigma) if s > 0]
+        shaky = [k for k, s in enumerate(sigma) if s is not None]
         if shaky:
             when = ", ".join(f"{rests[k].t_start - t0:.1f}-{rests[k].t_end - t0:.1f} s" for k in shaky[:12])
             notices.append(Notice(
