@@ -77,23 +77,29 @@ def test_impact_velocity_step_keeps_the_corner():
 
 
 def test_impact_noise_is_the_documented_step():
-    """At the epoch after the impact the covariance gains sigma^2 [[D^2 + tau^2/12, D], [D, 1]]
-    in (p, v), D = epoch time - impact time (exactly: no update in between)."""
+    """The impact's epochs bracket every sample within tau/2 + one sample interval of it; at the
+    epoch after, the covariance gains sigma^2 [[D^2 + tau^2/12, D], [D, 1]] in (p, v),
+    D = epoch time - impact time (exactly: no update in between); rest epochs inside the
+    bracket make no updates."""
     clean, _, k = _slide(np.random.default_rng(1))
     cfg = FilterConfig(impact_velocity_sigma=0.3, impact_duration_s=0.005)
     rests = [(0, 200)]
-    ti = clean.t[k] - 0.004
+    ti = clean.t[k] - 0.004  # reach 0.0125 s: samples k-1 .. k may carry it
     on = run_filter(clean, rests, PROF, cfg, smooth=False, store_covariances=True, impacts=[ti])
     zero = run_filter(clean, rests, PROF, cfg, smooth=False, store_covariances=True, impacts=[(ti, 0.0)])
     assert np.array_equal(on.epoch_index, zero.epoch_index)
-    e = int(np.searchsorted(on.epoch_index, k))  # first sample after t_i is k
-    assert on.epoch_index[e] == k and on.epoch_index[e - 1] == k - 1
+    e = int(np.searchsorted(on.epoch_index, k + 1))
+    assert on.epoch_index[e] == k + 1 and k - 2 in on.epoch_index
     dP = on.meta["epoch_P_filter"][e] - zero.meta["epoch_P_filter"][e]
-    D, s2 = 0.004, 0.09
+    D, s2 = clean.t[k + 1] - ti, 0.09
     assert np.allclose(np.diag(dP)[3:6], s2, rtol=1e-9)
     assert np.allclose(np.diag(dP)[0:3], s2 * (D * D + 0.005**2 / 12), rtol=1e-6)
     assert np.allclose(np.diag(dP[0:3, 3:6]), s2 * D, rtol=1e-6)
     assert np.allclose(dP[:, 6:], 0.0, atol=1e-18)
+    # an impact inside a rest: no ZUPT between its bracket's ends, ZUPTs elsewhere in the rest
+    inside = run_filter(clean, [(0, 200)], PROF, cfg, impacts=[clean.t[100]])
+    zt = inside.zupt_t
+    assert not np.any((zt > clean.t[98]) & (zt < clean.t[102])) and np.any(zt > clean.t[102])
 
 
 def _static_with_gap(rng, n=1001, gap=(300, 318)):
@@ -225,3 +231,41 @@ def test_diverging_state_names_the_implausible_profile_value(field, value):
     msg = str(info.value)
     assert isinstance(info.value, ValueError)
     assert field in msg and "\n" not in msg and "non-finite" in msg
+
+
+def _side_errors(sol, truth):
+    """(|side error|, side sigma) of consecutive corners, m."""
+    c, C = sol.corners, sol.corner_cov
+    out = []
+    for i in range(len(c) - 1):
+        d = c[i + 1] - c[i]
+        u = d / np.linalg.norm(d)
+        a, b = slice(3 * i, 3 * i + 3), slice(3 * i + 3, 3 * i + 6)
+        Ci = C[a, a] + C[b, b] - C[a, b] - C[b, a]
+        true = np.linalg.norm(truth[sol.corner_index[i + 1]] - truth[sol.corner_index[i]])
+        out.append((abs(np.linalg.norm(d) - true), np.sqrt(u @ Ci @ u)))
+    return np.array(out)
+
+
+def test_clack_onto_each_corner_measured_with_impacts():
+    """The simulator's clack (lift 10 mm, drop, 14 g impact clipped at the 8 g range, sampled
+    as interval means), 6 seeded realistic boxes, true rests, the impacts' times from the
+    motion. Without impacts the sides are off by centimetres (measured median 82 mm over 12
+    boxes) and never within 2 sigma; with them the median is <= 3 mm (measured 2.0 mm over 12
+    boxes) and >= 80 % of the sides are within 2 sigma (measured 98 %)."""
+    from phonenav.motion import realistic
+
+    prof = PROF if PROF.accel_full_scale else dataclasses.replace(PROF, accel_full_scale=8 * 9.80665)
+    on, off = [], []
+    for s in range(6):
+        rng = np.random.default_rng(500 + s)
+        m = realistic("box", size=rng.uniform(0.1, 0.6, 3), rng=rng, clack_lift_m=0.01)
+        d = simulate_imu(m, prof, rng)
+        rests = np.searchsorted(d.t, m.rests)
+        truth = m.sample(d.t).p
+        off.append(_side_errors(run_filter(d, rests, prof), truth))
+        on.append(_side_errors(run_filter(d, rests, prof, impacts=list(m.impact_windows.mean(axis=1))), truth))
+    on, off = np.concatenate(on), np.concatenate(off)
+    assert np.median(off[:, 0]) > 0.02 and np.mean(off[:, 0] < 2 * off[:, 1]) < 0.2
+    assert np.median(on[:, 0]) <= 3e-3
+    assert np.mean(on[:, 0] < 2 * on[:, 1]) >= 0.8

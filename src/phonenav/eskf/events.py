@@ -5,12 +5,15 @@ accelerometer's range and, at 100-400 Hz, barely sampled: the velocity change it
 not in the data. Model: a velocity step of unknown size ``delta ~ N(0, sigma^2 I)`` (n frame)
 at the impact time ``t_i``, acquired as a ramp over the impact duration ``tau``:
 ``dv(t) = delta min(1, (t - t_i + tau/2) / tau)``. At the epoch ``t_e`` just after the impact
-(epochs are placed at the samples before and after it) this adds to the covariance::
+(epochs are placed at the last sample before and the first after the samples that may carry
+it) this adds to the covariance::
 
     Var(dv) = sigma^2 I,  Cov(dp, dv) = sigma^2 D I,  Var(dp) = sigma^2 (D^2 + tau^2/12) I,
     D = t_e - t_i
 
-so the position stays continuous through the impact (its own uncertainty ``sigma tau/sqrt(12)``,
+Epochs strictly between ``before`` and ``after`` (the samples that may carry the impact,
+:func:`impact_epochs`) make no rest updates: the phone is not at rest there. The position
+stays continuous through the impact (its own uncertainty ``sigma tau/sqrt(12)``,
 the rest is the ``D``-lever of the velocity step) while the velocity after the impact is
 decoupled from the move before it: the RTS smoother does not spread the lost velocity over
 the move (with ZUPTs after the impact, the step is estimated there).
@@ -60,20 +63,25 @@ def impact_list(impacts, default_sigma: float):
     return out
 
 
-def impact_epochs(t: np.ndarray, impacts) -> tuple[np.ndarray, np.ndarray]:
+def impact_epochs(t: np.ndarray, impacts, duration: float) -> tuple[np.ndarray, np.ndarray]:
     """Sample indices ``(before, after)`` bracketing each impact ``(t_i, sigma)``.
 
-    ``before`` is the last sample before ``t_i``, ``after`` the first after it (both clipped
-    to the record), so the velocity step falls inside one epoch interval.
+    Every sample within ``duration/2`` plus one sample interval of ``t_i`` may carry part of
+    the impact (a sample stands for its interval; an anti-aliased or averaging sensor spreads
+    the pulse over it): ``before`` is the last sample before that span, ``after`` the first
+    after it (clipped to the record), so the velocity step falls inside one epoch interval.
 
     Args:
         t: (N,) sample times, s.
         impacts: ``[(t_i, sigma)]`` (:func:`impact_list`).
+        duration: impact duration ``tau``, s.
     """
     ti = np.array([a for a, _ in impacts], float)
     n = t.size
-    after = np.clip(np.searchsorted(t, ti, side="right"), 1, n - 1)
-    before = np.clip(np.searchsorted(t, ti, side="left") - 1, 0, n - 2)
+    reach = 0.5 * duration + (float(np.median(np.diff(t))) if n > 1 else 0.0)
+    after = np.clip(np.searchsorted(t, ti + reach, side="left"), 1, n - 1)
+    before = np.clip(np.searchsorted(t, ti - reach, side="right") - 1, 0, n - 2)
+    after = np.maximum(after, before + 1)
     return before.astype(np.int64), after.astype(np.int64)
 
 

@@ -18,7 +18,7 @@ from .events import bridge_sigmas, bridged_epochs, impact_epochs, impact_list, i
 from .sanity import diverged, finite_rows
 from .schedule import aiding_rows, epochs, rest_flags, rest_pairs
 from .smoother import apply_errors, backward, corner_position_cov
-from .state import BRIDGED, IBA, IBG, IE, IP, IV, NPACKED, NSEG, NX, ZUPT, Mode
+from .state import BRIDGED, HEADING_HOLD, IBA, IBG, IE, IP, IV, NPACKED, NSEG, NX, ZARU, ZUPT, Mode
 
 #: ZUPT variance floor, as a fraction of the end-sample variance q_a^2/(4 fs) (numerical only).
 ZUPT_FLOOR = 0.01
@@ -67,13 +67,17 @@ def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bri
     t = imu.t
     n = t.size
     imp = impact_list(impacts, cfg.impact_velocity_sigma)
-    ib, ia = impact_epochs(t, imp) if imp else (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    ib, ia = (impact_epochs(t, imp, cfg.impact_duration_s) if imp
+              else (np.zeros(0, np.int64), np.zeros(0, np.int64)))
     gs, ge = bridged_epochs(t, bridged)
     extra = np.concatenate([aid_k, ib, ia, gs, ge]).astype(np.int64)
     idx, flag, mids, rest_of = epochs(n, rp, cfg.cov_step, cfg.rest_step,
                                       rest_flags(cfg.zupt, cfg.zaru, cfg.heading_hold),
                                       cfg.rest_update == "start", extra)
     E = idx.size
+    for a, b in zip(ib, ia):  # no rest updates while the impact may be in the samples
+        lo, hi = np.searchsorted(idx, a, side="right"), np.searchsorted(idx, b, side="left")
+        flag[lo:hi] &= ~np.int64(ZUPT | ZARU | HEADING_HOLD)
     # sigma = sqrt(s^2 + floor), squared: the variance exactly as the single-sigma filter had it
     default_var = math.sqrt(cfg.rest_velocity_sigma**2 + zupt_floor_var) ** 2
     zupt_var = np.full(E, default_var)
