@@ -324,3 +324,31 @@ def test_clockwise_traversal_and_floor_corner_sign():
     m = G.measure_corners(P, random_walk_cov(6, np.random.default_rng(1)), "box")
     assert (m.length, m.width, m.height) == pytest.approx((0.4, 0.25, 0.1), abs=1e-9)
     assert m.volume == pytest.approx(0.01, rel=1e-9)
+
+
+def test_large_scale_sigma_widens_the_sigma_and_leaves_the_estimate():
+    """The unobservable covariance B S B^T is added after the fit, never used as a weight: a 30 %
+    accelerometer scale sigma leaves L, W, H (and the sides) exactly where a 0 % one puts them and
+    only widens their sigma (the length's to about 0.3 L). Weighting by it moved H of a 200 mm
+    box to 162.5 mm (issue 11)."""
+    from types import SimpleNamespace
+
+    L, W, H = 0.4, 0.3, 0.2
+    moves = [(np.array([L, 0, 0]), 0.0), (np.array([0, W, 0]), 0.0), (np.array([-L, 0, 0]), 0.0),
+             (np.array([0, -W, 0]), 0.0), (np.array([0, 0, -H]), 0.0)]
+    t, R, f, w, idx, P = _synthetic_run(moves)
+    rng = np.random.default_rng(8)
+    C = random_walk_cov(6, rng, sigma=0.001)
+    D = draw(P, C, 1, rng)[0]
+    fits = {}
+    for s in (0.0, 0.3):
+        prof = SimpleNamespace(accel_scale_sigma=s, accel_misalignment_sigma=0.0,
+                               gyro_scale_sigma=0.0, gyro_misalignment_sigma=0.0)
+        fits[s] = G.measure_corners(D, C, "box", extra_cov=G.sensor_error_covariance(t, R, f, w, idx, prof))
+    a, b = fits[0.0], fits[0.3]
+    for q in ("length", "width", "height", "area", "volume"):
+        assert getattr(b, q) == pytest.approx(getattr(a, q), rel=1e-12), q
+        assert getattr(b, q + "_sigma") > 10 * getattr(a, q + "_sigma"), q
+    assert b.length_sigma == pytest.approx(0.3 * L, rel=0.05)
+    assert b.height_sigma == pytest.approx(0.3 * H, rel=0.05)
+    assert b.chi2 == pytest.approx(a.chi2, rel=0.2)  # a scale error is a box too: the fit stays consistent

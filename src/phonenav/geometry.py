@@ -211,17 +211,23 @@ def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
 
 
 def fit_cuboid(corners: np.ndarray, cov: np.ndarray, shape: str | Shape = "rectangle",
-               iterations: int = 8) -> CuboidFit:
+               iterations: int = 8, cov_total: np.ndarray | None = None) -> CuboidFit:
     """GLS fit of a rectangle (5 corners) or box (6 corners) to corners with joint covariance.
 
     Model ``P_i = O + R [L T_i0, W T_i1, H T_i2]`` with ``T`` the shape's template
-    (:attr:`phonenav.shapes.Shape.template`), weighted by ``cov^-1``.
+    (:attr:`phonenav.shapes.Shape.template`), weighted by ``cov^-1``. The parameters'
+    covariance is ``A C_total A^T`` with the fit's linear gain ``A = (J^T W J)^-1 J^T W``,
+    ``W = cov^-1``, and ``chi2 = r^T pinv(cov(r)) r`` with ``cov(r) = (I - J A) C_total (I - J A)^T``
+    (``r^T W r`` when ``C_total = cov``).
 
     Args:
         corners: (K, 3) or a stack (M, K, 3) of corner sets sharing one ``cov``, m.
-        cov: (3K, 3K) joint covariance of one corner set, m^2.
+        cov: (3K, 3K) joint covariance that weights the fit, m^2.
         shape: ``"rectangle"`` or ``"box"`` (or its Shape).
         iterations: Gauss-Newton iterations at most.
+        cov_total: (3K, 3K) covariance of the corners' errors, propagated through the fit (default
+            ``cov``); a common error the fit cannot separate (a scale factor) belongs here only,
+            not in the weights.
 
     Returns:
         A :class:`CuboidFit` (arrays without the M axis for a single corner set).
@@ -287,7 +293,16 @@ def fit_cuboid(corners: np.ndarray, cov: np.ndarray, shape: str | Shape = "recta
     pred = O[:, None, :] + np.einsum("mij,mkj->mki", R, a3)
     rw = (P - pred).reshape(M, 3 * K) @ Wm.T
     cov_theta = np.linalg.inv(N)
-    out = CuboidFit(O, R, dims, cov_theta[:, 6:, 6:], np.sum(rw ** 2, axis=1), 3 * K - npar, pred)
+    if cov_total is None:
+        chi2 = np.sum(rw ** 2, axis=1)
+    else:
+        Cw = Wm @ np.asarray(cov_total, float) @ Wm.T  # the total covariance in the whitened frame
+        gain = np.einsum("mpq,miq->mpi", cov_theta, Jw)  # (M, p, 3K): whitened residual -> parameters
+        cov_theta = np.einsum("mpi,ij,mqj->mpq", gain, Cw, gain)
+        proj = np.eye(3 * K)[None] - np.einsum("mip,mpj->mij", Jw, gain)
+        cov_r = np.einsum("mij,jk,mlk->mil", proj, Cw, proj)
+        chi2 = np.einsum("mi,mij,mj->m", rw, np.linalg.pinv(cov_r, rcond=1e-9, hermitian=True), rw)
+    out = CuboidFit(O, R, dims, cov_theta[:, 6:, 6:], chi2, 3 * K - npar, pred)
     if single:
         out = CuboidFit(*(v[0] if isinstance(v, np.ndarray) else v for v in out))
     return out
@@ -327,14 +342,16 @@ def cuboid_dimensions(dims: np.ndarray, cov_dims: np.ndarray) -> dict:
 # polygon
 
 
-def polygon_vertices(corners: np.ndarray, cov: np.ndarray):
+def polygon_vertices(corners: np.ndarray, cov: np.ndarray, cov_total: np.ndarray | None = None):
     """Linear GLS estimate of the K-1 vertices of a closed polygon from K rests (last = first).
 
-    ``P = H X + e``, ``X = (H^T C^-1 H)^-1 H^T C^-1 P``; returns ``(X (..., K-1, 3), cov_X)``.
+    ``P = H X + e``, ``X = G P`` with ``G = (H^T C^-1 H)^-1 H^T C^-1``; ``cov_X = G C_total G^T``.
+    Returns ``(X (..., K-1, 3), cov_X)``.
 
     Args:
         corners: (K, 3) or (..., K, 3) rests, m, the last on the first vertex.
-        cov: (3K, 3K) joint covariance of one corner set, m^2.
+        cov: (3K, 3K) joint covariance that weights the fit, m^2.
+        cov_total: (3K, 3K) covariance of the corners' errors (default ``cov``), m^2.
     """
     P = np.asarray(corners, float)
     K = P.shape[-2]
@@ -346,6 +363,8 @@ def polygon_vertices(corners: np.ndarray, cov: np.ndarray):
     Hw = Wm @ H
     cov_X = np.linalg.inv(Hw.T @ Hw)
     gain = cov_X @ Hw.T @ Wm  # (3V, 3K)
+    if cov_total is not None:
+        cov_X = gain @ np.asarray(cov_total, float) @ gain.T
     X = (P.reshape(P.shape[:-2] + (3 * K,)) @ gain.T).reshape(P.shape[:-2] + (V, 3))
     return X, cov_X
 
@@ -488,10 +507,13 @@ def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra
 
     Args:
         corners: (K, 3) corners, m, n frame, in the order of the protocol.
-        corner_cov: (3K, 3K) joint covariance of the corners from the filter/smoother, m^2.
+        corner_cov: (3K, 3K) joint covariance of the corners from the filter/smoother (and the
+            placement), m^2; it weights the fits.
         shape: a shape name or :class:`~phonenav.shapes.Shape`.
-        extra_cov: (3K, 3K) covariance added to ``corner_cov`` (e.g. :func:`sensor_error_covariance`,
-            placement), m^2.
+        extra_cov: (3K, 3K) covariance of errors common to the corners that the fit cannot separate
+            from the shape (:func:`sensor_error_covariance`), m^2: added to the uncertainty after the
+            fit, never used as a weight (weighting by it would let a large scale sigma move the
+            estimate instead of widening its sigma).
 
     Returns:
         A :class:`ShapeFit`.
@@ -508,16 +530,15 @@ def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra
     C = np.asarray(corner_cov, float)
     if C.shape != (3 * K, 3 * K):
         raise ShapeError(f"corner covariance must be ({3 * K}, {3 * K}), got {C.shape}")
-    if extra_cov is not None:
-        C = C + np.asarray(extra_cov, float)
-    C = 0.5 * (C + C.T)
+    C_fit = 0.5 * (C + C.T)
+    C = C_fit if extra_cov is None else C_fit + 0.5 * (np.asarray(extra_cov, float) + np.asarray(extra_cov, float).T)
     sides, sides_sigma = side_lengths(P, C)
     m = ShapeFit(shape=sh, corners=P, corner_cov=C, sides=sides, sides_sigma=sides_sigma)
     if sh.closed:
         back = len(sh.labels) - 1 - sh.labels[::-1].index("A") if sh.exact else K - 1
         m.closure_m = float(np.linalg.norm(P[back] - P[0]))
     if sh.is_cuboid:
-        fit = fit_cuboid(P, C, sh)
+        fit = fit_cuboid(P, C_fit, sh, cov_total=None if extra_cov is None else C)
         for k, v in cuboid_dimensions(fit.dims, fit.cov_dims).items():
             setattr(m, k, float(v))
         m.cuboid, m.fitted_corners, m.chi2, m.dof = fit, fit.fitted, float(fit.chi2), int(fit.dof)
@@ -534,7 +555,7 @@ def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra
                 "side-too-short", f"a side is shorter than {MIN_SIDE_M * 100:.0f} cm "
                 f"({min(m.length, m.width) * 1e3:.1f} mm): were the corners visited in order {sh.order}?"))
     elif sh.name == "polygon":
-        X, cov_X = polygon_vertices(P, C)
+        X, cov_X = polygon_vertices(P, C_fit, cov_total=None if extra_cov is None else C)
         A, sA = polygon_area(X, cov_X)
         m.area, m.area_sigma = float(A), float(sA)
         m.fitted_corners = np.vstack([X, X[:1]])

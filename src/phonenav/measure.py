@@ -28,6 +28,25 @@ from .shapes import NAMES, Shape, ShapeError, get_shape
 FRAME = "x = the phone's right at the first rest (levelled), z up, y = z cross x (no magnetometer: not east/north)"
 
 
+class NotAMeasurement(ValueError):
+    """The recording is readable but fails a plausibility gate: no number is a measurement (exit 3).
+
+    Args:
+        source: the recording.
+        notices: the refusing :class:`~phonenav.data.Notice` objects (severity ``"unreliable"``).
+    """
+
+    def __init__(self, source: str, notices):
+        self.source = source
+        self.notices = list(notices)
+        super().__init__(f"{source}: not a hand-held measurement: " + "; ".join(n.message for n in self.notices))
+
+    @property
+    def codes(self) -> list[str]:
+        """The refusing notices' codes."""
+        return [n.code for n in self.notices]
+
+
 @dataclass(frozen=True)
 class MeasureConfig:
     """Everything :func:`measure` decides with, in one frozen value.
@@ -51,6 +70,16 @@ class MeasureConfig:
         lever_arm_warn_m: warn when an unknown lever arm could move a corner by more than this, m.
         min_protocol_rest_s: shortest rest (s) the protocol can count on (a recording shorter than
             this times the shape's rests is refused before any filtering).
+        max_move_s: a hand-held move between corners longer than this (s) is not reliable.
+        refuse_move_s: a move longer than this (s) is refused (a phone carried around, a vehicle).
+        max_speed_m_s: a smoothed speed above this (m/s) between the first and last rest is refused.
+        max_edge_motion_s: motion longer than this (s) before the first or after the last rest:
+            unreliable for open shapes (part of the path is not measured), a warning otherwise.
+        closure_min_m: a polygon whose last rest is further than this (m) from its first, and
+            further than its uncertainty allows (chi2(3), 99.9 %), does not close: unreliable.
+        max_noise_ratio: rests noisier than this many times the profile: unreliable.
+        max_heading_turn_deg: a heading change above this (deg) between consecutive corners: unreliable.
+        path_bend_m: a path leg bending further than this (m) from the straight line gets a notice.
     """
 
     shape: str = "box"
@@ -66,9 +95,23 @@ class MeasureConfig:
     typical_lever_arm_m: float = 0.07
     lever_arm_warn_m: float = 0.001
     min_protocol_rest_s: float = 0.5
+    max_move_s: float = 10.0
+    refuse_move_s: float = 60.0
+    max_speed_m_s: float = 3.0
+    max_edge_motion_s: float = 5.0
+    closure_min_m: float = 0.01
+    max_noise_ratio: float = 5.0
+    max_heading_turn_deg: float = 90.0
+    path_bend_m: float = 0.05
 
     def __post_init__(self):
         get_shape(self.shape)
+        for name in ("min_protocol_rest_s", "max_move_s", "refuse_move_s", "max_speed_m_s", "max_edge_motion_s",
+                     "closure_min_m", "max_noise_ratio", "max_heading_turn_deg", "path_bend_m",
+                     "jolt_max_shift_m", "typical_lever_arm_m", "lever_arm_warn_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} {value!r}: give a finite number >= 0")
         if self.lever_arm is not None:
             arm = tuple(float(x) for x in np.asarray(self.lever_arm, float).reshape(-1))
             if len(arm) != 3 or not all(math.isfinite(x) for x in arm):
@@ -272,6 +315,109 @@ def _jolt_notices(rests, groups, positions, t0: float, max_shift_m: float) -> li
     return out
 
 
+def _yaw(R_nb: np.ndarray) -> np.ndarray:
+    x = np.asarray(R_nb, float)[:, :2, 0]
+    return np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
+
+
+def plausibility(imu: ImuData, sh: Shape, config: MeasureConfig, found, sol, R_corner, fit, original_profile):
+    """The plausibility gates of a hand-held measurement: ``(refusals, notices)``.
+
+    Refused (:class:`NotAMeasurement`): a move longer than ``refuse_move_s``, a smoothed speed
+    above ``max_speed_m_s`` between the first and last rest (a vehicle). Unreliable (the number is
+    kept, JSON ``"reliable": false``): a move longer than ``max_move_s``; motion longer than
+    ``max_edge_motion_s`` before the first or after the last rest (open shapes); a polygon that
+    does not close; rests ``max_noise_ratio`` times noisier than the profile; a heading change
+    above ``max_heading_turn_deg`` between consecutive corners. A warning: a path leg that bends
+    more than ``path_bend_m`` from straight.
+
+    Args:
+        imu: the recording.
+        sh: the shape.
+        config: the limits.
+        found: the :class:`phonenav.rests.RestResult`.
+        sol: the filter's Solution.
+        R_corner: (K, 3, 3) attitude at the corners.
+        fit: the :class:`~phonenav.geometry.ShapeFit`.
+        original_profile: the profile before noise adaptation.
+    """
+    refuse, out = [], []
+    t0, t_end = float(imu.t[0]), float(imu.t[-1])
+    rests = found.rests
+    corners = [rests[k] for k in found.corners]
+    groups = found.groups
+    moves = [(rests[groups[k][-1]].t_end, rests[groups[k + 1][0]].t_start) for k in range(len(groups) - 1)]
+    longest = max((b - a for a, b in moves), default=0.0)
+    if longest > config.refuse_move_s:
+        refuse.append(Notice("move-far-too-long", f"a move between rests lasts {longest:.0f} s (a hand moves the phone "
+                             f"between corners in 1-3 s; over {config.refuse_move_s:.0f} s the phone was carried or "
+                             "in a vehicle)", "unreliable"))
+    elif longest > config.max_move_s:
+        out.append(Notice("move-too-long", f"a move between rests lasts {longest:.1f} s: errors grow as T^1.5 "
+                          f"(and faster), keep moves under {config.max_move_s:.0f} s (rest on every corner)", "unreliable"))
+    i0, i1 = corners[0].i_start, corners[-1].i_end
+    speed = np.linalg.norm(np.asarray(sol.v, float)[i0:i1], axis=1)
+    top = float(speed.max()) if speed.size else 0.0
+    if top > config.max_speed_m_s:
+        refuse.append(Notice("too-fast", f"the phone moved at up to {top:.1f} m/s (a hand-held measurement stays "
+                             f"below {config.max_speed_m_s:g} m/s: in a vehicle?)", "unreliable"))
+    head = rests[0].t_start - t0
+    tail = t_end - rests[-1].t_end
+    severity = "warning" if sh.exact else "unreliable"
+    if head > config.max_edge_motion_s:
+        out.append(Notice("motion-before-first-rest", f"the phone moved for {head:.1f} s before the first rest: "
+                          "that part is not measured (start the recording with the phone still on A)", severity))
+    if tail > config.max_edge_motion_s:
+        out.append(Notice("motion-after-last-rest", f"the phone moved for {tail:.1f} s after the last rest "
+                          f"(recording {imu.duration:.1f} s): that part is not measured; end with a rest", severity))
+    if sh.name == "polygon":
+        K = fit.n_rests
+        d = fit.corners[-1] - fit.corners[0]
+        rows = np.r_[np.arange(3 * K - 3, 3 * K), np.arange(3)]
+        Cd = fit.corner_cov[np.ix_(rows, rows)]
+        A = np.hstack([np.eye(3), -np.eye(3)])
+        m2 = float(d @ np.linalg.solve(A @ Cd @ A.T + 1e-12 * np.eye(3), d))
+        if np.linalg.norm(d) > config.closure_min_m and m2 > 16.27:  # chi2(3) 99.9 %
+            out.append(Notice("polygon-not-closed", f"the last rest is {np.linalg.norm(d) * 1e3:.0f} mm from the first: "
+                              "a polygon ends back on its first corner (the area is of a polygon that does not "
+                              "close; --shape path measures an open path)", "unreliable"))
+    if found.noise_data is not None and original_profile is not None:
+        from .rests import noise_from_profile
+
+        model = noise_from_profile(original_profile, imu.rate_hz, found.noise_data.gyro_bias)
+        for which, label in (("accel", "accelerometer"), ("gyro", "gyroscope")):
+            s_data, s_model = getattr(found.noise_data, f"sigma_{which}"), getattr(model, f"sigma_{which}")
+            if s_model > 0 and s_data / s_model > config.max_noise_ratio:
+                out.append(Notice("noise-far-above-profile", f"the {label} is {s_data / s_model:.0f} times noisier "
+                                  f"than the profile '{original_profile.name}' says (limit {config.max_noise_ratio:g}): "
+                                  "not a phone lying still at its rests, or the wrong profile", "unreliable"))
+    turns = np.degrees(np.abs(np.diff(_yaw(R_corner))))
+    if turns.size and turns.max() > config.max_heading_turn_deg:
+        k = int(np.argmax(turns))
+        names = sh.corner_labels(fit.n_rests)
+        out.append(Notice("heading-turn", f"the phone turned {turns[k]:.0f} deg between {names[k]} and {names[k + 1]} "
+                          f"(over {config.max_heading_turn_deg:g} deg: keep it pointing the same way)", "unreliable"))
+    if sh.name == "path":
+        names = sh.corner_labels(fit.n_rests)
+        P = np.asarray(sol.p, float)
+        ends = np.asarray(sol.corners, float)[list(found.corners)]
+        for k in range(len(corners) - 1):
+            a, b = corners[k].i_end, corners[k + 1].i_start
+            if b <= a:
+                continue
+            u = ends[k + 1] - ends[k]
+            n = np.linalg.norm(u)
+            if n < 1e-9:
+                continue
+            rel = P[a:b] - ends[k]
+            off = np.linalg.norm(rel - np.outer(rel @ (u / n), u / n), axis=1).max()
+            if off > config.path_bend_m:
+                out.append(Notice("path-bends", f"the path from {names[k]} to {names[k + 1]} bends {off * 100:.0f} cm "
+                                  f"away from straight: {names[k]}->{names[k + 1]} is the straight distance between the "
+                                  "rests; rest at the corner to measure each leg"))
+    return refuse, out
+
+
 def _reader_notices(imu: ImuData) -> list[Notice]:
     out = []
     for w in imu.meta.get("warnings", []):
@@ -321,7 +467,7 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
 
     from .rests import find_rests
 
-    profile = _profile(config.profile)
+    profile = original_profile = _profile(config.profile)
     if rests is None:
         _check_long_enough(imu, sh, config.min_protocol_rest_s)
     found = find_rests(imu, config.rest, profile=profile, n_expected=sh.n_rests, exact=sh.exact, rests=rests,
@@ -359,7 +505,10 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
     if config.placement_sigma > 0:
         C = C + config.placement_sigma**2 * np.eye(C.shape[0])
     fit = measure_corners(corners, C, sh, extra_cov=sensor_cov)
-    notices = list(fit.notices)
+    refuse, gates = plausibility(imu, sh, config, found, sol, R_corner, fit, original_profile)
+    if refuse:
+        raise NotAMeasurement(name or imu.source, refuse)
+    notices = gates + list(fit.notices)
     notices += _jolt_notices(rest_list, groups, np.asarray(sol.corners, float), t0, config.jolt_max_shift_m)
     notices += [n for n in found.notices if n.code != "rest-doubtful"]
     turn = heading_spread(R_corner)
@@ -405,7 +554,11 @@ def summary_lines(result: MeasureResult, truth: dict | None = None) -> list[str]
     """
     d = result.fit.quantities_json()
     names = result.labels
-    lines = [f"{result.source}: {result.shape.name}, {result.n_rests} rests"]
+    lines = []
+    if not result.reliable:
+        lines.append("NOT A RELIABLE MEASUREMENT: " + "; ".join(
+            n.message for n in result.warnings if n.severity == "unreliable"))
+    lines.append(f"{result.source}: {result.shape.name}, {result.n_rests} rests")
     rows = []
     for key, label, scale, unit, dec in SUMMARY_ROWS:
         v, s = d[key], d[key.replace("_m", "_sigma_m")]
@@ -424,6 +577,10 @@ def summary_lines(result: MeasureResult, truth: dict | None = None) -> list[str]
     lines.append("  sides:")
     for k, (s, sg) in enumerate(zip(result.sides, result.sides_sigma)):
         lines.append(f"    {names[k]}->{names[k + 1]:<3}{_fmt_len(s, sg)}")
+    if result.shape.name == "path":
+        lines.append("  positions (x = the phone's right at the first rest, z up):")
+        for k, c in enumerate(result.corners):
+            lines.append(f"    {names[k]:<3}x {c[0] * 1e3:9.1f}  y {c[1] * 1e3:9.1f}  z {c[2] * 1e3:9.1f} mm")
     if np.isfinite(result.rests_s).all():
         lines.append("  rests: " + ", ".join(f"{names[k]} {a:.1f}-{b:.1f} s" for k, (a, b) in enumerate(result.rests_s)))
     if result.warnings:
@@ -432,5 +589,5 @@ def summary_lines(result: MeasureResult, truth: dict | None = None) -> list[str]
     return lines
 
 
-__all__ = ["FRAME", "MeasureConfig", "MeasureResult", "measure", "contact_points", "heading_spread",
+__all__ = ["FRAME", "NotAMeasurement", "plausibility", "MeasureConfig", "MeasureResult", "measure", "contact_points", "heading_spread",
            "summary_lines", "NAMES"]

@@ -2,7 +2,8 @@
 
 Every sub-command module defines ``register(subparsers)`` (adds its parser and sets
 ``func``) and a ``run(args) -> int``; :data:`COMMANDS` lists them (add a line there for a new one).
-Bad input surfaces as a one-line ``phonenav: error: ...`` message and exit code 2; no tracebacks.
+Bad input surfaces as a one-line ``phonenav: error: ...`` message and exit code 2; a readable
+recording that fails a plausibility gate as ``phonenav: refused: ...`` and exit code 3; no tracebacks.
 Figures are drawn off-screen (matplotlib's Agg backend, chosen here, not by the plot modules).
 """
 
@@ -13,6 +14,7 @@ import importlib
 import sys
 
 from ..data import RecordingError
+from ..measure import NotAMeasurement
 
 #: The sub-commands, each a module phonenav.cli.<name> with register() and run().
 COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo",
@@ -54,6 +56,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
+    except NotAMeasurement as exc:
+        print(f"phonenav: refused: {exc}", file=sys.stderr)
+        return 3
     except (RecordingError, UsageError) as exc:
         print(f"phonenav: error: {exc}", file=sys.stderr)
         return 2

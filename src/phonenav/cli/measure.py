@@ -7,12 +7,16 @@ optionally writes the ``measure`` JSON (DESIGN.md) and an HTML report.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 
 from ..data import RecordingError
 from ..shapes import NAMES
 from .common import add_reader_options, load_profile, reader_options
+
+#: The range of --rate, Hz (phones log 10-500 Hz; above 10 kHz only memory would grow).
+MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 10000.0
 
 #: Show a progress bar for recordings longer than this (s), when stderr is a terminal.
 PROGRESS_MIN_S = 20.0
@@ -92,6 +96,8 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
     from .main import UsageError
 
     options = read_options or ReadOptions()
+    if rate_hz is not None and not (math.isfinite(rate_hz) and MIN_RATE_HZ <= rate_hz <= MAX_RATE_HZ):
+        raise UsageError(f"--rate {rate_hz:g}: give a sample rate from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz")
     if rate_hz is not None:
         options = options.with_(rate_hz=rate_hz)
     try:
