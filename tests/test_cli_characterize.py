@@ -24,22 +24,18 @@ KEYS = [
 ]
 
 
-def _static(seed, seconds, temperature=False, bias=(0.03, -0.02, 0.01)):
-    rng = np.random.default_rng(seed)
+def _still(static_phone, seed, seconds, temperature=False, bias=(0.03, -0.02, 0.01)):
     n = int(seconds * FS)
     t = np.arange(n) / FS
     temp = 25 + 5 * np.sin(2 * np.pi * t / t[-1]) if temperature else None
-    a = np.array([0, 0, G]) + np.array(bias) + NA * math.sqrt(FS) * rng.standard_normal((n, 3))
-    if temperature:
-        a[:, 0] += 2e-3 * (temp - 25)
-    w = 1e-3 + NG * math.sqrt(FS) * rng.standard_normal((n, 3))
-    return ImuData(t, a, w, temp, {"source": "sim"})
+    return static_phone(n, np.random.default_rng(seed), FS, NA * math.sqrt(FS), NG * math.sqrt(FS), bias, (1e-3,) * 3,
+                        G, temp, 2e-3, "sim")
 
 
 @pytest.fixture(scope="module")
-def static_file(tmp_path_factory):
+def static_file(tmp_path_factory, static_phone):
     p = tmp_path_factory.mktemp("rec") / "still.csv"
-    write_recording(str(p), _static(1, 600, temperature=True))
+    write_recording(str(p), _still(static_phone, 1, 600, temperature=True))
     return str(p)
 
 
@@ -64,8 +60,8 @@ def test_characterize_cli_writes_json_profile_and_figures(static_file, tmp_path,
     assert "noise density (ug/rtHz)" in text and "temperature" in text
 
 
-def test_characterize_cli_moving_record_fails_cleanly(tmp_path, capsys):
-    imu = _static(2, 120)
+def test_characterize_cli_moving_record_fails_cleanly(tmp_path, capsys, static_phone):
+    imu = _still(static_phone, 2, 120)
     a = imu.accel.copy()
     a[6000:, :] = a[6000:, [0, 2, 1]]  # turned on its side half-way
     p = tmp_path / "moved.csv"
@@ -75,16 +71,16 @@ def test_characterize_cli_moving_record_fails_cleanly(tmp_path, capsys):
     assert rc == 2 and "moved" in err and "Traceback" not in err and err.count("\n") == 1
 
 
-def test_characterize_cli_too_short(tmp_path, capsys):
+def test_characterize_cli_too_short(tmp_path, capsys, static_phone):
     p = tmp_path / "short.csv"
-    write_recording(str(p), _static(3, 4))
+    write_recording(str(p), _still(static_phone, 3, 4))
     assert main(["characterize", str(p)]) == 2
     assert "too short" in capsys.readouterr().err
 
 
-def test_characterize_cli_without_temperature_is_fine(tmp_path, capsys):
+def test_characterize_cli_without_temperature_is_fine(tmp_path, capsys, static_phone):
     p = tmp_path / "notemp.csv"
-    write_recording(str(p), _static(4, 120))
+    write_recording(str(p), _still(static_phone, 4, 120))
     out = tmp_path / "o.json"
     assert main(["characterize", str(p), "--json", str(out)]) == 0
     d = json.loads(out.read_text())

@@ -26,15 +26,7 @@ def _rests_idx(m, t):
     return np.searchsorted(t, m.rests)
 
 
-def _static(duration, rng, bias_a=(0.0, 0.0, 0.0), bias_g=(0.0, 0.0, 0.0), fs=100.0, prof=PROF):
-    """A phone lying flat: f = [0, 0, g] + bias + white noise, w = bias + white noise."""
-    n = int(duration * fs) + 1
-    t = np.arange(n) / fs
-    sa = prof.accel_noise_density * np.sqrt(fs)
-    sg = prof.gyro_noise_density * np.sqrt(fs)
-    acc = np.array([0.0, 0.0, 9.81]) + np.asarray(bias_a) + sa * rng.standard_normal((n, 3))
-    gyr = np.asarray(bias_g) + sg * rng.standard_normal((n, 3))
-    return ImuData(t, acc, gyr, meta={"source": "test"})
+SA, SG = PROF.accel_noise_density * np.sqrt(100.0), PROF.gyro_noise_density * np.sqrt(100.0)  # per sample at 100 Hz
 
 
 def _random_point(rng):
@@ -224,9 +216,9 @@ def test_extended_coincides_with_feedback():
     assert np.allclose(a.corner_cov, b.corner_cov, rtol=1e-6, atol=1e-14)
 
 
-def test_covariance_stays_spd_over_one_hour():
+def test_covariance_stays_spd_over_one_hour(static_phone):
     rng = np.random.default_rng(5)
-    d = _static(3600.0, rng, bias_a=(0.02, -0.03, 0.01), bias_g=(1e-3, -5e-4, 2e-4))
+    d = static_phone(int(3600.0 * 100) + 1, rng, 100.0, SA, SG, accel_bias=(0.02, -0.03, 0.01), gyro_bias=(1e-3, -5e-4, 2e-4))
     rests = [(i, i + 200) for i in range(0, len(d) - 200, 1000)]  # 2 s rest every 10 s
     cfg = FilterConfig(cov_step=50, rest_step=50)
     sol = run_filter(d, rests, PROF, cfg, smooth=True, store_covariances=True)
@@ -344,10 +336,10 @@ def test_smoother_is_better_than_forward():
     assert dsq.mean() > 2.5 * dsq.std(ddof=1) / np.sqrt(dsq.size)
 
 
-def test_zaru_observes_the_gyro_bias():
+def test_zaru_observes_the_gyro_bias(static_phone):
     rng = np.random.default_rng(6)
     bg = np.array([6e-4, -8e-4, 4e-4])
-    d = _static(20.0, rng, bias_g=bg)
+    d = static_phone(int(20.0 * 100) + 1, rng, 100.0, SA, SG, gyro_bias=bg)
     sol = run_filter(d, [(0, len(d))], PROF, FilterConfig())
     k = len(d) - 1
     z = (sol.bg[k] - bg) / sol.std_bg[k]
@@ -357,9 +349,9 @@ def test_zaru_observes_the_gyro_bias():
     assert np.all(off.std_bg[k, 2] > 5 * sol.std_bg[k, 2])  # yaw-rate bias: only ZARU sees it
 
 
-def test_position_aiding_hook():
+def test_position_aiding_hook(static_phone):
     rng = np.random.default_rng(7)
-    d = _static(20.0, rng)
+    d = static_phone(int(20.0 * 100) + 1, rng, 100.0, SA, SG)
     y = np.array([0.01, -0.02, 0.005])
     H = np.zeros((3, 15))
     H[:, 0:3] = np.eye(3)
@@ -370,9 +362,9 @@ def test_position_aiding_hook():
     assert np.all(sol.std_p[k] > 0.5e-4)
 
 
-def test_heading_hold_limits_yaw_drift_in_a_rest():
+def test_heading_hold_limits_yaw_drift_in_a_rest(static_phone):
     rng = np.random.default_rng(8)
-    d = _static(30.0, rng, bias_g=(0.0, 0.0, 2e-3))
+    d = static_phone(int(30.0 * 100) + 1, rng, 100.0, SA, SG, gyro_bias=(0.0, 0.0, 2e-3))
     rests = [(0, 200), (300, len(d))]
     on = run_filter(d, rests, PROF, FilterConfig(zaru=False, heading_hold=True))
     off = run_filter(d, rests, PROF, FilterConfig(zaru=False, heading_hold=False))
