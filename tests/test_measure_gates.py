@@ -109,3 +109,30 @@ def test_numeric_options_are_checked(tmp_path, capsys, args, needle):
     assert main(["measure", path, "--shape", "path", *args]) == 2
     err = capsys.readouterr().err
     assert err.startswith("phonenav: error: ") and err.count("\n") == 1 and needle in err
+
+
+def test_a_big_heading_turn_between_corners_is_unreliable():
+    """The phone turned 120 deg on the way from B to C: the lever arm and gyro scale errors are no
+    longer small, so the rectangle is kept but marked unreliable (heading-turn)."""
+    from phonenav.motion import rectangle
+
+    turned = rectangle(0.4, 0.3, heading_changes=np.radians([0.0, 120.0, 0.0, 0.0]))
+    m = measure(simulate_imu(turned, PROF, np.random.default_rng(9)), "rectangle")
+    assert "heading-turn" in m.codes and not m.reliable
+    calm = rectangle(0.4, 0.3, heading_changes=np.radians([0.0, 10.0, 0.0, 0.0]))
+    assert "heading-turn" not in measure(simulate_imu(calm, PROF, np.random.default_rng(9)), "rectangle").codes
+
+
+def test_noise_far_above_the_profile_is_unreliable():
+    """An accelerometer 8 times noisier than the profile (limit 5): measured with the adapted noise,
+    but marked unreliable; 2 times noisier is only adapted (noise-above-profile)."""
+    import dataclasses
+
+    motion = realistic("rectangle", (0.4, 0.3), np.random.default_rng(12))
+    codes = {}
+    for k in (2.0, 8.0):
+        sim = dataclasses.replace(PROF, accel_noise_density=k * PROF.accel_noise_density)
+        m = measure(simulate_imu(motion, sim, np.random.default_rng(13)), "rectangle", MeasureConfig(profile=PROF))
+        codes[k] = set(m.codes)
+    assert "noise-above-profile" in codes[2.0] and "noise-far-above-profile" not in codes[2.0]
+    assert "noise-far-above-profile" in codes[8.0]
