@@ -30,7 +30,15 @@ GM_PEAK_X = 1.893  # ... reached at tau = 1.893 T
 class AllanResult:
     """Overlapping Allan deviation of one channel: ``adev`` at ``tau`` (s) with the 68 %
     confidence interval ``[lo, hi]``, the number of overlapping differences ``n`` and the
-    equivalent degrees of freedom ``edf``. Units of ``adev`` are those of the signal."""
+    equivalent degrees of freedom ``edf``. Units of ``adev`` are those of the signal.
+
+    Attributes:
+        tau: (M,) averaging times, s.
+        adev: (M,) Allan deviation, units of the signal.
+        lo, hi: (M,) 68 % confidence interval.
+        n: (M,) number of overlapping differences.
+        edf: (M,) equivalent degrees of freedom (Greenhall).
+    """
 
     tau: np.ndarray
     adev: np.ndarray
@@ -44,7 +52,13 @@ class AllanResult:
 
 
 def octave_taus(n: int, rate_hz: float, max_fraction: float = 0.25) -> np.ndarray:
-    """Averaging times ``2^k / rate`` (k = 0, 1, ...) up to ``max_fraction`` of the record."""
+    """Averaging times ``2^k / rate`` (k = 0, 1, ...) up to ``max_fraction`` of the record.
+
+    Args:
+        n: number of samples.
+        rate_hz: sample rate, Hz.
+        max_fraction: longest tau as a fraction of the record.
+    """
     m_max = max(1, int(n * max_fraction))
     m = 2 ** np.arange(0, int(np.floor(np.log2(m_max))) + 1)
     return m / float(rate_hz)
@@ -64,6 +78,11 @@ def allan_deviation(x: np.ndarray, rate_hz: float, taus: np.ndarray | None = Non
     (allantools ``oadev``, ``data_type='freq'``). The 68 % interval uses Greenhall's edf with the
     power-law exponent ``alpha`` picked from the local slope ``mu`` (``alpha = -2 mu - 1``,
     rounded to white / flicker / random-walk FM).
+
+    Args:
+        x: (N,) samples (rate or specific force).
+        rate_hz: sample rate, Hz.
+        taus: averaging times, s (default :func:`octave_taus`).
     """
     x = np.asarray(x, float)
     if taus is None:
@@ -92,7 +111,13 @@ def allan_deviation(x: np.ndarray, rate_hz: float, taus: np.ndarray | None = Non
 
 def gm_adev(tau, sigma: float, T: float) -> np.ndarray:
     """Allan deviation of a first-order Gauss-Markov process (1-sigma ``sigma``, correlation time
-    ``T``): ``sigma^2(tau) = (sigma T / tau)^2 (2 tau/T - 3 + 4 e^{-tau/T} - e^{-2 tau/T})``."""
+    ``T``): ``sigma^2(tau) = (sigma T / tau)^2 (2 tau/T - 3 + 4 e^{-tau/T} - e^{-2 tau/T})``.
+
+    Args:
+        tau: averaging times, s.
+        sigma: stationary 1-sigma of the process (units of the signal).
+        T: correlation time, s.
+    """
     x = np.asarray(tau, float) / T
     small = x < 1e-3
     br = np.where(small, (2.0 / 3.0) * x**3, 2 * x - 3 + 4 * np.exp(-x) - np.exp(-2 * x))
@@ -100,7 +125,15 @@ def gm_adev(tau, sigma: float, T: float) -> np.ndarray:
 
 
 def model_adev(tau, white: float = 0.0, gm_sigma: float = 0.0, gm_tau: float = 1.0, rrw: float = 0.0, flicker: float = 0.0) -> np.ndarray:
-    """Allan deviation of independent noise terms: ``N^2/tau + GM(tau) + (0.664 B)^2 + K^2 tau/3``."""
+    """Allan deviation of independent noise terms: ``N^2/tau + GM(tau) + (0.664 B)^2 + K^2 tau/3``.
+
+    Args:
+        tau: averaging times, s.
+        white: white-noise density N, [y]/sqrt(Hz).
+        gm_sigma, gm_tau: Gauss-Markov 1-sigma [y] and correlation time, s.
+        rrw: rate random walk K, [y]/s/sqrt(Hz).
+        flicker: bias instability B, [y].
+    """
     tau = np.asarray(tau, float)
     v = white**2 / tau + (gm_adev(tau, gm_sigma, gm_tau) ** 2 if gm_sigma > 0 else 0.0) + (BI_FACTOR * flicker) ** 2 + rrw**2 * tau / 3.0
     return np.sqrt(v)
@@ -117,6 +150,17 @@ class NoiseFit:
     white + Gauss-Markov fit of the whole curve, None when not estimated (no fit with its bump
     inside the measured taus: never a made-up correlation time); ``rrw_model``: K of that fit when a rate random
     walk beyond the Gauss-Markov rise is needed (else None); ``messages``: plain-language notes.
+
+    Attributes:
+        white, white_sigma: N and its 1-sigma, [y]/sqrt(Hz).
+        white_taus: (min, max) tau of the -1/2 points, s.
+        bias_instability: B, [y].
+        bi_tau: tau of the floor, s.
+        bi_upper_bound: B is only an upper bound.
+        rrw, rrw_taus: K, [y]/s/sqrt(Hz), and its tau range (None when not seen).
+        gm_sigma, gm_tau: Gauss-Markov model (None when not estimated).
+        rrw_model: K of the whole-curve fit, or None.
+        messages: plain-language notes.
     """
 
     white: float
@@ -150,6 +194,14 @@ def allan_fit(tau, adev, edf=None, white_slope_tol: float = 0.15, name: str = ""
       the last point (record too short to see the floor).
     - Rate random walk: >= 2 points right of the minimum, rising significantly (lower confidence
       limit above the minimum) with local slope within ``+1/2 +- 0.2``; ``K = adev sqrt(3/tau)``.
+
+    Args:
+        tau: (M,) averaging times, s.
+        adev: (M,) Allan deviation.
+        edf: (M,) equivalent degrees of freedom (weights), default 1.
+        white_slope_tol: accepted distance of the local slope from -1/2.
+        name: channel name for the messages.
+        short_tau: the whole-curve fit ignores taus below this multiple of the shortest.
     """
     tau = np.asarray(tau, float)
     adev = np.asarray(adev, float)

@@ -22,7 +22,14 @@ from .stillness import standard_error_of_mean, window_stats
 @dataclass
 class StaticSegment:
     """A rest found in a recording: sample range ``[i0, i1)``, mean accel/gyro (3,), and the
-    standard error of the accel mean (3,)."""
+    standard error of the accel mean (3,).
+
+    Attributes:
+        i0, i1: sample range ``[i0, i1)``.
+        accel: (3,) mean specific force, m/s^2.
+        gyro: (3,) mean rate, rad/s.
+        accel_se: (3,) standard error of the accel mean, m/s^2.
+    """
 
     i0: int
     i1: int
@@ -34,7 +41,13 @@ class StaticSegment:
 def find_static_segments(imu: ImuData, window_s: float = 0.5, min_s: float = 2.0) -> list[StaticSegment]:
     """Static segments by a variance test: windows whose accel and gyro std are below 3x the 10th
     percentile over the record (+ floors 0.01 m/s^2, 0.003 rad/s), runs of >= ``min_s``; one window
-    trimmed at each end. Self-contained (does not depend on :mod:`phonenav.rests`)."""
+    trimmed at each end. Self-contained (does not depend on :mod:`phonenav.rests`).
+
+    Args:
+        imu: the recording.
+        window_s: window of the variance test, s.
+        min_s: shortest segment, s.
+    """
     i0, am, asd, wm, wsd = window_stats(imu, window_s)
     ok = (asd < 3 * np.percentile(asd, 10) + 0.01) & (wsd < 3 * np.percentile(wsd, 10) + 0.003)
     segs = []
@@ -58,7 +71,12 @@ def find_static_segments(imu: ImuData, window_s: float = 0.5, min_s: float = 2.0
 
 
 def group_poses(segs: list[StaticSegment], max_angle_deg: float = 10.0) -> list[list[StaticSegment]]:
-    """Group rests by gravity direction: rests within ``max_angle_deg`` are one pose."""
+    """Group rests by gravity direction: rests within ``max_angle_deg`` are one pose.
+
+    Args:
+        segs: the static segments.
+        max_angle_deg: largest angle between gravity directions of one pose, deg.
+    """
     poses: list[list[StaticSegment]] = []
     dirs: list[np.ndarray] = []
     for s in segs:

@@ -26,7 +26,16 @@ AXES = "xyz"
 @dataclass
 class SensorStats:
     """Per-axis results for one sensor (SI): mean, bias (mean minus nominal gravity for the accel),
-    its standard error, std, Allan deviation and fitted noise terms."""
+    its standard error, std, Allan deviation and fitted noise terms.
+
+    Attributes:
+        mean: (3,) mean.
+        bias: (3,) bias (accel: mean minus nominal gravity).
+        bias_se: (3,) its standard error.
+        std: (3,) sample std.
+        allan: per axis :class:`AllanResult`.
+        fits: per axis :class:`NoiseFit`.
+    """
 
     mean: np.ndarray
     bias: np.ndarray
@@ -41,7 +50,19 @@ class SensorStats:
 
 @dataclass
 class Characterization:
-    """Result of :func:`characterize`."""
+    """Result of :func:`characterize`.
+
+    Attributes:
+        duration_s: record length analysed, s.
+        rate_hz: sample rate, Hz.
+        n_samples: samples analysed.
+        gravity_axis: the axis gravity lies on, e.g. '+z'.
+        accel, gyro: :class:`SensorStats`.
+        temperature: :class:`TemperatureFit` or None.
+        warnings: :class:`~phonenav.data.Notice` s (what the reader did, spikes, steps, short record, fits not made).
+        notes: plain-language notes.
+        temperature_compensation: ``{'accel': (3,), 'gyro': (3,)}`` per-K terms removed before the Allan analysis, or None.
+    """
 
     duration_s: float
     rate_hz: float

@@ -21,6 +21,11 @@ def standard_error_of_mean(x: np.ndarray, rate_hz: float, n_batches: int = 10) -
     and Allan-based (``adev(tau_L) sqrt(tau_L / T)``, the white extrapolation from the longest
     tau with >= 8 independent clusters; exact for white noise, ``adev(T) = SE`` there). The naive
     ``sigma / sqrt(N)`` is returned in the dict for comparison only.
+
+    Args:
+        x: (N,) samples.
+        rate_hz: sample rate, Hz.
+        n_batches: number of batches for the batch-means estimate.
     """
     x = np.asarray(x, float)
     N = len(x)
@@ -38,7 +43,12 @@ def standard_error_of_mean(x: np.ndarray, rate_hz: float, n_batches: int = 10) -
 
 def window_stats(imu: ImuData, window_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Non-overlapping windows: (start index (W,), accel mean (W,3), accel std (W,), gyro mean (W,3),
-    gyro std (W,)); the std is that of the vector norm's deviation (root of summed axis variances)."""
+    gyro std (W,)); the std is that of the vector norm's deviation (root of summed axis variances).
+
+    Args:
+        imu: the recording.
+        window_s: window length, s.
+    """
     L = max(2, int(round(window_s * imu.rate_hz)))
     W = len(imu) // L
     if W < 1:
@@ -60,6 +70,12 @@ def check_static(imu: ImuData, g: float = GRAVITY, window_s: float = 1.0, max_ti
     A window is disturbed when its accel or gyro std exceeds 5x the 10th percentile of all windows
     (plus a floor of 0.02 m/s^2, 0.005 rad/s). Moving means: more than 1 % of windows disturbed, the
     gravity direction (window means) turning by more than ``max_tilt_deg``, or ``|f|`` far from g.
+
+    Args:
+        imu: the record.
+        g: local gravity, m/s^2 (the mean |f| must be within 10 % of it).
+        window_s: window, s.
+        max_tilt_deg: largest accepted change of the gravity direction, deg.
     """
     src = imu.source
     warnings: list[str] = []
@@ -103,7 +119,14 @@ def trim_handling(imu: ImuData, window_s: float = 1.0, max_trim_fraction: float 
     """Cut the handling at the start and end of a static record (putting the phone down, picking
     it up): keep the longest run of undisturbed 1-s windows (criteria of :func:`check_static`)
     less 2 s margins, if it holds >= ``1 - max_trim_fraction`` of the record; else return ``imu``
-    unchanged (then :func:`check_static` decides)."""
+    unchanged (then :func:`check_static` decides).
+
+    Args:
+        imu: the record.
+        window_s: window, s.
+        max_trim_fraction: most of the record that may be cut.
+        max_tilt_deg: as in :func:`check_static`.
+    """
     if imu.duration < 20 * window_s:
         return imu, []
     i0, bad = _disturbed(imu, window_s, max_tilt_deg)
@@ -137,6 +160,12 @@ def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50, 
     and faster once bias instability shows. Returns ``t`` (M,), ``vel_spread``, ``ang_spread``
     (M, 3), ``n_windows``. ``compensation``: ``{"accel": (3,), "gyro": (3,)}`` temperature
     coefficients to remove first (as :func:`characterize` did, ``Characterization.temperature_compensation``).
+
+    Args:
+        imu: the static record.
+        window_s: window length, s.
+        n_points: log-spaced times at which the spread is reported.
+        compensation: temperature coefficients to remove, or None.
     """
     L = max(2, int(round(window_s * imu.rate_hz)))
     K = len(imu) // L
@@ -162,7 +191,14 @@ def integrated_spread(imu: ImuData, window_s: float = 10.0, n_points: int = 50, 
 def predicted_spread(t, white: float, gm_sigma: float = 0.0, gm_tau: float = 1.0, rrw: float = 0.0) -> np.ndarray:
     """Std of ``int_0^t y dt`` for the noise model: white ``N^2 t`` (random-walk law), Gauss-Markov
     ``2 s^2 T^2 (t/T - 1 + e^{-t/T})`` (-> ``s^2 t^2`` for t << T: a bias held over the window),
-    rate random walk ``K^2 t^3 / 3``."""
+    rate random walk ``K^2 t^3 / 3``.
+
+    Args:
+        t: times, s.
+        white: N, [y]/sqrt(Hz).
+        gm_sigma, gm_tau: Gauss-Markov 1-sigma [y] and correlation time, s.
+        rrw: K, [y]/s/sqrt(Hz).
+    """
     t = np.asarray(t, float)
     x = t / gm_tau
     gm = 2 * gm_sigma**2 * gm_tau**2 * np.where(x < 1e-4, x**2 / 2, x - 1 + np.exp(-x))

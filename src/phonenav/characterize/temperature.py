@@ -16,7 +16,15 @@ from ..data import ImuData, RecordingError
 class TemperatureFit:
     """Bias against temperature, per axis: ``y = c0 + c1 (T - T_mean)``, from window means.
     ``coeff``/``sigma`` are (3,) for accel [(m/s^2)/K] and gyro [(rad/s)/K]; the sigma is inflated
-    for residual autocorrelation (effective ``n = n (1 - rho)/(1 + rho)``); significant = |t| > 3."""
+    for residual autocorrelation (effective ``n = n (1 - rho)/(1 + rho)``); significant = |t| > 3.
+
+    Attributes:
+        window_s: window of the means, s.
+        t_range_c: (min, max) temperature, degC.
+        accel_coeff, accel_sigma: (3,) slope and 1-sigma, (m/s^2)/K.
+        gyro_coeff, gyro_sigma: (3,) slope and 1-sigma, (rad/s)/K.
+        messages: plain-language notes.
+    """
 
     window_s: float
     t_range_c: tuple
@@ -64,7 +72,12 @@ def _regress(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 def temperature_regression(imu: ImuData, window_s: float | None = None) -> TemperatureFit | None:
     """Regress the window-mean bias of each axis on the window-mean temperature (None without a
     temperature channel). Window: ``max(10 s, T/100)``. A temperature that moves with time cannot
-    be told apart from a slow drift; a message says so when |corr(T, t)| > 0.9."""
+    be told apart from a slow drift; a message says so when |corr(T, t)| > 0.9.
+
+    Args:
+        imu: the record (with a temperature channel).
+        window_s: window of the means, s (default max(10 s, T/100)).
+    """
     if imu.temperature is None:
         return None
     if window_s is None:

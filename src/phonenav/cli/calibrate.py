@@ -17,6 +17,11 @@ from .numbers import check_number, gravity_from_args, refuse_overwrite
 
 
 def register(subparsers) -> None:
+    """Add the ``calibrate`` sub-command.
+
+    Args:
+        subparsers: the ``add_subparsers()`` object of the main parser.
+    """
     p = subparsers.add_parser(
         "calibrate",
         help="multi-position calibration: accelerometer bias/scale/misalignment and gyro bias",
@@ -40,6 +45,12 @@ def register(subparsers) -> None:
 
 
 def summary(cal, source: str) -> str:
+    """The human summary table (mg, ppm, mrad, deg/h).
+
+    Args:
+        cal: the :class:`~phonenav.characterize.Calibration`.
+        source: the recording's name.
+    """
     lines = [
         f"phonenav calibrate: {source}",
         f"  {cal.n_poses} poses, model '{cal.model}', residual |f| - g: {cal.residual_rms * 1e3 / G0:.3g} mg rms, "
@@ -66,6 +77,11 @@ def summary(cal, source: str) -> str:
 
 
 def run(args) -> int:
+    """Run ``phonenav calibrate``; returns the exit code (bad input raises, and the CLI prints one line, exit 2).
+
+    Args:
+        args: the parsed arguments.
+    """
     check_number(args.min_rest, "--min-rest", 0.0, 600.0, "s", lo_open=True)
     g, g_sigma = gravity_from_args(args)
     refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--corrected": args.corrected})

@@ -20,6 +20,11 @@ from .numbers import check_number, gravity_from_args, refuse_overwrite
 
 
 def register(subparsers) -> None:
+    """Add the ``characterize`` sub-command.
+
+    Args:
+        subparsers: the ``add_subparsers()`` object of the main parser.
+    """
     p = subparsers.add_parser(
         "characterize",
         help="characterise the sensors of a phone lying still (bias, noise, Allan deviation, temperature)",
@@ -46,7 +51,12 @@ def _fmt3(v, scale=1.0, f="{:10.4g}") -> str:
 
 
 def summary(char, source: str) -> str:
-    """The human summary table (datasheet units)."""
+    """The human summary table (datasheet units).
+
+    Args:
+        char: the :class:`~phonenav.characterize.Characterization`.
+        source: the recording's name.
+    """
     a, w = char.accel, char.gyro
     lines = [
         f"phonenav characterize: {source}",
@@ -109,6 +119,11 @@ def summary(char, source: str) -> str:
 
 
 def run(args) -> int:
+    """Run ``phonenav characterize``; returns the exit code (bad input raises, and the CLI prints one line, exit 2).
+
+    Args:
+        args: the parsed arguments.
+    """
     check_number(args.window, "--window", 0.0, 3600.0, "s", lo_open=True)
     g, _ = gravity_from_args(args)
     refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--report": args.report})
