@@ -53,11 +53,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.characterize.temperature.temperature_regression',
     # phonenav.cli.accuracy
     'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
-    # phonenav.cli.calibrate
-    'phonenav.cli.calibrate.register', 'phonenav.cli.calibrate.run', 'phonenav.cli.calibrate.summary',
-    # phonenav.cli.characterize
-    'phonenav.cli.characterize.register', 'phonenav.cli.characterize.run',
-    'phonenav.cli.characterize.summary',
     # phonenav.cli.phyphox_experiment
     'phonenav.cli.phyphox_experiment.register', 'phonenav.cli.phyphox_experiment.run',
     # phonenav.cli.record

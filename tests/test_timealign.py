@@ -59,14 +59,13 @@ def test_applied_offset_removes_itself(box_streams):
     s = box_streams[0]
     late = _recording(s, 0.03)
     fixed = apply_time_offset(late, 0.03)
+    assert np.array_equal(fixed.t, late.t)  # same samples: rest indices stay valid
     assert abs(estimate_time_offset(fixed).offset_s) < 0.002
     ref = _recording(s)
-    common = np.intersect1d(np.round(fixed.t, 9), np.round(ref.t, 9))
-    i = np.searchsorted(np.round(ref.t, 9), common)
-    j = np.searchsorted(np.round(fixed.t, 9), common)
+    ref_w = np.column_stack([np.interp(fixed.t, ref.t, ref.gyro[:, k]) for k in range(3)])
+    i = slice(10, len(fixed) - 10)
     # re-interpolating an interpolated 59 Hz stream: agrees with the unshifted one to its curvature
-    assert np.max(np.abs(fixed.gyro[j] - ref.gyro[i])) < 0.02
-    assert fixed.t[0] >= late.t[0] and fixed.t[-1] <= late.t[-1]
+    assert np.max(np.abs(fixed.gyro[i] - ref_w[i])) < 0.02
 
 
 def test_shift_from_raw_streams_is_exact():
@@ -74,9 +73,9 @@ def test_shift_from_raw_streams_is_exact():
     imu = _recording(s, 0.02)
     imu.meta["streams"] = dict(s, t_gyro=s["t_gyro"] + 0.02)
     fixed = apply_time_offset(imu, 0.02)
-    ref = _recording(s)
-    n = min(len(fixed), len(ref))
-    assert np.allclose(fixed.gyro[:n], ref.gyro[:n], atol=1e-12) or np.allclose(fixed.t[0], ref.t[0])
+    assert np.array_equal(fixed.t, imu.t)
+    true_w = np.column_stack([np.interp(fixed.t, s["t_gyro"], s["gyro"][:, k]) for k in range(3)])
+    assert np.allclose(fixed.gyro[5:-5], true_w[5:-5], atol=1e-12)
 
 
 def test_without_tilt_rotation_not_observable():

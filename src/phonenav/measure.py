@@ -80,10 +80,13 @@ class MeasureConfig:
         max_noise_ratio: rests noisier than this many times the profile: unreliable.
         max_heading_turn_deg: a heading change above this (deg) between consecutive corners: unreliable.
         path_bend_m: a path leg bending further than this (m) from the straight line gets a notice.
+        time_align: estimate the accelerometer-gyro time offset (:mod:`phonenav.timealign`), shift
+            the gyro by it before anything else when it is significant, and add the corners'
+            covariance from its sigma.
     """
 
     shape: str = "box"
-    profile: object = "smartphone"
+    profile: object = "uncalibrated-phone"
     rest: object = None
     filter: object = None
     read: object = None
@@ -103,6 +106,7 @@ class MeasureConfig:
     max_noise_ratio: float = 5.0
     max_heading_turn_deg: float = 90.0
     path_bend_m: float = 0.05
+    time_align: bool = True
 
     def __post_init__(self):
         get_shape(self.shape)
@@ -143,6 +147,7 @@ class MeasureResult:
         profile: the sensor profile used (after noise adaptation).
         filter_cov: (3K, 3K) the corners' covariance from the smoother, m^2.
         sensor_cov: (3K, 3K) the unobservable scale/misalignment covariance added, m^2, or None.
+        time_offset: the :class:`phonenav.timealign.TimeOffset` estimated (None when not asked).
         warnings: :class:`~phonenav.data.Notice` objects; severity ``"unreliable"`` marks a number
             that is not a measurement.
     """
@@ -159,6 +164,7 @@ class MeasureResult:
     filter_cov: np.ndarray | None = None
     sensor_cov: np.ndarray | None = None
     warnings: list = field(default_factory=list)
+    time_offset: object = None
 
     @classmethod
     def from_corners(cls, corners, corner_cov, shape: str = "box", rests_s=None) -> "MeasureResult":
@@ -200,6 +206,8 @@ class MeasureResult:
         d["reliable"] = self.reliable
         d["reasons"] = [n.message for n in self.warnings if n.severity == "unreliable"]
         d["warnings"] = [n.to_dict() for n in self.warnings]
+        if self.time_offset is not None:
+            d.update(self.time_offset.to_json_dict())
         return d
 
     def summary(self, truth: dict | None = None) -> str:
@@ -436,7 +444,7 @@ def measure(source, shape: str | None = None, config: MeasureConfig | None = Non
     Args:
         source: a recording path (folder, .zip, CSV/JSON; format detected) or an :class:`ImuData`.
         shape: a shape name (:data:`phonenav.shapes.NAMES`); None takes ``config.shape``.
-        config: a :class:`MeasureConfig` (default: ``MeasureConfig()``, the ``smartphone`` profile).
+        config: a :class:`MeasureConfig` (default: ``MeasureConfig()``, the ``uncalibrated-phone`` profile).
         rests: use these rests (:class:`phonenav.rests.Rest`, in order) instead of detecting them,
             e.g. the true rests in a study.
         progress: optional ``progress(stage, fraction)`` callable for the filter.
@@ -467,7 +475,14 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
 
     from .rests import find_rests
 
+    from .characterize import apply_calibration
+    from .timealign import estimate_time_offset, apply_time_offset, offset_corner_jacobian
+
     profile = original_profile = _profile(config.profile)
+    imu = apply_calibration(imu, profile)  # a calibrated profile corrects the data; its sigmas are the residuals
+    offset = estimate_time_offset(imu) if config.time_align else None
+    if offset is not None and offset.observable and abs(offset.offset_s) > 2.0 * offset.sigma_s:
+        imu = apply_time_offset(imu, offset.offset_s)
     if rests is None:
         _check_long_enough(imu, sh, config.min_protocol_rest_s)
     found = find_rests(imu, config.rest, profile=profile, n_expected=sh.n_rests, exact=sh.exact, rests=rests,
@@ -498,6 +513,9 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
     if config.unobservable:
         idx = np.array([[zupt[k].i_start, zupt[k].i_end - 1] for k in pick])
         sensor_cov = sensor_error_covariance(sol.t, R_nb, imu.accel, imu.gyro, idx, profile)
+        if offset is not None and offset.observable:
+            J = offset_corner_jacobian(sol.t, R_nb, imu.accel, imu.gyro, idx)
+            sensor_cov = sensor_cov + offset.sigma_s**2 * np.outer(J, J)
     R_corner = R_nb[np.asarray(sol.corner_index)[pick]]
     if config.lever_arm is not None:
         corners = contact_points(corners, R_corner, config.lever_arm)
@@ -526,9 +544,12 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
         notices.append(note)
     notices += [n for n in found.notices if n.code == "rest-doubtful"]
     notices += _reader_notices(imu)
+    if offset is not None:
+        notices += offset.notices
     return MeasureResult(source=name or imu.source, config=config, shape=sh, fit=fit,
                          rests_s=np.array(found.spans(t0), float), recording=imu, rests=found, solution=sol,
-                         profile=profile, filter_cov=filter_cov, sensor_cov=sensor_cov, warnings=notices)
+                         profile=profile, filter_cov=filter_cov, sensor_cov=sensor_cov, warnings=notices,
+                         time_offset=offset)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -30,9 +30,9 @@ a phone that never moves) there is no information: the result says ``observable 
 offset is not applied and not reported as a number.
 
 Applying it: :func:`apply_time_offset` shifts the gyro stream, ``w_corrected(t) = w(t + offset)``,
-before anything else runs (rests, filter); from the raw streams when the recording keeps them,
-otherwise by re-interpolating the common time base (a shift is just re-interpolation) and trimming
-the few samples at the ends that the shift would extrapolate.
+before anything else runs (rests, filter), on the same time base: from the raw stream when the
+recording keeps it, otherwise by re-interpolating (a shift is just re-interpolation). The offset
+is estimated on the data as read, where both streams are still meaningful.
 
 Sign: ``offset_s`` = gyro time stamp minus accelerometer time stamp of the same physical instant;
 positive = gyro stamped late (or the accelerometer delayed by a filter: negative).
@@ -40,13 +40,14 @@ positive = gyro stamped late (or the accelerometer delayed by a filter: negative
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
-from .data import ImuData, Notice, RecordingError, align_streams
+from .data import ImuData, Notice, RecordingError
 
 POLY_DEGREE = 4
 """Degree of the per-move polynomial that absorbs the translational acceleration (minimum jerk: 3)."""
@@ -315,34 +316,28 @@ def estimate_time_offset(imu: ImuData, moves: list[tuple[int, int]] | None = Non
 def apply_time_offset(imu: ImuData, offset_s: float) -> ImuData:
     """The recording with the gyro moved back by ``offset_s``: ``w_corrected(t) = w(t + offset_s)``.
 
-    From the raw streams in ``imu.meta["streams"]`` when present (``t_gyro - offset_s``, re-aligned
-    by :func:`phonenav.data.align_streams` at the same rate), otherwise by interpolating the gyro at
-    ``t + offset_s`` and dropping the samples where that falls outside the record (no extrapolation).
+    On the same time base (same samples, so rest indices stay valid): from the raw gyro stream in
+    ``imu.meta["streams"]`` when present (one interpolation, exact), otherwise by re-interpolating
+    the gyro channel. Where ``t + offset_s`` falls outside the stream (the first or last
+    ``|offset_s|``, inside the first or last rest), the edge sample is held.
 
     Args:
         imu: the recording.
         offset_s: gyro stamp minus accelerometer stamp, s (as :func:`estimate_time_offset` returns).
     """
-    if not math.isfinite(offset_s):
-        raise RecordingError(imu.source, f"time offset must be finite, got {offset_s!r} s")
+    if not math.isfinite(offset_s) or abs(offset_s) > 1.0:
+        raise RecordingError(imu.source, f"time offset must be finite and below 1 s, got {offset_s!r} s")
     if offset_s == 0.0:
         return imu
-    meta = {k: v for k, v in imu.meta.items()}
+    meta = dict(imu.meta)
     meta["notes"] = list(meta.get("notes", [])) + [f"gyro stream shifted by {-offset_s * 1e3:+.1f} ms (accelerometer-gyro time offset)"]
     streams = imu.meta.get("streams")
-    if isinstance(streams, dict) and all(k in streams for k in ("t_accel", "accel", "t_gyro", "gyro")):
-        temp = None if imu.temperature is None else (imu.t, imu.temperature)
-        streams = dict(streams, t_gyro=np.asarray(streams["t_gyro"], float) - offset_s)
-        meta["streams"] = streams
-        return align_streams(streams["t_accel"], streams["accel"], streams["t_gyro"], streams["gyro"],
-                             rate_hz=imu.rate_hz, temperature=temp, meta=meta)
-    ts = imu.t + offset_s
-    keep = (ts >= imu.t[0]) & (ts <= imu.t[-1])
-    if keep.sum() < 2:
-        raise RecordingError(imu.source, f"time offset {offset_s:g} s is longer than the recording")
-    w = _shifted(imu.t, imu.gyro, offset_s, imu.t[keep])
-    temp = None if imu.temperature is None else imu.temperature[keep]
-    return ImuData(imu.t[keep], imu.accel[keep], w, temp, meta)
+    if isinstance(streams, dict) and "t_gyro" in streams and "gyro" in streams:
+        w = _shifted(np.asarray(streams["t_gyro"], float), np.asarray(streams["gyro"], float), offset_s, imu.t)
+        meta["streams"] = dict(streams, t_gyro=np.asarray(streams["t_gyro"], float) - offset_s)
+    else:
+        w = _shifted(imu.t, imu.gyro, offset_s, imu.t)
+    return dataclasses.replace(imu, gyro=w, meta=meta)
 
 
 def align_time(imu: ImuData, g: float | None = None) -> tuple[ImuData, TimeOffset]:

@@ -145,7 +145,7 @@ class Calibration:
         w = imu.gyro - self.gyro_bias
         meta = {k: v for k, v in imu.meta.items() if k not in ("streams", "true_errors")}
         meta["notes"] = list(meta.get("notes", [])) + [f"calibrated ({self.model} accelerometer model, {self.n_poses} poses)"]
-        return ImuData(imu.t, f, w, imu.temperature, meta)
+        return dataclasses.replace(imu, accel=f, gyro=w, meta=meta)
 
     def to_dict(self) -> dict:
         """JSON-able dict with a ``units`` block."""
@@ -237,7 +237,7 @@ def apply_calibration(imu: ImuData, profile: SensorProfile) -> ImuData:
     meta["notes"] = list(meta.get("notes", [])) + [
         f"calibration of profile '{profile.name}' applied ({c.get('model', '?')} accelerometer model, "
         f"{c.get('n_poses', '?')} poses, against g = {float(c['g']):.5f} m/s^2)"]
-    return ImuData(imu.t, f, w, imu.temperature, meta)
+    return dataclasses.replace(imu, accel=f, gyro=w, meta=meta)
 
 
 _TRI = np.triu_indices(3, 1)

@@ -36,8 +36,9 @@ def register(sub) -> None:
                    help="rectangle (5 rests, default), box (6), polygon (closed, >= 4), path (>= 2)")
     p.add_argument("--json", metavar="OUT", help="write the measurement as JSON")
     p.add_argument("--report", metavar="DIR", help="write figures and index.html to DIR")
-    p.add_argument("--profile", metavar="SENSOR", default="smartphone",
-                   help="sensor profile: a JSON file (phonenav characterize) or a preset name (default smartphone)")
+    p.add_argument("--profile", metavar="SENSOR", default="uncalibrated-phone",
+                   help="sensor profile: a JSON file (phonenav calibrate / characterize) or a preset name "
+                   "(default uncalibrated-phone: datasheet-typical errors of a phone nobody calibrated)")
     p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
     p.add_argument("--lever-arm", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="from the phone's point that touches the corners to its IMU, m, phone axes "

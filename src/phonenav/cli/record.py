@@ -37,8 +37,9 @@ def register(sub) -> None:
     p.add_argument("--rests", type=int, metavar="N", help="rests to collect for a polygon (corners + 1) or a path")
     p.add_argument("--out", metavar="REC.zip", help="where to save the recording (default phonenav-live-DATE.zip)")
     p.add_argument("--json", metavar="OUT", help="write the measurement as JSON")
-    p.add_argument("--profile", metavar="SENSOR", default="smartphone",
-                   help="sensor profile: a JSON file (phonenav characterize) or a preset name (default smartphone)")
+    p.add_argument("--profile", metavar="SENSOR", default="uncalibrated-phone",
+                   help="sensor profile: a JSON file (phonenav calibrate / characterize) or a preset name "
+                   "(default uncalibrated-phone, as measure)")
     p.add_argument("--poll", type=float, default=0.1, metavar="S", help="seconds between reads (default 0.1)")
     p.add_argument("--timeout", type=float, default=2.0, metavar="S", help="seconds to wait for each answer (default 2)")
     p.add_argument("--give-up", type=float, default=120.0, metavar="S",
