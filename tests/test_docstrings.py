@@ -32,25 +32,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.accuracy.study.measure_run', 'phonenav.accuracy.study.run_rngs',
     'phonenav.accuracy.study.run_size', 'phonenav.accuracy.study.run_studies',
     'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
-    # phonenav.characterize.allan
-    'phonenav.characterize.allan.AllanResult', 'phonenav.characterize.allan.NoiseFit',
-    'phonenav.characterize.allan.allan_deviation', 'phonenav.characterize.allan.allan_fit',
-    'phonenav.characterize.allan.gm_adev', 'phonenav.characterize.allan.model_adev',
-    'phonenav.characterize.allan.octave_taus',
-    # phonenav.characterize.calibration
-    'phonenav.characterize.calibration.StaticSegment',
-    'phonenav.characterize.calibration.find_static_segments',
-    'phonenav.characterize.calibration.group_poses',
-    # phonenav.characterize.static
-    'phonenav.characterize.static.Characterization', 'phonenav.characterize.static.SensorStats',
-    # phonenav.characterize.stillness
-    'phonenav.characterize.stillness.check_static', 'phonenav.characterize.stillness.integrated_spread',
-    'phonenav.characterize.stillness.predicted_spread',
-    'phonenav.characterize.stillness.standard_error_of_mean',
-    'phonenav.characterize.stillness.trim_handling', 'phonenav.characterize.stillness.window_stats',
-    # phonenav.characterize.temperature
-    'phonenav.characterize.temperature.TemperatureFit',
-    'phonenav.characterize.temperature.temperature_regression',
     # phonenav.cli.accuracy
     'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
     # phonenav.cli.phyphox_experiment
