@@ -232,3 +232,20 @@ def test_measure_uses_the_impacts_and_the_tremor_sigma():
     for z in (np.array(zc), np.array(zh)):
         assert np.sqrt(np.mean(z**2)) < 2.0 and np.abs(z).max() < 4.5, np.round(z, 2)
     assert np.median(errs) < 3e-3
+
+
+def test_simulated_clack_found_by_its_free_fall_when_the_impact_falls_between_samples():
+    """The simulator's clack (motion.realistic(clack_lift_m=0.01), a 14 g half-sine of ~5 ms):
+    sampled at 100 Hz the impact often reads only 1-3 g, but the 45 ms free fall before it reads
+    |f| ~ 0; each of the five drops is found within 60 ms after the move's end."""
+    for seed in range(3):
+        rng = np.random.default_rng(60 + seed)
+        m = motion.realistic("box", (0.4, 0.3, 0.2), rng, clack_lift_m=0.01)
+        d = imum.simulate_imu(m, PROFILE, rng)
+        r = find_rests(d, profile=PROFILE, n_expected=6, exact=True)
+        assert len(r.impacts) == 5 and len(r.groups) == 6, seed
+        dt = np.array([x.t for x in r.impacts]) - np.asarray(m.moves)[:, 1]
+        assert np.all((dt > 0.0) & (dt < 0.06)), dt
+    # a gentle recording of the same boxes: no impact
+    m = motion.realistic("box", (0.4, 0.3, 0.2), np.random.default_rng(60))
+    assert find_rests(imum.simulate_imu(m, PROFILE, np.random.default_rng(60)), profile=PROFILE).impacts == ()

@@ -2,7 +2,7 @@
 
 One simulated run ``i`` of a study: sizes (fixed or drawn), a hand-held motion
 (:func:`phonenav.motion.realistic`) and the sensor's output (:func:`phonenav.imu.simulate`),
-then rests (:func:`phonenav.rests.detect_rests`) and :func:`phonenav.measure.measure`.
+then rests (:func:`phonenav.rests.find_rests`) and :func:`phonenav.measure.measure`.
 With artefacts (:class:`phonenav.artefacts.Artefacts`: what real phones do) the simulated
 streams are written as a phone export and read back (:func:`through_reader`), so the run goes
 through exactly the cleaning, re-timing and alignment a real recording gets; with
@@ -215,7 +215,7 @@ def measure_run(imu, shape: str, profile, truth: dict, true_rests=None, use_true
     ``invented`` (None without ``true_rests``), ``ok``, ``error`` (why a run failed), ``chi2``, ``dof``.
     """
     from ..measure import MeasureConfig, measure
-    from ..rests import Rest, detect_rests
+    from ..rests import Rest, find_rests
     from ..shapes import SHAPES, ShapeError
 
     rec = {"truth": dict(truth), "ok": False, "error": None}
@@ -225,8 +225,8 @@ def measure_run(imu, shape: str, profile, truth: dict, true_rests=None, use_true
         for a, b in np.asarray(true_rests, float):
             i0, i1 = int(np.searchsorted(t, a)), int(np.searchsorted(t, b, side="right"))
             rests.append(Rest(float(t[i0]), float(t[i1 - 1]), i0, i1, 1.0))
-    else:
-        rests = detect_rests(imu, profile=profile)
+    else:  # everything the rests know (hand-held rests, impacts, the velocity-check retry)
+        rests = list(find_rests(imu, profile=profile, n_expected=SHAPES[shape].n_rests, exact=SHAPES[shape].exact).rests)
     rec["n_detected"] = len(rests)
     if true_rests is not None:
         T = np.asarray(true_rests, float)

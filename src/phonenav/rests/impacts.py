@@ -8,8 +8,11 @@ test or filter may integrate through it; the position during the ~5 ms is known 
 
 - Clipping: an axis whose largest ``|f|`` (at least ``CLIP_MIN_G`` g0) is reached by two or more
   samples (to a relative ``1e-6``): those samples sit at the range.
-- Impacts: samples with ``| |f| - g | > IMPACT_G g0`` (``g`` the median ``|f|``), bursts closer
-  than ``IMPACT_GAP_S`` joined; each is reported at its peak.
+- Impacts: samples with ``|f| > (1 + IMPACT_G) g0`` (a hand's moves and tremor stay well below),
+  clipped samples, and free fall before a drop (``|f| < FREE_FALL_G g0`` for ``FREE_FALL_S``: a
+  sampled 5 ms impact may read little or nothing, the ~45 ms fall before it cannot hide); bursts
+  closer than ``IMPACT_GAP_S`` joined. Each is reported at its largest ``|f|`` if that is an
+  impact sample, else just after the burst (where the fall ended).
 """
 
 from __future__ import annotations
@@ -20,8 +23,14 @@ from ..data import ImuData
 from ..units import G0
 from ._windows import _segments
 
-#: A specific force this far (in g0) from gravity is an impact, not a hand's move.
-IMPACT_G = 3.0
+#: A specific force this far (in g0) above 1 g0 is an impact, not a hand's move or tremor.
+IMPACT_G = 2.0
+
+#: A specific force below this (g0) for ``FREE_FALL_S`` is the phone falling.
+FREE_FALL_G = 0.3
+
+#: Shortest free fall taken for a drop, s (a 10 mm drop falls 45 ms).
+FREE_FALL_S = 0.02
 
 #: Impact samples closer than this (s) are one impact.
 IMPACT_GAP_S = 0.05
@@ -62,8 +71,15 @@ def find_impacts(imu: ImuData, clipped: np.ndarray | None = None) -> list:
     if clipped is None:
         clipped = clipped_samples(imu)
     norm = np.linalg.norm(imu.accel, axis=1)
-    g = float(np.median(norm))
-    hot = (np.abs(norm - g) > IMPACT_G * G0) | clipped
+    strike = (norm > (1.0 + IMPACT_G) * G0) | clipped
+    low = norm < FREE_FALL_G * G0
+    falls = _segments(low)
+    fall_n = max(2, int(round(FREE_FALL_S * imu.rate_hz)))
+    falling = np.zeros(len(norm), bool)
+    for a, b in falls:
+        if b - a >= fall_n:
+            falling[a:b] = True
+    hot = strike | falling
     if not hot.any():
         return []
     gap = max(1, int(round(IMPACT_GAP_S * imu.rate_hz)))
@@ -75,7 +91,10 @@ def find_impacts(imu: ImuData, clipped: np.ndarray | None = None) -> list:
         else:
             groups.append([a, b])
     out = []
+    n = len(norm)
     for a, b in groups:
         k = a + int(np.argmax(norm[a:b]))
-        out.append((int(k), float(norm[k] / G0), bool(clipped[a:b].any())))
+        if not strike[k]:
+            k = min(b, n - 1)  # the fall ended there
+        out.append((int(k), float(norm[a:min(b + 1, n)].max() / G0), bool(clipped[a:b].any())))
     return out

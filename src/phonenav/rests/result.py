@@ -18,7 +18,7 @@ from .detector import rest_statistic, rests_of
 from ..units import G0
 from .handheld import TREMOR_BAND_RATIO, TREMOR_VARIANCE_RATIO, Tremor
 from .noise import NoiseLevels, adapt_profile, noise_from_data, noise_from_profile, scaled
-from .impacts import IMPACT_MERGE_S, clipped_samples, find_impacts
+from .impacts import IMPACT_G, IMPACT_MERGE_S, clipped_samples, find_impacts
 from .post import JOLT_MAX_S, SLOW_MOVE_S, STILL_EVIDENCE_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
 
 
@@ -142,6 +142,14 @@ def _without_tremor(data: NoiseLevels, band: NoiseLevels | None):
             out = replace(out, **{name: getattr(band, name)}, warnings=())
             adapt = replace(adapt, **{name: 0.0}, warnings=())
     return out, adapt
+
+
+def _impact_text(x: Impact) -> str:
+    if x.clipped:
+        return f">= {x.peak_g:.1f} g, clipped"
+    if x.peak_g >= 1.0 + IMPACT_G:
+        return f"{x.peak_g:.1f} g"
+    return "a free fall; the impact fell between samples"
 
 
 def _overlaps(rest, spans) -> bool:
@@ -305,8 +313,7 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
                 "rest-doubtful", f"rest {k + 1} ({r.t_start - t0:.1f}-{r.t_end - t0:.1f} s) is doubtful "
                 f"(confidence {r.confidence:.2f}): the phone may not have been still"))
     if impacts:
-        what = ", ".join(f"{x.t - t0:.2f} s ({'>= ' if x.clipped else ''}{x.peak_g:.1f} g{', clipped' if x.clipped else ''})"
-                         for x in impacts[:12])
+        what = ", ".join(f"{x.t - t0:.2f} s ({_impact_text(x)})" for x in impacts[:12])
         clipped_note = (f"; {int(clip.sum())} accelerometer sample(s) at its range "
                         f"(+-{np.abs(imu.accel[clip]).max() / G0:.1f} g)") if clip.any() else ""
         notices.append(Notice(
