@@ -367,7 +367,7 @@ def test_exact_duplicate_rows_dropped_and_repeated_times_averaged(tmp_path):
     np.testing.assert_allclose(d.accel[20], rows[20, 1:4] + 0.25, atol=1e-9)
     np.testing.assert_allclose(d.accel[np.arange(50) != 20], rows[np.arange(50) != 20, 1:4], atol=1e-9)
     w = " ".join(d.meta["warnings"])
-    assert "3 exact duplicate" in w and "averaged 1 repeated" in w
+    assert "3 exact duplicate" in w and d.has_notice("duplicate-rows") and d.has_notice("timestamps-repeated")
 
 
 def test_gap_refused_or_longest_piece(tmp_path):
@@ -377,7 +377,7 @@ def test_gap_refused_or_longest_piece(tmp_path):
     assert str(p) in msg
     d = read_recording(p, gaps="longest")
     assert d.t[0] == pytest.approx(1.5) and d.t[-1] == pytest.approx(2.99)
-    assert any("longest gap-free piece" in w for w in d.meta["warnings"])
+    assert d.has_notice("gaps-longest-piece")
 
 
 def test_units_without_header_checked_against_physics(tmp_path):

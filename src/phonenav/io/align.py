@@ -5,9 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data import ImuData, RecordingError, align_streams
+from ..data import ImuData, Notice, RecordingError, align_streams
 from .sensor_units import _accel_si, _gyro_si
 from .streams import _Stream, _clean
+from .timing import bridge
+
+MAX_ACCEL_SI = 5000.0
+"""Largest |specific force| accepted, m/s^2 (~500 g; phone accelerometers clip at 8-32 g)."""
+MAX_GYRO_SI = 200.0
+"""Largest |angular rate| accepted, rad/s (~11 500 deg/s; gyroscopes clip at 35-70 rad/s)."""
 
 
 def _gap_list(t: np.ndarray, max_gap: float | None) -> tuple[np.ndarray, float]:
@@ -42,21 +48,26 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
     meta["time_base"] = "date text (local, no zone)" if dated else "unix epoch" if o > 10**17 else "relative"
     if o > 10**17:
         meta.setdefault("start_time_unix", o / 1e9)
-    # gaps: refuse (default) or keep the longest gap-free piece common to both streams
-    spans = []
+    a, w = _check_range(acc, a, "accelerometer", MAX_ACCEL_SI, "m/s^2"), _check_range(gyr, w, "gyroscope", MAX_GYRO_SI, "rad/s")
     lo, hi = max(ta[0], tg[0]), min(ta[-1], tg[-1])
     if hi <= lo:
         raise RecordingError(meta.get("source"), f"accelerometer ({ta[0]:.3f}..{ta[-1]:.3f} s) and gyroscope "
                                                  f"({tg[0]:.3f}..{tg[-1]:.3f} s) do not overlap in time")
+    bridge_s = opts.bridge_gap_s if opts.bridge_gap_s is not None else 0.0
+    spans, short = [], {}
     for name, s, tt in (("accelerometer", acc, ta), ("gyroscope", gyr, tg)):
         idx, lim = _gap_list(tt, opts.max_gap)
         idx = idx[(tt[idx + 1] > lo) & (tt[idx] < hi)]  # only gaps inside the common span matter
-        if idx.size and opts.gaps != "longest":
-            k = idx[0]
+        length = tt[idx + 1] - tt[idx]
+        long_ = idx[length > bridge_s]
+        short[name] = idx[length <= bridge_s]
+        if long_.size and opts.gaps != "longest":
+            k = long_[0]
             raise RecordingError(s.where, f"gap of {tt[k + 1] - tt[k]:.3f} s in the {name} data at t = {tt[k]:.3f} s "
-                                          f"(line {s.lines[k + 1]}; {idx.size} gap(s) > {lim:.3g} s); pass "
-                                          "gaps='longest' (--gaps longest) to keep the longest gap-free piece")
-        spans += [(tt[k], tt[k + 1]) for k in idx]
+                                          f"(line {s.lines[k + 1]}; {long_.size} gap(s) > {max(lim, bridge_s):.3g} s, "
+                                          f"the longest bridged is {bridge_s:g} s); pass gaps='longest' "
+                                          "(--gaps longest) to keep the longest piece without such a gap")
+        spans += [(tt[k], tt[k + 1]) for k in long_]
     if spans:
         edges = sorted([(lo, lo)] + spans + [(hi, hi)])
         ends = np.maximum.accumulate([e[1] for e in edges])  # overlapping gaps of the two streams merge
@@ -65,9 +76,33 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
         if not pieces:
             raise RecordingError(meta.get("source"), "no gap-free piece common to accelerometer and gyroscope")
         p0, p1 = max(pieces, key=lambda p: p[1] - p[0])
-        warnings.append(f"{len(spans)} gap(s) in the data: kept the longest gap-free piece {p0:.3f}..{p1:.3f} s")
+        warnings.append(Notice("gaps-longest-piece", f"{len(spans)} gap(s) longer than {bridge_s:g} s in the data: "
+                                                     f"kept the longest piece without one, {p0:.3f}..{p1:.3f} s"))
         ka, kg = (ta >= p0) & (ta <= p1), (tg >= p0) & (tg <= p1)
+        short = {"accelerometer": _reindex(short["accelerometer"], ka), "gyroscope": _reindex(short["gyroscope"], kg)}
         ta, a, tg, w = ta[ka], a[ka], tg[kg], w[kg]
+        if ta.size < 2 or tg.size < 2:
+            raise RecordingError(meta.get("source"), "the longest piece without a gap has fewer than 2 samples")
+    bridged, found = [], {}
+    for name in ("accelerometer", "gyroscope"):
+        idx = short[name]
+        if idx.size:
+            tt = ta if name == "accelerometer" else tg
+            found[name] = [(float(tt[k]), float(tt[k + 1])) for k in idx]
+            bridged += found[name]
+    if found:
+        same_gaps = len(found) == 2 and found["accelerometer"] == found["gyroscope"]
+        groups = [("accelerometer and gyroscope", found["accelerometer"])] if same_gaps else list(found.items())
+        for name, spans_b in groups:
+            at = ", ".join(f"{b0:.3f} s ({(b1 - b0) * 1e3:.0f} ms)" for b0, b1 in spans_b[:5])
+            more = f" and {len(spans_b) - 5} more" if len(spans_b) > 5 else ""
+            src = acc.where if name.startswith("acc") else gyr.where
+            warnings.append(Notice("gap-bridged", f"{src}: bridged {len(spans_b)} short drop-out(s) in the {name} "
+                                                  f"data by linear interpolation, at {at}{more}"))
+        if "accelerometer" in found:
+            ta, a = bridge(ta, a, short["accelerometer"])
+        if "gyroscope" in found:
+            tg, w = bridge(tg, w, short["gyroscope"])
     meta["rates_hz"] = {"accel": _rate(ta), "gyro": _rate(tg)}
     meta.setdefault("units", {}).update({"accel": au, "gyro": gu, "time": acc.time_unit})
     meta["units_source"] = {"accel": acc.unit_src if acc.unit else "guessed",
@@ -77,15 +112,58 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
     for name, tt, other in (("accelerometer", ta, tg), ("gyroscope", tg, ta)):
         lost = max(other[0] - tt[0], 0.0) + max(tt[-1] - other[-1], 0.0)
         if lost > 1.0:
-            warnings.append(f"{lost:.2f} s of {name} data outside the common time span dropped")
+            warnings.append(Notice("stream-trimmed", f"{lost:.2f} s of {name} data outside the common time span dropped"))
     temp_pair = None
     if temp is not None:
         temp_pair = (temp.t + _offset(temp.origin, o), temp.xyz[:, 0])
     same = ta.shape == tg.shape and np.array_equal(ta, tg)
     rate = opts.rate_hz if acc.time_unit != "rate" else None
+    notices = _notices(warnings)
+    meta["warnings"] = [n.message for n in notices if n.severity != "info"]
+    merged = _merge(bridged)
     if same and rate is None:
         meta["rate_hz"] = _rate(ta)
         tt = None if temp_pair is None else np.interp(ta, *temp_pair)
-        return ImuData(ta, a, w, tt, meta)
+        return ImuData(ta, a, w, tt, meta, notices, merged)
     notes.append("accelerometer and gyroscope resampled onto one time base (linear interpolation)")
-    return align_streams(ta, a, tg, w, rate_hz=rate, temperature=temp_pair, meta=meta)
+    imu = align_streams(ta, a, tg, w, rate_hz=rate, temperature=temp_pair, meta=meta)
+    imu.notices, imu.bridged = notices, merged
+    return imu
+
+
+def _notices(items: list) -> list[Notice]:
+    """Warnings (Notices or plain strings) as Notices, each (code, message) once."""
+    out, seen = [], set()
+    for x in items:
+        n = x if isinstance(x, Notice) else Notice("reader-warning", str(x))
+        if (n.code, n.message) not in seen:
+            seen.add((n.code, n.message))
+            out.append(n)
+    return out
+
+
+def _merge(spans: list) -> list[tuple[float, float]]:
+    out: list[list[float]] = []
+    for a, b in sorted(spans):
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return [(a, b) for a, b in out]
+
+
+def _reindex(idx: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Gap indices (gap after sample k) into the kept samples ``keep`` (a boolean mask)."""
+    pos = np.cumsum(keep) - 1
+    ok = keep[idx] & keep[np.minimum(idx + 1, keep.size - 1)]
+    return pos[idx[ok]]
+
+
+def _check_range(s: _Stream, si: np.ndarray, name: str, limit: float, unit: str) -> np.ndarray:
+    """Refuse values beyond any sensor's range (a corrupt cell such as 1e308), naming the line."""
+    big = np.abs(si) > limit
+    if big.any():
+        k, j = np.argwhere(big)[0]
+        raise RecordingError(s.where, f"{name} value {float(s.xyz[k, j]):.6g} at line {s.lines[k]} is beyond any "
+                                      f"sensor's range (|value| > {limit:g} {unit} in SI): a corrupt cell?")
+    return si

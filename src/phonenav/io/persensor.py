@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import re
 
-from ..data import ImuData, RecordingError
+from ..data import ImuData, Notice, RecordingError
 from .align import _finish
 from .columns import _columns, _norm_unit, _supported
 from .files import Files
@@ -76,7 +76,7 @@ def _read_persensor(files: Files, names: list[str], opts: ReadOptions) -> ImuDat
         if headerless:  # a research logger's .txt: time (s), then the sensor values
             tab = _parse_table(text, files.where(n), header=False)
             tab.header = ["time", "x", "y", "z"] + [f"extra{k}" for k in range(len(tab.header) - 4)]
-            tab.warnings.append(f"{tab.where}: no header: read as time (s), x, y, z")
+            tab.warnings.append(Notice("no-header", f"{tab.where}: no header: read as time (s), x, y, z"))
         meta["warnings"].extend(tab.warnings)
         g = _columns(tab, bare_role=role).get(role)
         if g is None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data import RecordingError
+from ..data import Notice, RecordingError
 from ..units import G0
 from .columns import _ACCEL_SCALE, _GYRO_SCALE
 from .streams import _Stream
@@ -18,16 +18,17 @@ def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     if unit is None:
         if 0.7 <= nm <= 1.3:
             unit = "g"
-            warnings.append(f"{s.where}: no accelerometer unit given; median |a| = {nm:.3g} -> read as g")
+            warnings.append(Notice("units-guessed", f"{s.where}: no accelerometer unit given; median |a| = {nm:.3g} -> read as g "
+                                    "(give it with --units accel=g or accel=m/s^2)"))
         elif 7.0 <= nm <= 12.5:
             unit = "m/s^2"
     if unit is not None and unit not in _ACCEL_SCALE:
-        raise RecordingError(s.where, f"unknown accelerometer unit {unit!r} (use m/s^2 or g)")
+        raise RecordingError(s.where, f"unknown accelerometer unit {str(unit)!r} (use m/s^2 or g)")
     si = nm * _ACCEL_SCALE.get(unit, 1.0)
     if unit is not None and 7.0 <= si <= 12.5:
         return s.xyz * _ACCEL_SCALE[unit], unit
     if unit == "m/s^2" and 0.7 <= nm <= 1.3 and s.unit_src == "documented":
-        warnings.append(f"{s.where}: median |a| = {nm:.3g}: values are in g, not m/s^2; converted")
+        warnings.append(Notice("units-corrected", f"{s.where}: median |a| = {nm:.3g}: values are in g, not m/s^2; converted"))
         return s.xyz * G0, "g"
     if unit == "m/s^2" and 0.7 <= nm <= 1.3:
         raise RecordingError(s.where, f"median |a| = {nm:.3g} m/s^2, not ~9.81: the values look like g (pass "
@@ -49,9 +50,11 @@ def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     unit = s.unit
     if unit is None:
         unit = "deg/s" if p95 > 20 else "rad/s"
-        warnings.append(f"{s.where}: no gyroscope unit given; 95th percentile |w| = {p95:.3g} -> read as {unit}")
+        warnings.append(Notice("units-guessed", f"{s.where}: no gyroscope unit given; 95th percentile |w| = {p95:.3g} -> read as "
+                                    f"{unit} (a guess: give it with --units gyro=deg/s or gyro=rad/s)"))
     elif unit == "rad/s" and p95 > 20:
-        warnings.append(f"{s.where}: gyro 95th percentile {p95:.3g} rad/s is implausible; is it deg/s?")
+        warnings.append(Notice("units-doubtful", f"{s.where}: gyro 95th percentile {p95:.3g} rad/s is implausible; is it deg/s? "
+                                    "(--units gyro=deg/s)"))
     if unit not in _GYRO_SCALE:
-        raise RecordingError(s.where, f"unknown gyroscope unit {unit!r} (use rad/s or deg/s)")
+        raise RecordingError(s.where, f"unknown gyroscope unit {str(unit)!r} (use rad/s or deg/s)")
     return s.xyz * _GYRO_SCALE[unit], unit

@@ -13,13 +13,14 @@ import os
 
 import numpy as np
 
-from ..data import ImuData, RecordingError
+from ..data import ImuData, Notice, RecordingError
 from .align import _finish, _offset
 from .columns import _columns
 from .files import Files
 from .options import ReadOptions
 from .streams import _clean, _stream, _Stream
-from .table import _parse_table, _strings, _Table
+from .profile import check_json_depth
+from .table import _ints, _parse_table, _strings, _Table
 
 NAME = "sensorlogger"
 DESCRIPTION = "Sensor Logger export (zip or folder of CSVs, the JSON or the SQLite export)"
@@ -59,10 +60,15 @@ def _sl_tables(files: Files) -> dict:
             out.update(_sqlite_tables(files, n))
         elif low.endswith(".json"):
             where = files.where(n)
+            text = files.text(n)
+            check_json_depth(text, where)
             try:
-                recs = json.loads(files.text(n))
+                recs = json.loads(text)
             except json.JSONDecodeError as exc:
                 bad.append((where, f"not valid JSON ({exc.msg} at line {exc.lineno})"))
+                continue
+            except (RecursionError, ValueError) as exc:
+                bad.append((where, f"not valid JSON ({type(exc).__name__})"))
                 continue
             if not isinstance(recs, list) or not recs or not isinstance(recs[0], dict) or "sensor" not in recs[0]:
                 bad.append((where, "JSON is not an array of sensor objects (Sensor Logger JSON export)"))
@@ -80,32 +86,33 @@ def _sl_tables(files: Files) -> dict:
     return out
 
 
+def _quote(name: str) -> str:
+    """An SQL identifier, quoted (a table name may hold quotes)."""
+    return '"' + str(name).replace('"', '""') + '"'
+
+
 def _sqlite_tables(files: Files, name: str) -> dict:
-    """Sensor Logger SQLite export: one table per sensor -> _Table of strings."""
+    """Sensor Logger SQLite export: one table per sensor -> _Table of strings (read in memory)."""
     import sqlite3
-    import tempfile
 
     where = files.where(name)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "export.db")
-        with open(path, "wb") as fh:
-            fh.write(files.raw(name))
-        out = {}
+    out = {}
+    try:
+        con = sqlite3.connect(":memory:")
         try:
-            con = sqlite3.connect(path)
-            try:
-                names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
-                for tname in names:
-                    cur = con.execute(f'SELECT * FROM "{tname}"')
-                    header = [c[0] for c in cur.description]
-                    rows = [[str(v) for v in r] for r in cur.fetchall()]
-                    if rows:
-                        out[tname.lower()] = (None, _Table(f"{where} [{tname}]", header, np.array(rows, dtype=str),
-                                                           np.arange(1, len(rows) + 1), []))
-            finally:
-                con.close()
-        except sqlite3.DatabaseError as exc:
-            raise RecordingError(where, f"not a readable SQLite file ({exc})") from None
+            con.deserialize(files.raw(name))
+            names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+            for tname in names:
+                cur = con.execute(f"SELECT * FROM {_quote(tname)}")
+                header = [str(c[0]) for c in cur.description]
+                rows = [[str(v) for v in r] for r in cur.fetchall()]
+                if rows:
+                    out[str(tname).lower()] = (None, _Table(f"{where} [{tname}]", header, np.array(rows, dtype=str),
+                                                            np.arange(1, len(rows) + 1), []))
+        finally:
+            con.close()
+    except (sqlite3.Error, OverflowError, MemoryError, ValueError) as exc:
+        raise RecordingError(where, f"not a readable SQLite file ({exc})") from None
     return out
 
 
@@ -151,9 +158,12 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
         if g is None:
             raise RecordingError(tab.where, f"no x, y, z columns (header: {','.join(tab.header)})")
         names = [h.lower() for h in tab.header]
-        if "time" in names:
+        if "time" in names and (_ints(tab, names.index("time")) is not None or "seconds_elapsed" not in names):
             g["time"], g["time_unit"] = names.index("time"), "ns"
         elif "seconds_elapsed" in names:
+            if "time" in names:
+                meta["warnings"].append(Notice("time-column-rounded", f"{tab.where}: the ns 'time' column is not integer (re-saved "
+                                                           "as floating point, e.g. 1.700000e+18?): seconds_elapsed used"))
             g["time"], g["time_unit"] = names.index("seconds_elapsed"), "s"
         s = _stream(tab, g, role, meta["notes"], unit_src="documented")
         if s.xyz.shape[0] > 1 and not s.xyz[0].any():

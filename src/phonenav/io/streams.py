@@ -7,10 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data import RecordingError
+from ..data import Notice, RecordingError
 from .columns import _need_axes
 from .table import _Table, _num
 from .timebase import _time
+from .timing import retime_clumps
 
 
 @dataclass
@@ -41,7 +42,7 @@ def _stream(tab: _Table, g: dict, role: str, notes: list, *, unit_src: str = "he
 
 def _clean(s: _Stream, name: str, warnings: list) -> _Stream:
     """Drop NaN padding at the end, refuse NaN inside and time going backwards, drop exact duplicate
-    rows and average repeated time stamps (with warnings)."""
+    rows, re-time clumped stamps and average repeated time stamps (with notices)."""
     t, xyz, lines = s.t, s.xyz, s.lines
     allnan = np.isnan(t) & np.isnan(xyz).all(axis=1)
     if allnan.any():
@@ -51,7 +52,7 @@ def _clean(s: _Stream, name: str, warnings: list) -> _Stream:
             t, xyz, lines = t[:n], xyz[:n], lines[:n]
     empty = np.isnan(xyz).all(axis=1) & np.isfinite(t)
     if empty.mean() >= 0.2 and (~empty).sum() >= 2:  # interleaved rows: each row holds one sensor's values
-        warnings.append(f"{s.where}: {name} values on {int((~empty).sum())} of {t.size} rows (interleaved rows)")
+        warnings.append(Notice("interleaved-rows", f"{s.where}: {name} values on {int((~empty).sum())} of {t.size} rows (interleaved rows)"))
         t, xyz, lines = t[~empty], xyz[~empty], lines[~empty]
     bad = ~np.isfinite(t) | ~np.isfinite(xyz).all(axis=1)
     if bad.any():
@@ -67,11 +68,20 @@ def _clean(s: _Stream, name: str, warnings: list) -> _Stream:
     if (dt == 0).any():
         exact = np.concatenate([[False], (dt == 0) & (xyz[1:] == xyz[:-1]).all(axis=1)])
         if exact.any():
-            warnings.append(f"{s.where}: dropped {int(exact.sum())} exact duplicate row(s)")
+            warnings.append(Notice("duplicate-rows", f"{s.where}: dropped {int(exact.sum())} exact duplicate row(s) (same time stamp, same values)"))
             t, xyz, lines = t[~exact], xyz[~exact], lines[~exact]
+    retimed, note = retime_clumps(t, s.where, name)
+    if note is not None:
+        warnings.append(note)
+        t = retimed
+    elif (np.diff(t) == 0).any():
         tu, inv, cnt = np.unique(t, return_inverse=True, return_counts=True)
+        if tu.size < 0.5 * t.size:
+            raise RecordingError(s.where, f"{name} time stamps repeat: {tu.size} distinct value(s) in {t.size} rows; "
+                                          "the time column lost its precision (e.g. ns time re-saved as 1.7e+18 by a "
+                                          "spreadsheet): export again, or drop the column and pass --rate HZ")
         if tu.size < t.size:
-            warnings.append(f"{s.where}: averaged {int((cnt > 1).sum())} repeated time stamp(s)")
+            warnings.append(Notice("timestamps-repeated", f"{s.where}: averaged the values of {int((cnt > 1).sum())} repeated time stamp(s)"))
             xyz = np.column_stack([np.bincount(inv, xyz[:, k]) / cnt for k in range(3)])
             first = np.zeros(tu.size, int)
             first[inv[::-1]] = np.arange(t.size)[::-1]

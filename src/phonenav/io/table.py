@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data import RecordingError
+from ..data import Notice, RecordingError
 
 
 @dataclass
@@ -87,7 +87,7 @@ def _parse_table(text: str, where: str, header: bool = True) -> _Table:
     tail = _split_rows(body[-2:], d)
     last = tail[-1][:ncol] if len(tail[-1]) > ncol and not any(tail[-1][ncol:]) else tail[-1]
     if len(last) < ncol or (len(tail) > 1 and "" in last and "" not in tail[0]):
-        warnings.append(f"{where}: dropped a truncated final row (line {bnums[-1]})")
+        warnings.append(Notice("truncated-row", f"{where}: dropped a truncated final row (line {bnums[-1]})"))
         body, bnums = body[:-1], bnums[:-1]
         if not body:
             raise RecordingError(where, "no complete data rows")
@@ -135,7 +135,7 @@ def _num(tab: _Table, j: int) -> np.ndarray:
                 float(v)
             except ValueError:
                 raise RecordingError(
-                    tab.where, f"non-numeric value {v!r} in column {tab.header[j]!r} at line {tab.lines[k]}"
+                    tab.where, f"non-numeric value {str(v)!r} in column {str(tab.header[j])!r} at line {tab.lines[k]}"
                 ) from None
         raise
 
@@ -157,9 +157,15 @@ def _ints(tab: _Table, j: int) -> np.ndarray | None:
             return None
         if np.abs(f).max() < 2.0**53:
             return f.astype(np.int64)
-        return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j,
-                          dtype=np.int64, quotechar='"', comments=None, ndmin=1)
+        try:
+            return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j,
+                              dtype=np.int64, quotechar='"', comments=None, ndmin=1)
+        except (ValueError, OverflowError):  # 1.700000e+18: integer-valued floats, not integer text
+            return None
     col = tab.data[:, j]
     if np.char.isdigit(np.char.lstrip(col, "-")).all():
-        return col.astype(np.int64)
+        try:
+            return col.astype(np.int64)
+        except (ValueError, OverflowError):
+            return None
     return None

@@ -141,7 +141,7 @@ def _read_table_format(files: Files, name: str, fmt: str, opts: ReadOptions) -> 
                     raise RecordingError(where, f"column {v} for {key} does not exist ({len(tab.header)} columns)")
                 return v
             if v.lower() not in idx:
-                raise RecordingError(where, f"no column named {v!r} (for {key}); header: {', '.join(tab.header)}")
+                raise RecordingError(where, f"no column named {str(v)!r} (for {key}); header: {', '.join(tab.header)}")
             return idx[v.lower()]
 
         found = {}

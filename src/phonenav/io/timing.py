@@ -1,0 +1,81 @@
+"""Time-stamp repairs: clumped stamps re-timed on a uniform clock, short drop-outs bridged.
+
+Apps that log the *arrival* time of sensor events write them in clumps: batches of a few samples
+stamped ~0.1 ms apart, then a jump to the next batch. The sampling itself was uniform, so the
+sample count is the better clock: the stamps are replaced by the least-squares line
+``t_i = t_0 + i T`` through them (``T`` = the mean interval), which keeps the clumps' average
+timing and the recording's duration. A short drop-out (a few samples lost) is bridged by linear
+interpolation at the stream's median interval; the bridged interval is reported so that the
+filter can treat those samples as unmeasured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..data import Notice
+
+CLUMP_MEDIAN_RATIO = 0.3
+"""Stamps are clumped when the median interval is below this fraction of the mean interval."""
+CLUMP_MAX_RESIDUAL_S = 0.05
+"""Largest |stamp - uniform clock| accepted when re-timing, s (more: not clumps of one clock)."""
+CLUMP_MIN_SAMPLES = 20
+
+
+def retime_clumps(t: np.ndarray, where: str, name: str) -> tuple[np.ndarray, Notice | None]:
+    """Uniform time stamps for a stream whose stamps arrive in clumps, else ``t`` unchanged.
+
+    Args:
+        t: (N,) non-decreasing time stamps, s.
+        where: the file named in the notice.
+        name: the sensor ('accelerometer', 'gyroscope').
+
+    Returns:
+        (time stamps, a ``timestamps-clumped`` notice or None).
+    """
+    n = t.size
+    if n < CLUMP_MIN_SAMPLES:
+        return t, None
+    dt = np.diff(t)
+    mean = (t[-1] - t[0]) / (n - 1)
+    med = float(np.median(dt))
+    if not (mean > 0 and med < CLUMP_MEDIAN_RATIO * mean):
+        return t, None
+    i = np.arange(n, dtype=float)
+    i_c = i - i.mean()
+    slope = float(np.dot(i_c, t - t.mean()) / np.dot(i_c, i_c))
+    fit = t.mean() + slope * i_c
+    resid = float(np.max(np.abs(t - fit)))
+    if slope <= 0 or resid > CLUMP_MAX_RESIDUAL_S:
+        return t, None
+    jumps = dt[dt > 0.5 * mean]
+    per = (n - 1) / max(jumps.size, 1)
+    return fit, Notice("timestamps-clumped",
+                       f"{where}: {name} time stamps arrive in clumps (~{per:.1f} samples per clump, median step "
+                       f"{med * 1e3:.2f} ms, mean {mean * 1e3:.2f} ms): re-timed on a uniform {1.0 / slope:.4g} Hz "
+                       f"clock fitted through them (largest shift {resid * 1e3:.1f} ms)")
+
+
+def bridge(t: np.ndarray, xyz: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fill the gaps after samples ``gaps`` with linearly interpolated samples at the median interval.
+
+    A gap of length L gets ``round(L / dt) - 1`` evenly spaced samples, dt = the median interval.
+
+    Args:
+        t: (N,) strictly increasing time, s.
+        xyz: (N, 3) values.
+        gaps: indices k of the gaps between samples k and k + 1.
+    """
+    if gaps.size == 0:
+        return t, xyz
+    dt = float(np.median(np.diff(t)))
+    pieces_t, pieces_x, start = [], [], 0
+    for k in np.sort(gaps):
+        m = max(int(round((t[k + 1] - t[k]) / dt)) - 1, 1)
+        frac = np.arange(1, m + 1) / (m + 1)
+        pieces_t += [t[start:k + 1], t[k] + frac * (t[k + 1] - t[k])]
+        pieces_x += [xyz[start:k + 1], xyz[k] + frac[:, None] * (xyz[k + 1] - xyz[k])]
+        start = k + 1
+    pieces_t.append(t[start:])
+    pieces_x.append(xyz[start:])
+    return np.concatenate(pieces_t), np.concatenate(pieces_x)
