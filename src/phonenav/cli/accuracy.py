@@ -166,8 +166,10 @@ def _title(cfg) -> str:
 
 def run(args) -> int:
     from .. import accuracy
+    from .common import protect_outputs
     from .main import UsageError
 
+    protect_outputs(args, ("recordings", "truth"), ("json", "report"))
     if args.truth is not None:
         args.truth, more = _split_truth(args.truth)
         args.recordings = more + list(args.recordings)

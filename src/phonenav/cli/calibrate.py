@@ -12,7 +12,7 @@ import numpy as np
 
 from ..characterize import AXES, DEG, G0, calibrate_multiposition
 from ..io import read_recording, write_json, write_profile, write_recording
-from .common import add_reader_options, load_profile, reader_options
+from .common import add_reader_options, load_profile, protect_outputs, reader_options
 from .numbers import check_number, gravity_from_args, refuse_overwrite
 
 
@@ -86,6 +86,7 @@ def run(args) -> int:
     g, g_sigma = gravity_from_args(args)
     refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--corrected": args.corrected})
     base = load_profile(args.base, "--base")
+    protect_outputs(args, ("recording", "base"), ("json", "profile", "corrected"), recordings=("corrected",))
     imu = read_recording(args.recording, reader_options(args))
     cal = calibrate_multiposition(imu, g=g, min_rest_s=args.min_rest, model=args.model, g_sigma=g_sigma)
     print(summary(cal, args.recording))

@@ -55,3 +55,37 @@ def load_profile(spec: str, option: str = "--profile"):
     if spec in PRESETS:
         return preset(spec)
     raise UsageError(f"{option} {spec}: no such file, and not a preset ({', '.join(PRESETS)})")
+
+
+def protect_outputs(args, inputs=("recording",), outputs=("json", "report", "profile"), *, recordings=(),
+                    folders=("report",)) -> None:
+    """Refuse (one line, exit 2) any output option of ``args`` that would write over an input.
+
+    Args:
+        args: the parsed command line.
+        inputs: names of the ``args`` attributes holding input paths (strings or lists); profile-like
+            inputs (``base``, ``profile``) count only when they name an existing file.
+        outputs: names of the ``args`` attributes holding output paths.
+        recordings: output attributes that are recordings (never overwrite an existing one).
+        folders: output attributes that are folders.
+    """
+    from ..io.paths import check_outputs
+
+    paths = [getattr(args, n, None) for n in inputs]
+    paths = [p for p in paths if p is not None and (not isinstance(p, str) or os.path.exists(p) or n_is_data(p))]
+    named = {_label(n): getattr(args, n, None) for n in outputs}
+    check_outputs(paths, named, recordings={_label(n) for n in recordings}, folders={_label(n) for n in folders})
+
+
+def _label(attr: str) -> str:
+    """How the user wrote the option stored in ``attr``."""
+    return {"out": "OUT", "truth_out": "--truth"}.get(attr, "--" + attr.replace("_", "-"))
+
+
+def n_is_data(path: str) -> bool:
+    """Whether ``path`` names a recording-like file even if it does not exist yet.
+
+    Args:
+        path: a path.
+    """
+    return path.lower().endswith((".csv", ".zip", ".txt", ".json", ".sqlite", ".db"))

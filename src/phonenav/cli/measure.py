@@ -13,7 +13,7 @@ import sys
 
 from ..data import RecordingError
 from ..shapes import NAMES
-from .common import add_reader_options, load_profile, reader_options
+from .common import add_reader_options, load_profile, protect_outputs, reader_options
 
 #: The range of --rate, Hz (phones log 10-500 Hz; above 10 kHz only memory would grow).
 MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 10000.0
@@ -127,6 +127,7 @@ def run(args) -> int:
     """
     from ..io import write_json
 
+    protect_outputs(args, ("recording", "profile"), ("json", "report"))
     profile = load_profile(args.profile)
     m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args),
                      lever_arm=args.lever_arm, placement_sigma=args.placement_sigma)

@@ -185,7 +185,7 @@ def _calibration_run(args, profile, artefacts):
 def run(args) -> int:
     from ..artefacts import parse_artefacts
     from .main import UsageError
-    from .common import load_profile
+    from .common import load_profile, protect_outputs
 
     profile = load_profile(args.profile)
     try:
@@ -208,6 +208,9 @@ def run(args) -> int:
             motion, sim = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm, artefacts)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    args.truth_out = args.truth or default_truth_path(args.out)
+    protect_outputs(args, ("profile",), ("out", "truth_out"), recordings=("out",) + (() if args.truth_out.lower()
+                    .endswith(".json") else ("truth_out",)), folders=())
     truth_path = write_run(args.out, args.format, motion, sim, shape, profile, args.seed, args.truth, artefacts)
     extra = f", artefacts {' '.join(artefacts.describe())}" if artefacts else ""
     print(f"wrote {args.out} ({args.format}, {sim.imu.duration:.1f} s, {len(motion.rests)} rests, "

@@ -194,6 +194,68 @@ def read_truth(path) -> dict:
     return {k: (v if k == "meta" else np.asarray(v, float)) for k, v in d.items()}
 
 
+PLAUSIBLE: dict[str, tuple[float, float]] = {
+    "accel_noise_density": (0.0, 0.1),  # (m/s^2)/sqrt(Hz); phones ~0.002 (200 ug/sqrt(Hz))
+    "gyro_noise_density": (0.0, 0.01),  # (rad/s)/sqrt(Hz); phones ~1e-4 (0.006 deg/s/sqrt(Hz))
+    "accel_bias_sigma": (0.0, 2.0),  # m/s^2 (~0.2 g)
+    "gyro_bias_sigma": (0.0, 0.5),  # rad/s (~30 deg/s)
+    "accel_bias_instability": (0.0, 1.0),  # m/s^2
+    "gyro_bias_instability": (0.0, 0.1),  # rad/s
+    "accel_bias_tau": (0.1, 1e7),  # s
+    "gyro_bias_tau": (0.1, 1e7),  # s
+    "accel_rate_random_walk": (0.0, 1.0),  # (m/s^3)/sqrt(Hz)
+    "gyro_rate_random_walk": (0.0, 0.1),  # (rad/s^2)/sqrt(Hz)
+    "accel_scale_sigma": (0.0, 0.2),
+    "gyro_scale_sigma": (0.0, 0.2),
+    "accel_misalignment_sigma": (0.0, 0.2),  # rad
+    "gyro_misalignment_sigma": (0.0, 0.2),  # rad
+    "accel_resolution": (0.0, 1.0),  # m/s^2 per LSB
+    "gyro_resolution": (0.0, 0.1),  # rad/s per LSB
+    "accel_rate_hz": (1.0, 10_000.0),
+    "gyro_rate_hz": (1.0, 10_000.0),
+    "output_rate_hz": (0.0, 10_000.0),
+    "accel_bias_temp_coeff": (0.0, 0.1),  # (m/s^2)/K
+    "gyro_bias_temp_coeff": (0.0, 0.01),  # (rad/s)/K
+    "accel_scale_temp_coeff": (0.0, 0.01),  # 1/K
+    "gyro_scale_temp_coeff": (0.0, 0.01),  # 1/K
+    "accel_full_scale": (0.0, 5000.0),  # m/s^2
+    "gyro_full_scale": (0.0, 200.0),  # rad/s
+    "gyro_time_offset": (-1.0, 1.0),  # s
+    "temperature_ref": (-60.0, 150.0),  # degC
+}
+"""Plausible range of each numeric profile field for a MEMS IMU, in the profile's SI units.
+
+Far wider than any phone or consumer IMU datasheet (phones: accelerometer noise 100-400
+ug/sqrt(Hz), gyro 0.004-0.01 deg/s/sqrt(Hz), turn-on bias <= 50 mg / 1 deg/s); a value outside is a
+typo or a unit slip (deg for rad, a failed fit), and would make the filter diverge."""
+PLAUSIBLE_VECTOR = {"accel_bias_fixed": 20.0, "gyro_bias_fixed": 5.0}
+
+
 def check_profile_values(profile, where: str) -> None:
-    """Placeholder replaced below (plausibility of a profile's values)."""
-    return None
+    """Refuse a profile value outside :data:`PLAUSIBLE` with one line naming the field, value and range.
+
+    Args:
+        profile: a :class:`phonenav.imu.SensorProfile`.
+        where: the file named in the message.
+    """
+    for name, (lo, hi) in PLAUSIBLE.items():
+        v = getattr(profile, name, None)
+        if v is None:
+            continue
+        v = float(v)
+        if not (math.isfinite(v) and lo <= v <= hi):
+            unit = _unit_of(name)
+            raise RecordingError(where, f"implausible sensor profile value {name} = {v:g} {unit} "
+                                        f"(want {lo:g} .. {hi:g} {unit})")
+    for name, hi in PLAUSIBLE_VECTOR.items():
+        v = getattr(profile, name, None)
+        if v is not None and not all(math.isfinite(float(x)) and abs(float(x)) <= hi for x in v):
+            raise RecordingError(where, f"implausible sensor profile value {name} = {list(v)} "
+                                        f"(want |each| <= {hi:g} {_unit_of(name)})")
+
+
+def _unit_of(name: str) -> str:
+    from ..imu import UNITS  # noqa: PLC0415
+
+    unit = UNITS.get(name, "")
+    return "" if unit == "1" else unit
