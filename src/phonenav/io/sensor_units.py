@@ -13,7 +13,8 @@ from .streams import _Stream
 
 def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     """Accelerometer in m/s^2, checked against gravity: median |f| must be ~9.8 m/s^2."""
-    nm = float(np.median(np.linalg.norm(s.xyz, axis=1)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        nm = float(np.median(np.linalg.norm(s.xyz, axis=1)))
     unit = s.unit
     if unit is None:
         if 0.7 <= nm <= 1.3:
