@@ -38,8 +38,9 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
     notes[:] = list(dict.fromkeys(notes))
     acc = _clean(acc, "accelerometer", warnings)
     gyr = _clean(gyr, "gyroscope", warnings)
-    a, au = _accel_si(acc, warnings)
-    w, gu = _gyro_si(gyr, warnings)
+    with np.errstate(over="ignore", invalid="ignore"):  # a corrupt 1e308 cell is refused just below
+        a, au = _accel_si(acc, warnings)
+        w, gu = _gyro_si(gyr, warnings)
     o = min(acc.origin[0], gyr.origin[0])
     if 0 <= o < 60 * 10**9:
         o = 0  # a relative clock starting near 0 (phyphox experiment time): keep the file's times
