@@ -47,8 +47,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.truth_dict',
     # phonenav.cli.track
     'phonenav.cli.track.register', 'phonenav.cli.track.run',
-    # phonenav.data
-    'phonenav.data.align_streams',
     # phonenav.eskf.state
     'phonenav.eskf.state.EpochFlag', 'phonenav.eskf.state.Mode',
     # phonenav.frames
@@ -70,8 +68,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.imu.simulate.sample_times',
     # phonenav.io.phyphox_remote
     'phonenav.io.phyphox_remote.Segment', 'phonenav.io.phyphox_remote.StreamData',
-    # phonenav.io.profile
-    'phonenav.io.profile.check_profile_values',
     # phonenav.motion.core
     'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
     'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',

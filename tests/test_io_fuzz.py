@@ -2,7 +2,7 @@
 
 Each case must end in an ImuData or a RecordingError whose message is one line; any other exception
 is a failure. The loop runs in a fresh process so that its peak memory (ru_maxrss) is its own and can
-be held under 1 GB. Run by hand: ``python tests/test_io_fuzz.py OUTDIR [N] [SEED]``.
+be held under 1 GB (Linux: /proc/self/status VmHWM). Run by hand: ``python tests/test_io_fuzz.py OUTDIR [N] [SEED]``.
 """
 
 from __future__ import annotations
@@ -127,8 +127,6 @@ def _materialise(kind: str, files: dict[str, bytes], path: str, rng: np.random.G
 
 def run_fuzz(out: str, n: int = N_CASES, seed: int = 0) -> dict:
     """Throw ``n`` mutated exports at :func:`read_recording`; counts and the failures (other exceptions)."""
-    import resource
-
     from phonenav.data import ImuData, RecordingError
     from phonenav.io import FORMATS, read_recording
 
@@ -160,7 +158,9 @@ def run_fuzz(out: str, n: int = N_CASES, seed: int = 0) -> dict:
             shutil.rmtree(path)
         else:
             os.remove(path)
-    counts["maxrss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    # VmHWM: this process's own peak RSS (ru_maxrss would include the parent's peak before exec)
+    with open("/proc/self/status") as fh:
+        counts["maxrss"] = next(int(ln.split()[1]) for ln in fh if ln.startswith("VmHWM")) * 1024
     return {"counts": counts, "failures": failures}
 
 

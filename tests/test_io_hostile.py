@@ -87,15 +87,14 @@ def test_zip_bomb_memory_stays_bounded_in_a_subprocess(tmp_path):
             for _ in range((256 << 20) // len(block)):
                 fh.write(block)
     assert p.stat().st_size < 4 << 20
-    code = ("import resource\n"
-            "from phonenav.io import read_recording\n"
+    code = ("from phonenav.io import read_recording\n"
             "from phonenav.data import RecordingError\n"
             f"try:\n    read_recording({str(p)!r})\nexcept RecordingError as e:\n    print('refused', e)\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+            "print(next(ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     lines = out.stdout.strip().splitlines()
     assert lines[0].startswith("refused") and "zip bomb" in lines[0], out.stdout + out.stderr
-    assert int(lines[-1]) * 1024 < 600 << 20  # the interpreter with numpy, scipy and numba: ~300 MB
+    assert int(lines[-1]) * 1024 < 600 << 20  # VmHWM, kB: this process's own peak
 
 
 def test_two_zip_members_with_the_same_name_refused(tmp_path):

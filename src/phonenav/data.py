@@ -187,7 +187,16 @@ def align_streams(
 
     The common base spans the overlap of the two streams at ``rate_hz`` (default: the faster
     stream's median rate), and each channel is linearly interpolated onto it. Each input stream
-    must be strictly increasing. ``temperature`` is an optional ``(t, values)`` pair.
+    must be strictly increasing.
+
+    Args:
+        t_accel: (Na,) accelerometer time stamps, s.
+        accel: (Na, 3) specific force, m/s^2.
+        t_gyro: (Ng,) gyro time stamps, s.
+        gyro: (Ng, 3) angular rate, rad/s.
+        rate_hz: rate of the common time base, Hz (default: the faster stream's median rate).
+        temperature: optional ``(t, values)`` pair, s and degC.
+        meta: metadata for the result (``rate_hz`` is set).
     """
     meta = dict(meta or {})
     src = str(meta.get("source", "<data>"))

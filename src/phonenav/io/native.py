@@ -9,8 +9,9 @@ import json
 import numpy as np
 
 from ..data import ImuData, RecordingError
-from .files import Files
+from .files import Files, _utf16, decode
 from .options import ReadOptions
+from .table import _floats
 
 NAME = "phonenav"
 DESCRIPTION = "phonenav's own CSV (commented JSON header), file or folder"
@@ -50,22 +51,50 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
 _MAGIC = "# phonenav-recording"
 
 
+def _split_head(files: Files, name: str):
+    """(first line, column line, body as text or None, raw bytes) of a phonenav file.
+
+    UTF-8 files are not decoded past their two header lines: pandas parses the bytes in place
+    (skipping those lines), so a 400 MB file is not copied three times as text.
+    """
+    raw = files.raw(name)
+    if _utf16(raw[:4]) is None:
+        i1 = raw.find(b"\n")
+        i2 = raw.find(b"\n", i1 + 1) if i1 >= 0 else -1
+        first = decode(raw[: i1 if i1 >= 0 else len(raw)], partial=True)
+        head = decode(raw[i1 + 1: i2 if i2 >= 0 else len(raw)], partial=True) if i1 >= 0 else ""
+        return first, head, None if i2 >= 0 else "", raw
+    text = decode(raw)
+    first, _, rest = text.partition("\n")
+    head, _, body = rest.partition("\n")
+    return first, head, body, None
+
+
 def _read_phonenav(files: Files, name: str) -> ImuData:
     where = files.where(name)
-    text = files.text(name)
-    first, _, rest = text.partition("\n")
+    first, head, body, raw = _split_head(files, name)
     try:
         meta = json.loads(first[len(_MAGIC):])
     except json.JSONDecodeError:
         raise RecordingError(where, "corrupt phonenav header line (not JSON)") from None
-    head, _, body = rest.partition("\n")
+    if not isinstance(meta, dict):
+        raise RecordingError(where, "corrupt phonenav header line (not a JSON object)")
     cols = head.strip().split(",")
     if cols[:7] != ["t", "ax", "ay", "az", "gx", "gy", "gz"]:
         raise RecordingError(where, f"bad phonenav column header {head.strip()!r}")
-    try:
-        arr = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
-    except ValueError as exc:
-        raise RecordingError(where, f"bad phonenav data ({exc})") from None
+    if body is None:
+        arr = _floats(raw, ",", False, skiprows=2)
+    else:
+        arr = _floats(body, ",", False) if body and not body.isspace() else np.empty((0, len(cols)))
+    if arr is None or arr.shape[1] != len(cols):
+        if body is None:
+            body = decode(raw).split("\n", 2)[-1]
+        try:
+            arr = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)  # for the message naming the bad row
+        except ValueError as exc:
+            raise RecordingError(where, f"bad phonenav data ({exc})") from None
+        if arr.size and arr.shape[1] != len(cols):
+            raise RecordingError(where, f"bad phonenav data ({arr.shape[1]} columns, header has {len(cols)})")
     if arr.shape[0] == 0:
         raise RecordingError(where, "no data rows (header only)")
     meta["recorded_source"] = meta.get("source")

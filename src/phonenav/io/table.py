@@ -1,5 +1,5 @@
 """Delimited text tables: sniff the delimiter and the decimal mark, skip preambles and comments,
-parse numbers fast (``np.loadtxt``) with a string fallback that names the bad cell."""
+parse numbers fast (``pandas.read_csv``) with a string fallback that names the bad cell."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ _DECIMAL_COMMA = re.compile(r"^-?\d*,\d")
 
 def _parse_table(text: str, where: str, header: bool = True) -> _Table:
     """Parse delimited text: sniff the delimiter and decimal mark, skip a preamble and comment lines,
-    drop a truncated final row (with a warning). All-numeric bodies take a fast path (np.loadtxt)."""
+    drop a truncated final row (with a warning). All-numeric bodies take a fast path (pandas.read_csv)."""
     all_lines = text.splitlines()
     keep = [(i + 1, ln) for i, ln in enumerate(all_lines) if ln.strip() and not ln.lstrip().startswith("#")]
     if not keep:
@@ -94,11 +94,7 @@ def _parse_table(text: str, where: str, header: bool = True) -> _Table:
     comma = d != "," and any(_DECIMAL_COMMA.match(c) for r in _split_rows(body[:5], d) for c in r)
     tab = _Table(where, h, None, np.asarray(bnums), warnings)
     src = "\n".join(body)
-    try:
-        f = np.loadtxt(io.StringIO(src.replace(",", ".") if comma else src), delimiter=None if d == " " else d,
-                       dtype=float, ndmin=2, quotechar='"', comments=None)
-    except ValueError:
-        f = None
+    f = _floats(src, d, comma)
     if f is not None and f.shape[1] == ncol:
         tab.floats, tab.text, tab.delim, tab.comma = f, src, d, comma
         if not header:
@@ -119,6 +115,30 @@ def _parse_table(text: str, where: str, header: bool = True) -> _Table:
     if not header:
         tab.header = [str(j) for j in range(ncol)]
     return tab
+
+
+_NAN_TEXT = ["nan", "NaN", "NAN", "-nan", "+nan"]
+
+
+def _floats(src, delim: str, comma: bool, skiprows: int = 0) -> np.ndarray | None:
+    """An all-numeric body as a (rows, cols) float array, or None when some cell is not a number.
+
+    ``pandas.read_csv`` (C parser) does the work: 3-7x faster than ``np.loadtxt`` on a 2-hour 400 Hz
+    file and bit-identical on the values (benchmarks/bench_io.py). Only the spellings of NaN that
+    ``float()`` accepts are NaN; an empty or ``NA`` cell sends the body to the string path, which
+    names it.
+    """
+    import pandas as pd  # noqa: PLC0415 - 0.3 s to import; only readers need it
+
+    try:
+        buf = io.BytesIO(src) if isinstance(src, (bytes, bytearray)) else io.StringIO(src)
+        df = pd.read_csv(buf, skiprows=skiprows, sep=r"\s+" if delim == " " else delim, header=None,
+                         decimal="," if comma else ".", quotechar='"', dtype=float, engine="c",
+                         keep_default_na=False, na_values=_NAN_TEXT, skip_blank_lines=True)
+    except (ValueError, TypeError, OverflowError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        return None
+    f = df.to_numpy(dtype=float)
+    return f if f.ndim == 2 else f.reshape(-1, 1)
 
 
 def _num(tab: _Table, j: int) -> np.ndarray:
