@@ -376,3 +376,27 @@ def test_check_output_accepts_a_fresh_path(rec, tmp_path):
     check_output(tmp_path / "new", [rec], "--report", folder=True)
     with pytest.raises(RecordingError, match="holding the input"):
         check_output(tmp_path, [rec], "--report", folder=True)
+
+
+def _tilting(n=2000, rate=200.0, amp=0.3, freq=0.15, seed=4):
+    """A phone rocked about its x axis: theta = amp sin(2 pi freq t); f_b = g [0, sin, cos], w_x = theta'."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / rate
+    th = amp * np.sin(2 * np.pi * freq * t)
+    a = 9.81 * np.column_stack([np.zeros(n), np.sin(th), np.cos(th)]) + 0.01 * rng.standard_normal((n, 3))
+    w = np.column_stack([amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t), np.zeros(n), np.zeros(n)])
+    return t, a, w + 0.001 * rng.standard_normal((n, 3))
+
+
+def test_unlabelled_degps_gyro_told_from_the_accelerometer_tilt(tmp_path):
+    t, a, w = _tilting()
+    assert np.percentile(np.abs(np.degrees(w)), 95) < 20  # the magnitude rule alone says rad/s
+    p = tmp_path / "deg.csv"
+    p.write_text(csv_text(np.column_stack([t, a, np.degrees(w)]), "t,ax,ay,az,gx,gy,gz"))
+    imu = read_recording(p)
+    np.testing.assert_allclose(imu.gyro, w, atol=1e-6)
+    n = next(x for x in imu.notices if x.code == "units-guessed" and "gyroscope" in x.message)
+    assert "read as deg/s" in n.message and "--units gyro=deg/s" in n.message
+    q = tmp_path / "rad.csv"
+    q.write_text(csv_text(np.column_stack([t, a, w]), "t,ax,ay,az,gx,gy,gz"))
+    np.testing.assert_allclose(read_recording(q).gyro, w, atol=1e-6)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..data import ImuData, Notice, RecordingError, align_streams
-from .sensor_units import _accel_si, _gyro_si
+from .sensor_units import _accel_si, _gyro_si, tilt_rate_ratio
 from .streams import _Stream, _clean
 from .timing import bridge
 
@@ -41,6 +41,8 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
     with np.errstate(over="ignore", invalid="ignore"):  # a corrupt 1e308 cell is refused just below
         a, au = _accel_si(acc, warnings)
         w, gu = _gyro_si(gyr, warnings)
+    if gyr.unit is None:
+        w, gu = _check_gyro_guess(acc, a, gyr, w, gu, warnings)
     o = min(acc.origin[0], gyr.origin[0])
     if 0 <= o < 60 * 10**9:
         o = 0  # a relative clock starting near 0 (phyphox experiment time): keep the file's times
@@ -130,6 +132,23 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
     imu = align_streams(ta, a, tg, w, rate_hz=rate, temperature=temp_pair, meta=meta)
     imu.notices, imu.bridged = notices, merged
     return imu
+
+
+def _check_gyro_guess(acc, a, gyr, w, gu, warnings):
+    """A guessed gyro unit checked against the tilting the accelerometer sees (see tilt_rate_ratio)."""
+    ratio = tilt_rate_ratio(acc.t + _offset(acc.origin, 0), a, gyr.t + _offset(gyr.origin, 0), w)
+    if ratio is None:
+        return w, gu
+    other = "deg/s" if gu == "rad/s" else "rad/s"
+    factor = np.pi / 180.0 if gu == "rad/s" else 180.0 / np.pi
+    if abs(np.log(ratio / factor)) < abs(np.log(ratio)) and abs(np.log(ratio / factor)) < np.log(3.0):
+        for k, n in enumerate(warnings):
+            if isinstance(n, Notice) and n.code == "units-guessed" and "gyroscope" in n.message:
+                warnings[k] = Notice("units-guessed", f"{gyr.where}: no gyroscope unit given; the tilting the "
+                                     f"accelerometer sees is {ratio:.3g} x the gyro's read as {gu}: read as {other} "
+                                     f"(a guess: give it with --units gyro={other})")
+        return w * factor, other
+    return w, gu
 
 
 def _notices(items: list) -> list[Notice]:

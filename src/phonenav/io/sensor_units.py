@@ -59,3 +59,43 @@ def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     if unit not in _GYRO_SCALE:
         raise RecordingError(s.where, f"unknown gyroscope unit {str(unit)!r} (use rad/s or deg/s)")
     return s.xyz * _GYRO_SCALE[unit], unit
+
+
+TILT_MIN_RAD = 0.5
+"""Least tilting (integral of |d(f/|f|)/dt|, rad) for the gyro-unit check from the accelerometer."""
+
+
+def tilt_rate_ratio(t: np.ndarray, accel: np.ndarray, t_gyro: np.ndarray, gyro: np.ndarray) -> float | None:
+    """How fast gravity's direction turns in the accelerometer, over how fast the gyro says it turns.
+
+    With slow motion ``f`` points along gravity, fixed in the n frame, so in the body frame
+    ``d(u)/dt = -w x u`` for ``u = f / |f|``. The ratio of the two integrated rates (both in rad) is
+    ~1 when the gyro is in rad/s and ~pi/180 when deg/s values were read as rad/s. None when the
+    phone tilts less than :data:`TILT_MIN_RAD` (the check cannot tell).
+
+    Args:
+        t: (N,) accelerometer time, s.
+        accel: (N, 3) specific force, m/s^2.
+        t_gyro: (M,) gyro time, s.
+        gyro: (M, 3) angular rate as read, rad/s.
+    """
+    if t.size < 20:
+        return None
+    dt = float(np.median(np.diff(t)))
+    k = max(int(round(0.05 / dt)), 1)  # 50 ms moving average against vibration
+    kernel = np.ones(k) / k
+    f = np.column_stack([np.convolve(accel[:, j], kernel, mode="same") for j in range(3)])
+    norm = np.linalg.norm(f, axis=1)
+    w = np.column_stack([np.interp(t, t_gyro, gyro[:, j]) for j in range(3)])
+    w = np.column_stack([np.convolve(w[:, j], kernel, mode="same") for j in range(3)])
+    u = f / np.maximum(norm, 1e-9)[:, None]
+    du = np.gradient(u, t, axis=0)
+    ok = (np.abs(norm - np.median(norm)) < 0.1 * np.median(norm))  # no strong linear acceleration
+    ok[: k] = ok[-k:] = False
+    seen = np.linalg.norm(du, axis=1)[ok]
+    said = np.linalg.norm(np.cross(w, u), axis=1)[ok]
+    step = np.gradient(t)[ok]
+    tilt_seen, tilt_said = float(np.sum(seen * step)), float(np.sum(said * step))
+    if max(tilt_seen, tilt_said) < TILT_MIN_RAD or tilt_said <= 0:
+        return None
+    return tilt_seen / tilt_said
