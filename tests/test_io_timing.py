@@ -146,3 +146,37 @@ def test_xio_walk_reads_with_its_duplicates_and_dropout():
     assert d.has_notice("duplicate-rows") and d.has_notice("gap-bridged")
     assert len(d.bridged) == 1 and 0.015 < d.bridged[0][1] - d.bridged[0][0] < 0.02
     assert d.duration > 70
+
+
+def test_clumps_with_a_dropout_retimed_per_piece_and_bridged(tmp_path):
+    rows = moving(6000)
+    true_t = rows[:, 0].copy()
+    rows[:, 0] = clump(true_t)
+    kept = np.delete(rows, np.s_[3000:3010], axis=0)  # two whole clumps (25 ms) lost
+    d = read_recording(write(tmp_path / "clumps_drop.csv", kept))
+    assert d.has_notice("timestamps-clumped") and d.has_notice("gap-bridged")
+    assert len(d.bridged) == 1 and d.bridged[0][1] - d.bridged[0][0] == pytest.approx(11 / RATE, abs=1e-4)
+    np.testing.assert_allclose(np.diff(d.t), 1 / RATE, rtol=1e-3)
+    assert len(d) == len(rows)
+
+
+def test_simulated_clumps_and_dropouts_read_back(tmp_path):
+    """The simulator's clump and drop-out artefacts, written as a Sensor Logger export, read back on a
+    uniform clock at the profile's rate with the drop-outs bridged."""
+    from phonenav.cli.main import main
+
+    out = tmp_path / "art.zip"
+    assert main(["simulate", str(out), "--format", "sensorlogger", "--artefact", "clump=5",
+                 "--artefact", "dropout=7", "--seed", "2"]) == 0
+    d = read_recording(out)
+    assert d.has_notice("timestamps-clumped") and d.bridged
+    assert d.rate_hz == pytest.approx(100.0, rel=0.01)
+    assert all(b - a < 0.3 for a, b in d.bridged)  # each stream's gaps <= 0.2 s; the two streams' merged
+
+
+def test_irregular_stamps_refused_not_bridged_everywhere(tmp_path):
+    rows = moving(4000)
+    rng = np.random.default_rng(9)
+    rows[:, 0] = np.cumsum(np.where(rng.random(4000) < 0.1, 0.02, 0.0005))  # every 10th step 40x the usual
+    with pytest.raises(RecordingError, match="irregular"):
+        read_recording(write(tmp_path / "irregular.csv", rows))

@@ -12,6 +12,9 @@ from .timing import bridge
 
 MAX_ACCEL_SI = 5000.0
 """Largest |specific force| accepted, m/s^2 (~500 g; phone accelerometers clip at 8-32 g)."""
+MAX_BRIDGED_GAPS = 50
+"""Most drop-outs bridged per stream (more, and above MAX_BRIDGED_FRACTION of the samples: refused)."""
+MAX_BRIDGED_FRACTION = 0.01
 MAX_GYRO_SI = 200.0
 """Largest |angular rate| accepted, rad/s (~11 500 deg/s; gyroscopes clip at 35-70 rad/s)."""
 
@@ -64,6 +67,10 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
         length = tt[idx + 1] - tt[idx]
         long_ = idx[length > bridge_s]
         short[name] = idx[length <= bridge_s]
+        if short[name].size > max(MAX_BRIDGED_GAPS, MAX_BRIDGED_FRACTION * tt.size):
+            raise RecordingError(s.where, f"{short[name].size} drop-outs (steps > {lim:.3g} s) in {tt.size} {name} "
+                                          "samples: the time stamps are irregular, not a few lost samples; re-export "
+                                          "with the sensor's own time stamps, or give --rate HZ without a time column")
         if long_.size and opts.gaps != "longest":
             k = long_[0]
             raise RecordingError(s.where, f"gap of {tt[k + 1] - tt[k]:.3f} s in the {name} data at t = {tt[k]:.3f} s "

@@ -25,6 +25,12 @@ CLUMP_MIN_SAMPLES = 20
 def retime_clumps(t: np.ndarray, where: str, name: str) -> tuple[np.ndarray, Notice | None]:
     """Uniform time stamps for a stream whose stamps arrive in clumps, else ``t`` unchanged.
 
+    The clumps are the runs between "jumps" (steps over half the mean interval). A jump much longer
+    than the typical one (1.5x the median jump) is a drop-out: the stream is cut there, each piece
+    gets its own uniform clock at the common period ``T`` (the pieces' least-squares
+    slopes weighted by length^3, least squares per piece for the offset), and the drop-out stays a gap for
+    :func:`bridge` or the gap check.
+
     Args:
         t: (N,) non-decreasing time stamps, s.
         where: the file named in the notice.
@@ -41,19 +47,38 @@ def retime_clumps(t: np.ndarray, where: str, name: str) -> tuple[np.ndarray, Not
     med = float(np.median(dt))
     if not (mean > 0 and med < CLUMP_MEDIAN_RATIO * mean):
         return t, None
-    i = np.arange(n, dtype=float)
-    i_c = i - i.mean()
-    slope = float(np.dot(i_c, t - t.mean()) / np.dot(i_c, i_c))
-    fit = t.mean() + slope * i_c
-    resid = float(np.max(np.abs(t - fit)))
-    if slope <= 0 or resid > CLUMP_MAX_RESIDUAL_S:
+    jump = dt > 0.5 * mean
+    if jump.sum() < 2:
         return t, None
-    jumps = dt[dt > 0.5 * mean]
-    per = (n - 1) / max(jumps.size, 1)
-    return fit, Notice("timestamps-clumped",
+    jm = float(np.median(dt[jump]))
+    cuts = np.flatnonzero(dt > 1.5 * jm)
+    bounds = np.concatenate([[0], cuts + 1, [n]])
+    pieces = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a >= 2]
+    if sum(b - a for a, b in pieces) < CLUMP_MIN_SAMPLES:
+        return t, None
+    slopes, weights = [], []
+    for a, b in pieces:  # least-squares slope per piece: the clumps' sawtooth averages out
+        k = np.arange(b - a, dtype=float) - (b - a - 1) / 2.0
+        slopes.append(float(np.dot(k, t[a:b] - t[a:b].mean()) / np.dot(k, k)))
+        weights.append(float(b - a) ** 3)  # var(slope) ~ 1 / n^3
+    period = float(np.average(slopes, weights=weights))
+    if period <= 0:
+        return t, None
+    out = t.copy()
+    resid = 0.0
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        k = np.arange(b - a, dtype=float)
+        offset = float(np.mean(t[a:b] - period * k))
+        out[a:b] = offset + period * k
+        resid = max(resid, float(np.max(np.abs(out[a:b] - t[a:b]))))
+    if resid > CLUMP_MAX_RESIDUAL_S or (np.diff(out) <= 0).any():
+        return t, None
+    per = (n - 1) / max(int(jump.sum()), 1)
+    return out, Notice("timestamps-clumped",
                        f"{where}: {name} time stamps arrive in clumps (~{per:.1f} samples per clump, median step "
-                       f"{med * 1e3:.2f} ms, mean {mean * 1e3:.2f} ms): re-timed on a uniform {1.0 / slope:.4g} Hz "
-                       f"clock fitted through them (largest shift {resid * 1e3:.1f} ms)")
+                       f"{med * 1e3:.2f} ms, mean {mean * 1e3:.2f} ms): re-timed on a uniform {1.0 / period:.4g} Hz "
+                       f"clock fitted through them (largest shift {resid * 1e3:.1f} ms"
+                       + (f"; {cuts.size} drop-out(s) kept as gaps)" if cuts.size else ")"))
 
 
 def bridge(t: np.ndarray, xyz: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
