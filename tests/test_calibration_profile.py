@@ -88,3 +88,29 @@ def test_uncalibrated_preset_is_wide_and_sourced():
     assert "BMI160" in p.sources["accel_bias_sigma"] and "ICM-42688-P" in p.sources["accel_scale_sigma"]
     # an uncalibrated phone of the issue (scale 1 %, misalignment 5 mrad, bias 50 mg) is within ~1-2 sigma
     assert 0.01 <= p.accel_scale_sigma and 0.005 <= p.accel_misalignment_sigma and 50 * MG < 2 * p.accel_bias_sigma
+
+
+def test_calibrate_then_measure_an_uncalibrated_phone():
+    """Scale 1 %, misalignment 5 mrad, bias 50 mg: calibrate on 12 simulated poses of the same phone,
+    then measure a box with that profile - the correction is applied by measure itself."""
+    import dataclasses
+
+    from phonenav import imu as imu_mod
+    from phonenav import motion
+    from phonenav.measure import MeasureConfig, measure
+    from phonenav.motion.calibration import poses
+
+    phone = dataclasses.replace(preset("smartphone"), accel_scale_sigma=0.01, accel_misalignment_sigma=0.005,
+                                accel_bias_sigma=50 * MG)
+    rng = np.random.default_rng(31)
+    errors = imu_mod.draw_errors(phone, rng)
+    six = imu_mod.simulate(poses(12), phone, rng, errors=errors).imu
+    prof = calibrate_multiposition(six, g=9.81).to_profile()
+    mot = motion.realistic("box", rng=rng)
+    sim = imu_mod.simulate(mot, phone, rng, errors=errors)
+    true_sides = np.linalg.norm(np.diff(sim.truth.corners, axis=0), axis=1)
+    cal = measure(sim.imu, "box", MeasureConfig(profile=prof))
+    raw = measure(sim.imu, "box", MeasureConfig(profile=preset("smartphone")))
+    e_cal, e_raw = np.abs(cal.sides - true_sides), np.abs(raw.sides - true_sides)
+    assert np.all(e_cal < 2.5 * cal.sides_sigma)
+    assert np.max(e_cal) < 0.5 * np.max(e_raw)  # the 1 % scale error is gone

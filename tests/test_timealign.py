@@ -106,3 +106,34 @@ def test_offset_corner_jacobian_analytic():
     # w x f = (alpha tau, 0, 0) x (0, 0, g) = (0, -alpha tau g, 0); da = +alpha tau g on y
     assert J[4] == pytest.approx(-g * alpha * T**3 / 12.0, rel=2e-3)
     assert abs(J[3]) < 1e-12 and abs(J[5]) < 1e-12
+
+
+@pytest.mark.parametrize("delay_s, lowpass_hz", [(0.02, 0.0), (-0.035, 0.0), (0.0, 20.0)])
+def test_simulator_artefacts_recovered(delay_s, lowpass_hz):
+    """The simulator's own gyro delay / accelerometer low-pass (accel 100 Hz, gyro 59 Hz): the
+    estimate matches the truth's accel_gyro_offset within 2 ms."""
+    from phonenav.imu.artefacts import StreamArtefacts
+
+    rng = np.random.default_rng(21)
+    mot = motion.realistic("box", rng=rng)
+    art = StreamArtefacts(gyro_delay=delay_s, accel_rate_hz=100.0, gyro_rate_hz=59.0, accel_lowpass_hz=lowpass_hz)
+    sim = imu_mod.simulate(mot, imu_mod.preset("smartphone"), rng, artefacts=art)
+    est = estimate_time_offset(sim.imu)
+    assert est.observable and abs(est.offset_s - sim.truth.accel_gyro_offset) < 0.002
+
+
+def test_measure_reports_and_removes_the_offset():
+    from phonenav.imu.artefacts import StreamArtefacts
+    from phonenav.measure import MeasureConfig, measure
+
+    rng = np.random.default_rng(22)
+    mot = motion.realistic("box", rng=rng)
+    art = StreamArtefacts(gyro_delay=0.02, accel_rate_hz=100.0, gyro_rate_hz=59.0)
+    prof = imu_mod.preset("smartphone")
+    sim = imu_mod.simulate(mot, prof, rng, artefacts=art)
+    d = measure(sim.imu, "box", MeasureConfig(profile=prof)).to_json()
+    assert abs(d["accel_gyro_offset_s"] - 0.02) < 0.002 and 0 < d["accel_gyro_offset_sigma_s"] < 0.003
+    assert "time-offset" in [w["code"] for w in d["warnings"]]
+    true_sides = np.linalg.norm(np.diff(sim.truth.corners, axis=0), axis=1)
+    err = np.abs(np.asarray(d["sides_m"]) - true_sides)
+    assert np.all(err < 3 * np.asarray(d["sides_sigma_m"]) + 1e-4)
