@@ -26,6 +26,8 @@ import numpy as np
 
 def java_format(v: float) -> str:
     """Java DecimalFormat('0.#######E0') of ``v``, as phyphox writes numbers: '1.2345678E1', '0E0'."""
+    if not math.isfinite(v):
+        return "null"  # phyphox writes NaN and infinities as JSON null
     if v == 0:
         return "0E0"
     mant, exp = f"{v:.7E}".split("E")
@@ -239,5 +241,5 @@ def simulated_box(seed: int = 4, size=(0.35, 0.25, 0.15)):
 def as_received(streams):
     """The streams rounded as phyphox sends them (8 significant digits)."""
     def r(x):
-        return np.array([float(java_format(float(v))) for v in np.ravel(x)]).reshape(np.shape(x))
+        return np.array([float(java_format(float(v)).replace("null", "nan")) for v in np.ravel(x)]).reshape(np.shape(x))
     return {k: (r(t), r(xyz)) for k, (t, xyz) in streams.items()}

@@ -5,6 +5,7 @@ the rest tracker against the detector on the whole recording, and the one-line e
 
 import json
 import sys
+import time
 import zipfile
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def saved_streams(path):
 def run_record(capsys, phone, out, *extra):
     with FakePhyphoxServer(phone) as srv:
         code = main(["record", "--phyphox", srv.address, "--out", str(out), "--poll", "0", "--timeout", "0.3",
-                     *extra])
+                     "--give-up", "10", *extra])
     cap = capsys.readouterr()
     return code, cap.out, cap.err
 
@@ -94,6 +95,30 @@ def test_restart_on_the_phone_starts_over_and_keeps_the_first_part(box, tmp_path
     for role in ("accel", "gyro"):
         np.testing.assert_array_equal(saved[role][0], held[role][0])
         np.testing.assert_array_equal(saved[role][1], held[role][1])
+
+
+def test_path_ends_with_ctrl_c_saves_and_measures(box, tmp_path, capsys, monkeypatch):
+    """A path has no fixed count: Ctrl-C ends it; the phone is stopped, everything is saved, measured."""
+    streams, _ = box
+    phone = FakePhone(streams, step_s=0.2)
+    real_sleep = time.sleep
+
+    def sleep(s):
+        if phone.phone_time > 12.0 and phone.measuring:
+            raise KeyboardInterrupt
+        real_sleep(min(s, 0.01))
+
+    monkeypatch.setattr(time, "sleep", sleep)
+    out, js = tmp_path / "rec.zip", tmp_path / "m.json"
+    code, text, err = run_record(capsys, phone, out, "--shape", "path", "--json", str(js))
+    monkeypatch.undo()
+    assert code == 0, err
+    assert "stopped (Ctrl-C)" in text and "rest C found" in text and not phone.measuring
+    held, saved = phone_data(phone), saved_streams(out)
+    np.testing.assert_array_equal(saved["accel"][0], held["accel"][0])
+    m = json.load(open(js))
+    assert m["shape"] == "path" and m["n_rests"] == 3  # A, B, C before 12 s; D only began at 14.1 s
+    assert abs(m["sides_m"][0] - 0.35) < 0.006 and abs(m["sides_m"][1] - 0.25) < 0.006
 
 
 def test_experiment_without_gyroscope_is_refused(box, tmp_path, capsys):

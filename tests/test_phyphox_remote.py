@@ -70,12 +70,13 @@ def read_all(phone, polls=None, **client_kw):
         reader = StreamReader(client, find_streams(client.config(), client.label))
         assert client.control("start")
         errors, n = 0, 0
-        while n < (polls or 10**6):
+        while n < (polls or 5000):
             n += 1
             try:
                 poll = reader.poll()
             except PhoneUnreachable:
                 errors += 1
+                assert errors < 20, "the fake phone keeps failing"
                 continue
             if polls is None and phone.now() > phone.streams["accel"][0][-1] + 0.1 and not any(poll.new.values()):
                 break
@@ -140,3 +141,16 @@ def test_clear_is_a_restart_and_a_full_answer_that_continues_is_not():
         poll = reader.poll()
         assert poll.restarted and len(reader.finished) == 1
         assert reader.finished[0].streams["accel"].count == 200 and reader.current.streams["accel"].count == 50
+
+
+def test_null_values_are_dropped_not_repeated():
+    streams = streams_from(n=600)
+    ta, xyz = streams["accel"]
+    xyz = xyz.copy()
+    xyz[[49, 50, 199], 0] = np.nan  # phyphox sends NaN as null; 199 ends the 4th read of 50 samples
+    streams["accel"] = (ta, xyz)
+    reader, phone, errors = read_all(FakePhone(streams, step_s=0.5))
+    t, got = reader.current.streams["accel"].arrays()
+    keep = np.isfinite(xyz[:, 0])
+    np.testing.assert_array_equal(t, as_received(streams)["accel"][0][keep])
+    assert np.isfinite(got).all() and len(t) == 597

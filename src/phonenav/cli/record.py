@@ -82,13 +82,13 @@ class Recorder:
         sleep: the sleep function (tests may pass a faster one).
     """
 
-    def __init__(self, client, shape, profile, n_rests=None, poll_s=0.1, give_up_s=120.0, say=None, sleep=time.sleep):
+    def __init__(self, client, shape, profile, n_rests=None, poll_s=0.1, give_up_s=120.0, say=None, sleep=None):
         from ..live import RestTracker
 
         self.client, self.shape, self.profile, self.n_rests = client, shape, profile, n_rests
         self.poll_s, self.give_up_s = poll_s, give_up_s
         self.say = say or _Say()
-        self.sleep = sleep
+        self.sleep = sleep or time.sleep
         self.reader = None
         self.tracker = RestTracker(shape, profile, n_rests)
         self.meta: dict = {}

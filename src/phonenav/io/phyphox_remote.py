@@ -286,7 +286,7 @@ def _values(entry, n_name: str) -> list:
 
 
 def _raw_numbers(body_entry: list) -> np.ndarray:
-    return np.array([np.nan if v is None else v for v in body_entry], dtype=float)
+    return np.array(body_entry, dtype=float)  # JSON null (phyphox's NaN) becomes nan
 
 
 class StreamReader:
