@@ -62,6 +62,13 @@ def test_find_streams_names_what_is_missing():
                             ["lx", "ly", "lz", "lt", "gx", "gy", "gz", "gt"]), "phone")
     with pytest.raises(RecordingError, match=r"no accelerometer WITH gravity sensor; no gyroscope sensor"):
         find_streams(config([], []), "phone")
+    # a /config without 'inputs': phonenav's (= phyphox's simple experiment's) buffer names
+    names = ["acc_time", "accX", "accY", "accZ", "gyr_time", "gyrX", "gyrY", "gyrZ"]
+    bare = {"title": "t", "buffers": [{"name": b, "size": 0} for b in names]}
+    assert find_streams(bare, "phone")["gyro"].t == "gyr_time"
+    bare["buffers"] = bare["buffers"][:6]
+    with pytest.raises(RecordingError, match=r"no buffers gyrY, gyrZ \(gyroscope\)"):
+        find_streams(bare, "phone")
 
 
 def read_all(phone, polls=None, **client_kw):

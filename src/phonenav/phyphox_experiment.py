@@ -22,9 +22,11 @@ from __future__ import annotations
 
 from xml.sax.saxutils import escape, quoteattr
 
+from .io.phyphox_remote import DEFAULT_BUFFERS
+
 #: Buffer names (time, x, y, z) the experiment fills; the same names as phyphox's simple experiment.
-ACCEL_BUFFERS = ("acc_time", "accX", "accY", "accZ")
-GYRO_BUFFERS = ("gyr_time", "gyrX", "gyrY", "gyrZ")
+ACCEL_BUFFERS = DEFAULT_BUFFERS["accel"]
+GYRO_BUFFERS = DEFAULT_BUFFERS["gyro"]
 
 #: Export set name -> column names (time, x, y, z), as the phyphox reader expects them.
 EXPORT_COLUMNS = {

@@ -159,6 +159,10 @@ class StreamSpec:
     xyz: tuple[str, str, str]
 
 
+#: Buffer names (t, x, y, z) of phonenav's experiment and of phyphox's own Android simple experiment:
+#: used when the phone's ``/config`` does not list its inputs.
+DEFAULT_BUFFERS = {"accel": ("acc_time", "accX", "accY", "accZ"), "gyro": ("gyr_time", "gyrX", "gyrY", "gyrZ")}
+
 #: The sensors the measurement needs, by role, with what they are called to the user.
 NEEDED = {"accel": ("accelerometer", "accelerometer WITH gravity"), "gyro": ("gyroscope", "gyroscope")}
 
@@ -180,7 +184,17 @@ def find_streams(config: dict, source: str) -> dict[str, StreamSpec]:
     known = {b.get("name") for b in config.get("buffers", []) if isinstance(b, dict)}
     found: dict[str, StreamSpec] = {}
     problems = []
+    if "inputs" not in config:  # a phyphox that does not describe its inputs: go by buffer names
+        for role, (sensor, label) in NEEDED.items():
+            names = DEFAULT_BUFFERS[role]
+            missing = [n for n in names if n not in known]
+            if missing:
+                problems.append(f"no buffers {', '.join(missing)} ({label})")
+            else:
+                found[role] = StreamSpec(role, sensor, names[0], names[1:])
     for role, (sensor, label) in NEEDED.items():
+        if "inputs" not in config:
+            break
         outputs = {}
         present = False
         for inp in config.get("inputs", []) or []:
@@ -430,5 +444,5 @@ def serve_files(files: dict[str, bytes], port: int, host: str = "", stop=None) -
             httpd.handle_request()
 
 
-__all__ = ["DEFAULT_PORT", "PhoneUnreachable", "parse_address", "PhyphoxClient", "StreamSpec", "find_streams",
+__all__ = ["DEFAULT_PORT", "PhoneUnreachable", "parse_address", "PhyphoxClient", "StreamSpec", "DEFAULT_BUFFERS", "find_streams",
            "StreamData", "Segment", "Poll", "StreamReader", "lan_address", "serve_files"]
