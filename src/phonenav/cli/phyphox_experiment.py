@@ -19,6 +19,11 @@ SERVE_PORT = 8765
 
 
 def register(sub) -> None:
+    """Add the ``phyphox-experiment`` sub-command to the CLI.
+
+    Args:
+        sub: the ``argparse`` sub-parsers object of ``phonenav``.
+    """
     p = sub.add_parser("phyphox-experiment", help="write phonenav's phyphox experiment + its QR code (terminal, HTML)",
                        description="Write a phyphox experiment that records the accelerometer WITH gravity and the "
                                    "gyroscope for phonenav, with a QR code to load it on the phone.")
@@ -58,6 +63,11 @@ def qr_page(url: str, svg: str, rate_hz: float, name: str) -> str:
 
 
 def run(args) -> int:
+    """Run ``phonenav phyphox-experiment``; 0 on success (bad input raises UsageError/RecordingError: exit 2).
+
+    Args:
+        args: the parsed command line.
+    """
     import segno
 
     from ..phyphox_experiment import experiment_xml

@@ -26,6 +26,11 @@ TAIL_S = 0.3
 
 
 def register(sub) -> None:
+    """Add the ``record`` sub-command to the CLI.
+
+    Args:
+        sub: the ``argparse`` sub-parsers object of ``phonenav``.
+    """
     p = sub.add_parser("record", help="record live from phyphox's remote access, guided, then measure",
                        description="Record from a phone running phyphox with remote access on: phonenav starts "
                                    "the experiment, tells you when to move to the next corner, stops when the "
@@ -244,6 +249,11 @@ def save_segment(path: str, segment, start_unix: float | None, meta: dict) -> fl
 
 
 def run(args) -> int:
+    """Run ``phonenav record``; 0 on success (bad input raises UsageError/RecordingError: exit 2).
+
+    Args:
+        args: the parsed command line.
+    """
     from ..io.phyphox_remote import PhyphoxClient, parse_address
     from ..io import write_json
     from .common import load_profile

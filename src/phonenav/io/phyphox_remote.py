@@ -230,6 +230,7 @@ class StreamData:
         spec: the stream's buffers.
         chunks: ``(t (n,), xyz (n, 3))`` pieces in time order.
         last_text: the last time value as received (the next request's threshold), or None.
+        count: samples held.
     """
 
     spec: StreamSpec
@@ -266,7 +267,12 @@ class StreamData:
 
 @dataclass
 class Segment:
-    """The data of one run of the experiment: ``{"accel": StreamData, "gyro": StreamData}`` + session."""
+    """The data of one run of the experiment (from a start or clear to the next restart).
+
+    Attributes:
+        streams: ``{"accel": StreamData, "gyro": StreamData}``.
+        session: the phone's session id for this run (None until the first answer).
+    """
 
     streams: dict
     session: str | None = None
