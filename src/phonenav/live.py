@@ -31,18 +31,21 @@ TARGET_REST_S = 2.0
 WINDOW_MARGIN_S = 0.5
 
 
-def corner_labels(shape: str, n: int) -> list[str]:
+def corner_labels(shape: str, n: int, total: int | None = None) -> list[str]:
     """Names of the first ``n`` rests of ``shape`` as the user sees them (A, B, C, D, A, A').
 
     Args:
-        shape: ``rectangle``, ``box``, ``polygon`` or ``path``.
-        n: how many labels.
+        shape: a shape of :data:`phonenav.shapes.SHAPES`.
+        n: how many labels (a prefix of the protocol while it is being recorded).
+        total: the rests the recording will have, for a closed shape without a fixed count (a
+            polygon's last rest is back on A); None when unknown.
     """
-    names = [chr(ord("A") + k) if k < 26 else f"#{k + 1}" for k in range(n)]
-    if shape in ("rectangle", "box") and n > 4:
-        names[4] = "A"
-    if shape == "box" and n > 5:
-        names[5] = "A'"
+    spec = SHAPES[shape]
+    if spec.exact and n <= spec.n_rests:
+        return spec.corner_labels()[:n]
+    names = [chr(ord("A") + k % 26) for k in range(n)]
+    if spec.closed and total is not None and n >= total > 1:
+        names[total - 1] = "A"
     return names
 
 
@@ -124,7 +127,7 @@ class RestTracker:
         find_rests(still, self.rest_config, profile=self.profile, margin_s=0.0)
 
     def _labels(self, k: int) -> str:
-        return corner_labels(self.shape, k + 1)[k]
+        return corner_labels(self.shape, k + 1, self.needed)[k]
 
     def next_label(self) -> str:
         """Name of the corner to go to next."""

@@ -24,6 +24,7 @@ module              job
 ``writers``         :func:`write_recording` (phonenav, phyphox, Sensor Logger layouts)
 ``profile``         :func:`jsonable`, :func:`write_json`, profiles, truth
 ``paths``           :func:`check_output`: never write over what was read
+``phyphox_remote``  phyphox's remote-access REST client: incremental reads of a running experiment
 ==================  =======================================================================
 """
 
