@@ -3,6 +3,7 @@ accelerometer WITH gravity (not linear acceleration) and the gyroscope at the as
 the phyphox reader reads back, the packaged copy, and the CLI (file, QR code, HTML, errors)."""
 
 import os
+import urllib.error
 import xml.etree.ElementTree as ET
 import zipfile
 from importlib import resources
@@ -98,3 +99,35 @@ def test_cli_bad_rate_and_name(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.startswith("phonenav: error: ") and err.count("\n") == 1
     assert not os.listdir(tmp_path)
+
+
+def test_serve_files_gives_the_phone_the_experiment():
+    import socket
+    import threading
+    import urllib.request
+
+    from phonenav.io.phyphox_remote import serve_files
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    body = experiment_xml(100).encode()
+    stop = threading.Event()
+    th = threading.Thread(target=serve_files, args=({"/pn.phyphox": body}, port, "127.0.0.1", stop), daemon=True)
+    th.start()
+    try:
+        for _ in range(50):
+            try:
+                got = urllib.request.urlopen(f"http://127.0.0.1:{port}/pn.phyphox", timeout=2).read()
+                break
+            except OSError:
+                import time
+
+                time.sleep(0.05)
+        assert got == body
+        with pytest.raises(urllib.error.HTTPError):
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/other", timeout=2)
+    finally:
+        stop.set()
+        th.join(timeout=5)
+    assert not th.is_alive()
