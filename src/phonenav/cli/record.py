@@ -101,6 +101,8 @@ class Recorder:
         self.lags: list[float] = []
         self.outages = 0
         self.gave_up = False
+        self.paused = False
+        self.start_time_read = False
 
     def _retry(self, what, label: str):
         """Call ``what()`` until it answers; messages on trouble; None after ``give_up_s``."""
@@ -181,11 +183,12 @@ class Recorder:
             self.say(f"the experiment was restarted on the phone: starting over on A (the {old:.1f} s before "
                      "are kept and saved separately)")
             self.tracker = RestTracker(self.shape, self.profile, self.n_rests)
-        if not poll.measuring and not getattr(self, "_said_paused", False):
-            self._said_paused = True
+        if not poll.measuring and not self.paused:
+            self.paused = True
             self.say("the phone is not measuring: press play in phyphox")
-        elif poll.measuring and getattr(self, "_said_paused", False):
-            self._said_paused = False
+        elif poll.measuring and self.paused:
+            self.paused = False
+            self.say("measuring again")
         if any(poll.new.values()):
             ta, a, tg, w = self._arrays()
             for ev in self.tracker.update(ta, a, tg, w):
@@ -194,7 +197,6 @@ class Recorder:
 
     def record(self) -> str:
         """Read until the rests are complete, Ctrl-C or giving up; stop the phone. Returns why it ended."""
-        self._start_time_read = False
         why = "complete"
         try:
             while True:
@@ -202,8 +204,8 @@ class Recorder:
                 if not self.step():
                     why = "gave-up" if self.gave_up else "complete"
                     break
-                if not self._start_time_read and self.reader.current.streams["accel"].count:
-                    self._start_time_read = True
+                if not self.start_time_read and self.reader.current.streams["accel"].count:
+                    self.start_time_read = True
                     self._start_time()
                 self.sleep(max(self.poll_s - (time.monotonic() - t_poll), 0.0))
             if why == "complete":
