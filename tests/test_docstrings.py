@@ -34,10 +34,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
     # phonenav.cli.accuracy
     'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
-    # phonenav.cli.phyphox_experiment
-    'phonenav.cli.phyphox_experiment.register', 'phonenav.cli.phyphox_experiment.run',
-    # phonenav.cli.record
-    'phonenav.cli.record.register', 'phonenav.cli.record.run',
     # phonenav.cli.seed
     'phonenav.cli.seed.filter_experiment', 'phonenav.cli.seed.format_summary',
     'phonenav.cli.seed.navigation_experiment', 'phonenav.cli.seed.register', 'phonenav.cli.seed.run',
@@ -66,8 +62,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.imu.profiles.ug', 'phonenav.imu.profiles.ug_per_rthz',
     # phonenav.imu.simulate
     'phonenav.imu.simulate.sample_times',
-    # phonenav.io.phyphox_remote
-    'phonenav.io.phyphox_remote.Segment', 'phonenav.io.phyphox_remote.StreamData',
     # phonenav.motion.core
     'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
     'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',
