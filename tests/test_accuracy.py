@@ -269,3 +269,57 @@ def test_cli_known_geometry_on_written_recordings(tmp_path, capsys):
     direct = acc.measure_known([read_recording(p) for p in paths], (0.4, 0.3, 0.2))
     assert d["stats"]["volume"]["rms"] == pytest.approx(direct.stats("volume")["rms"], rel=1e-12)
     assert d["stats"]["sides"]["rms"] < 5e-3
+
+
+# ------------------------------------------------------------------------------ artefacts
+
+
+def test_artefact_options_parse_with_units_and_refuse_nonsense():
+    from phonenav.artefacts import ARTEFACTS, parse_artefacts
+
+    a = parse_artefacts(["gyro_delay=20ms", "gyro_rate=59Hz,accel_lowpass=20", "tremor=0.3..1mm",
+                         "accel_bias=50mg", "accel_scale=1%", "move_time=3-5s", "clump=5", "calibrate=12"])
+    assert a.get("gyro_delay") == pytest.approx(0.020)
+    assert a.stream().gyro_rate_hz == 59.0 and a.stream().accel_lowpass_hz == 20.0 and a.stream().clump == 5
+    kw = a.motion_kwargs()
+    assert kw["tremor_m"] == pytest.approx((0.3e-3, 1e-3)) and kw["move_range"] == (3.0, 5.0)
+    assert a.sensor(acc.StudyConfig().profile).accel_bias_sigma == pytest.approx(0.05 * 9.80665)
+    assert a.calibrate_poses == 12
+    assert parse_artefacts(["gyro_delay=-0.05"]).get("gyro_delay") == pytest.approx(-0.05)
+    assert not parse_artefacts([])
+    for bad, word in (("nope=1", "unknown artefact"), ("gyro_delay=20kg", "unit"), ("gyro_delay", "NAME=VALUE"),
+                      ("clump=2.5", "whole number"), ("calibrate=7", "6 or 12"), ("tremor=1..0.3mm", "LO <= HI"),
+                      ("accel_lowpass=0", "> 0"), ("gyro_delay=nanms", "cannot read")):
+        with pytest.raises(ValueError, match=word):
+            parse_artefacts([bad])
+    assert all(k.doc and k.unit is not None for k in ARTEFACTS.values())
+
+
+def test_artefact_study_goes_through_the_reader_and_reports_refusals():
+    """Clumped stamps reach the reader as a phyphox export: whatever it does with them (refuse as a
+    gap, or re-time) is what the study counts; the same boxes without artefacts all measure."""
+    from phonenav.artefacts import parse_artefacts
+
+    cfg = acc.StudyConfig(n_runs=1, seed=3, size_range=(0.2, 0.4), motion=FAST)
+    clean = acc.run_study(cfg, workers=1)
+    assert clean.summary()["n_refused"] == 0 and clean.ok.all()
+    clumped = acc.run_study(dataclasses.replace(cfg, artefacts=parse_artefacts(["clump=5"])), workers=1)
+    s = clumped.summary()
+    assert s["n_measured"] + s["n_failed"] == 1
+    for r in clumped.runs:
+        if r["refused"]:
+            assert "RecordingError" in r["error"]
+    # the same boxes: identical sizes, and the artefacts appear in the JSON config
+    assert [r["size"] for r in clumped.runs] == [r["size"] for r in clean.runs]
+    assert clumped.to_json_dict()["config"]["artefacts"]["clump"] == 5
+
+
+def test_cli_accuracy_artefact_option(capsys):
+    from phonenav.cli.main import main
+
+    assert main(["accuracy", "--runs", "1", "--workers", "1", "--no-progress", "--move-time", "1.0", "1.5",
+                 "--rest-time", "1.4", "2.0", "--artefact", "tremor=0.3..1mm", "--artefact", "drift=1mm"]) == 0
+    out = capsys.readouterr().out
+    assert "artefacts tremor=0.0003..0.001 m drift=0.001 m" in out and "1 runs" in out
+    assert main(["accuracy", "--runs", "1", "--artefact", "gyro_delay=1parsec"]) == 2
+    assert "gyro_delay" in capsys.readouterr().err

@@ -495,3 +495,132 @@ def test_ideal_imu_on_the_seed_square_equals_the_truths_specific_force():
     # at rest the seed's phone (R = I) reads +g on z
     i = np.searchsorted(truth.t, 3.0)
     np.testing.assert_allclose(data.accel[i], [0.0, 0.0, G], atol=1e-12)
+
+
+# --------------------------------------------------------------------------- phone artefacts
+
+
+def _turning(duration=12.0):
+    """A motion whose gyro and accelerometer both see a smooth, broadband signal: a hand-held box."""
+    from phonenav.motion import realistic
+
+    return realistic("box", (0.3, 0.2, 0.1), np.random.default_rng(40), move_range=(1.0, 1.2),
+                     rest_range=(0.6, 0.8), wobble_deg=(5.0, 10.0), heading_deg=20.0)
+
+
+def _xcorr_lag(t_a, a, t_b, b, max_lag, step=1e-4):
+    """The lag d (s) maximising corr(a(t), b(t + d)), both resampled on a fine common grid."""
+    lo, hi = max(t_a[0], t_b[0]) + max_lag, min(t_a[-1], t_b[-1]) - max_lag
+    grid = np.arange(lo, hi, 1.0 / 400.0)
+    x = np.interp(grid, t_a, a)
+    lags = np.arange(-max_lag, max_lag + step / 2, step)
+    c = [np.corrcoef(x, np.interp(grid + d, t_b, b))[0, 1] for d in lags]
+    return float(lags[int(np.argmax(c))])
+
+
+@pytest.mark.parametrize("delay_ms", [-30.0, 20.0])
+def test_gyro_delay_shows_in_cross_correlation_of_the_streams(delay_ms):
+    """The delayed gyro stream lags the same run without the delay by the stated value (stamps kept)."""
+    mot = _turning()
+    prof = preset("ideal")
+    prof = dataclasses.replace(prof, accel_rate_hz=100.0, gyro_rate_hz=59.0, output_rate_hz=100.0)
+    ref = simulate(mot, prof, 1, artefacts=imu.StreamArtefacts()).truth.streams
+    late = simulate(mot, prof, 1, artefacts=imu.StreamArtefacts(gyro_delay=delay_ms * 1e-3)).truth.streams
+    np.testing.assert_array_equal(ref.t_gyro, late.t_gyro)  # same stamps, values from earlier instants
+    lag = _xcorr_lag(ref.t_gyro, ref.gyro[:, 2], late.t_gyro, late.gyro[:, 2], 0.06)
+    assert lag == pytest.approx(delay_ms * 1e-3, abs=0.5e-3)
+    # and against the accelerometer: the tilt rate the gyro sees against d/dt of the tilt the
+    # accelerometer sees (roll about x); their lag moves by exactly the delay
+    def accel_gyro_lag(streams):
+        roll_rate = np.gradient(np.unwrap(np.arctan2(streams.accel[:, 1], streams.accel[:, 2])), streams.t_accel)
+        return _xcorr_lag(streams.t_accel, roll_rate, streams.t_gyro, streams.gyro[:, 0], 0.06)
+
+    sim = simulate(mot, prof, 1, artefacts=imu.StreamArtefacts(gyro_delay=delay_ms * 1e-3))
+    assert accel_gyro_lag(sim.truth.streams) - accel_gyro_lag(ref) == pytest.approx(delay_ms * 1e-3, abs=1e-3)
+    assert sim.truth.accel_gyro_offset == pytest.approx(delay_ms * 1e-3)
+
+
+def test_per_stream_rates():
+    sim = simulate(_turning(), preset("smartphone"), 2,
+                   artefacts=imu.StreamArtefacts(accel_rate_hz=100.0, gyro_rate_hz=59.0))
+    s = sim.truth.streams
+    assert 1.0 / np.median(np.diff(s.t_accel)) == pytest.approx(100.0, rel=1e-2)  # 5 % interval jitter
+    assert 1.0 / np.median(np.diff(s.t_gyro)) == pytest.approx(59.0, rel=1e-2)
+    assert (s.t_accel.size - 1) / s.t_accel[-1] == pytest.approx(100.0, rel=2e-3)
+    assert (s.t_gyro.size - 1) / (s.t_gyro[-1] - s.t_gyro[0]) == pytest.approx(59.0, rel=2e-3)
+    assert sim.imu.rate_hz == pytest.approx(100.0)
+
+
+def test_lowpass_group_delay_matches_the_analytic_value():
+    from scipy import signal
+
+    fc, fs = 20.0, 100.0
+    tau = imu.lowpass_group_delay(fc)
+    assert tau == pytest.approx(math.sqrt(2) / (2 * math.pi * 20.0)) and 0.011 < tau < 0.0115
+    b, a = imu.butterworth2(fc, fs)
+    w, gd = signal.group_delay((b, a), w=[0.5, 1.0, 2.0], fs=fs)  # low frequencies, Hz
+    np.testing.assert_allclose(gd / fs, tau, rtol=0.02)
+    # DC gain 1, and on a simulated run the filtered accelerometer lags the unfiltered one by tau
+    assert np.sum(b) / np.sum(a) == pytest.approx(1.0)
+    mot = _turning()
+    prof = preset("ideal")
+    ref = simulate(mot, prof, 3).truth.streams
+    sim = simulate(mot, prof, 3, artefacts=imu.StreamArtefacts(accel_lowpass_hz=fc))
+    lag = _xcorr_lag(ref.t_accel, ref.accel[:, 1], sim.truth.streams.t_accel, sim.truth.streams.accel[:, 1], 0.03)
+    assert lag == pytest.approx(tau, abs=1e-3)
+    assert sim.truth.accel_gyro_offset == pytest.approx(-tau)
+
+
+def test_clumped_stamps_have_the_stated_pattern():
+    n, spacing = 5, 1e-4
+    sim = simulate(_turning(), preset("smartphone").without("jitter"), 4,
+                   artefacts=imu.StreamArtefacts(clump=n, clump_spacing=spacing))
+    s, tr = sim.truth.streams, sim.truth
+    for stamps, true in ((s.t_accel, tr.t_accel_true), (s.t_gyro, tr.t_gyro_true)):
+        full = (true.size // n) * n
+        stamps, true = stamps[:full], true[:full]
+        d = np.diff(stamps)
+        inside = np.ones(d.size, bool)
+        inside[n - 1::n] = False  # the step from the last sample of a batch to the next batch
+        np.testing.assert_allclose(d[inside], spacing, rtol=1e-6)
+        np.testing.assert_allclose(d[~inside], n * 0.01 - (n - 1) * spacing, rtol=1e-6)
+        # each batch is stamped at the arrival of its last sample
+        np.testing.assert_allclose(stamps[::n], true[n - 1::n], atol=1e-12)
+
+
+def test_dropouts_remove_the_stated_number_of_samples():
+    k, count = 7, 3
+    prof = dataclasses.replace(preset("smartphone").without("jitter"), accel_rate_hz=400.0, gyro_rate_hz=400.0,
+                               output_rate_hz=400.0)
+    sim = simulate(_turning(), prof, 5, artefacts=imu.StreamArtefacts(dropout=k, dropout_count=count))
+    full = simulate(_turning(), prof, 5).truth.streams
+    s = sim.truth.streams
+    assert full.t_accel.size - s.t_accel.size == k * count
+    assert full.t_gyro.size - s.t_gyro.size == k * count
+    gaps = np.diff(s.t_accel)
+    big = np.sort(gaps)[-count:]
+    np.testing.assert_allclose(big, (k + 1) / 400.0, rtol=1e-6)  # 7 missing -> an 8-interval step (20 ms)
+    np.testing.assert_allclose(sim.truth.dropouts[:, 1] - sim.truth.dropouts[:, 0], k / 400.0)
+
+
+def test_uncalibrated_scale_and_misalignment_applied_as_the_model_says():
+    """y = (I + diag(s) + M) f + b on a still phone in each of the six poses (no noise)."""
+    from phonenav.artefacts import parse_artefacts
+    from phonenav.motion import poses
+
+    art = parse_artefacts(["accel_scale=1%", "accel_misalignment=5mrad", "accel_bias=50mg"])
+    prof = art.sensor(preset("ideal"))
+    assert prof.accel_scale_sigma == 0.01 and prof.accel_misalignment_sigma == 0.005
+    assert prof.accel_bias_sigma == pytest.approx(0.05 * 9.80665)
+    mot = poses(6)
+    sim = simulate(mot, prof, 6)
+    e = sim.truth.errors
+    T = e.accel_matrix()
+    s = sim.truth.streams
+    for k, (a, b) in enumerate(mot.rests):
+        keep = (s.t_accel > a + 0.1) & (s.t_accel < b - 0.1)
+        f_true = mot.attitudes[k].T @ np.array([0.0, 0.0, G])
+        np.testing.assert_allclose(s.accel[keep].mean(axis=0), T @ f_true + e.accel_bias, atol=1e-9)
+    # drawn per axis with the stated sigmas: over many draws the spread matches
+    z = np.array([draw_errors(prof, np.random.default_rng(i)).accel_scale for i in range(400)])
+    assert z.std() == pytest.approx(0.01, rel=0.1)

@@ -261,3 +261,128 @@ def test_bad_input_raises():
         mo.scenario([[0, 0, 0], [1, 0, 0]], 1.0, [1.0, 1.0, 1.0])
     with pytest.raises(ValueError):
         mo.scenario([[0, 0, 0], [1, 0, 0]], profile="cubic")
+
+
+# ------------------------------------------------------------------------------ hand artefacts
+
+
+def _finite_difference_consistent(m, t, tol_v, tol_a):
+    tr = m.sample(t)
+    dt = t[1] - t[0]
+    np.testing.assert_allclose(np.gradient(tr.p, dt, axis=0)[1:-1], tr.v[1:-1], atol=tol_v)
+    np.testing.assert_allclose(np.gradient(tr.v, dt, axis=0)[1:-1], tr.a[1:-1], atol=tol_a)
+    return tr
+
+
+def test_hand_held_rests_tremor_amplitude_frequency_and_drift():
+    rng = np.random.default_rng(3)
+    m = mo.realistic("rectangle", (0.4, 0.3), rng, rest_range=(2.5, 3.0), tremor_m=(0.3e-3, 1e-3),
+                     tremor_hz=(5.0, 10.0), drift_m=1e-3)
+    pert = m.perturbations[-1]
+    assert np.all((pert.amplitude >= 0.3e-3) & (pert.amplitude <= 1e-3))
+    assert np.all((pert.frequency >= 5.0) & (pert.frequency <= 10.0))
+    np.testing.assert_allclose(np.linalg.norm(pert.drift, axis=1), 1e-3)
+    t = np.arange(0.0, m.duration, 1e-4)
+    _finite_difference_consistent(m, t, 2e-6, 3e-4)
+    t = np.arange(0.0, m.duration, 1e-3)
+    tr = m.sample(t)
+    for k, (a, b) in enumerate(m.rests):
+        # the middle of each rest, away from the fades: tremor at the drawn frequency and amplitude
+        mid = (t > a + 0.3) & (t < b - 0.3)
+        x = tr.p[mid, 0] - m.corners[k, 0]
+        x = x - pert.drift[k, 0] * mo.bump((t[mid] - a) / (b - a))[0]
+        f = np.fft.rfftfreq(x.size, 1e-3)
+        spec = np.abs(np.fft.rfft(x * np.hanning(x.size)))
+        assert f[np.argmax(spec)] == pytest.approx(pert.frequency[k, 0], abs=0.6)
+        assert np.max(np.abs(x)) == pytest.approx(pert.amplitude[k, 0], rel=0.02)
+        # the mean position over the rest is off the corner by the drift's mean (bump mean = 64 B(4,4))
+        assert np.all(np.abs(tr.p[mid].mean(axis=0) - m.corners[k]) < 1.5e-3)
+    # moves are untouched: at the rest boundaries the perturbation is zero with zero velocity
+    dp, dv, _ = pert.displacement(m.rests.ravel())
+    np.testing.assert_allclose(dp, 0.0, atol=1e-12)
+    np.testing.assert_allclose(dv, 0.0, atol=1e-12)
+
+
+def test_clack_lift_drop_and_impact_peak():
+    rng = np.random.default_rng(4)
+    base = mo.realistic("box", (0.4, 0.3, 0.2), np.random.default_rng(4))
+    m = mo.realistic("box", (0.4, 0.3, 0.2), rng, clack_lift_m=0.010, clack_peak_g=14.0)
+    clack = m.perturbations[0]
+    g = 9.81
+    # free fall from 10 mm minus the stopping distance, then a half-sine stop exactly at the corner
+    assert clack.impact_speed == pytest.approx(np.sqrt(2 * g * (0.010 - clack.delta)), rel=1e-12)
+    assert clack.pulse_s == pytest.approx(np.pi * clack.impact_speed / (2 * 14 * 9.80665))
+    assert 0.004 < clack.pulse_s < 0.006 and 0.4 < clack.impact_speed < 0.45
+    for (c0, c1), k in zip(clack.impact_windows, range(1, len(m.rests))):
+        tt = np.linspace(c0 - 0.06, c1 + 0.01, 4001)
+        tr = m.sample(tt)
+        assert tr.a[:, 2].max() == pytest.approx(14 * 9.80665, rel=1e-4)
+        assert tr.p[tt < c0 - 0.055, 2].max() - m.corners[k, 2] == pytest.approx(0.010, abs=2e-4)
+        after = tt >= c1
+        np.testing.assert_allclose(tr.p[after], np.broadcast_to(m.corners[k], tr.p[after].shape), atol=1e-9)
+        np.testing.assert_allclose(tr.v[after], 0.0, atol=1e-12)
+        assert m.rests[k, 0] == pytest.approx(base.rests[k, 0] + clack.fall_s + clack.pulse_s)
+    # v and p are the integrals of a (a steps where the fall starts: integrate, do not differentiate)
+    from scipy.integrate import cumulative_trapezoid
+
+    t = np.arange(m.moves[0, 0], clack.impact_windows[0, 1] + 0.1, 1e-5)  # the lift, fall and first impact
+    tr = m.sample(t)
+    v = tr.v[0] + cumulative_trapezoid(tr.a, t, axis=0, initial=0.0)
+    np.testing.assert_allclose(v, tr.v, atol=2e-4)  # trapezoid across a step of g: <= g dt per step
+    p = tr.p[0] + cumulative_trapezoid(tr.v, t, axis=0, initial=0.0)
+    np.testing.assert_allclose(p, tr.p, atol=2e-5)
+
+
+def test_clack_clips_at_the_accelerometer_range_and_loses_velocity():
+    """The accelerometer output over an impact is the interval mean of the specific force clipped
+    at +-8 g: the velocity it integrates to falls short of the true impact speed by the clipped part."""
+    from phonenav import imu
+
+    m = mo.realistic("box", (0.4, 0.3, 0.2), np.random.default_rng(5), clack_lift_m=0.010, clack_peak_g=14.0)
+    prof = imu.preset("ideal")
+    fs8 = 8 * 9.81
+    prof = imu.SensorProfile(accel_full_scale=fs8, accel_rate_hz=400.0, gyro_rate_hz=400.0, output_rate_hz=400.0)
+    sim = imu.simulate(m, prof, 0)
+    s = sim.truth.streams
+    assert s.accel[:, 2].max() <= fs8 + 1e-9
+    clack = m.perturbations[0]
+    c0, c1 = clack.impact_windows[0]
+    A, tau = 14 * 9.80665, clack.pulse_s
+    # analytic: the kinematic half-sine plus gravity, clipped at 8 g, integrated over the pulse
+    x = np.linspace(0.0, tau, 200001)
+    f = np.minimum(A * np.sin(np.pi * x / tau) + 9.81, fs8)
+    dv_clipped = np.trapezoid(f - 9.81, x)
+    near = (s.t_accel > c0 - 0.01) & (s.t_accel < c1 + 0.01)
+    dv_output = np.sum(s.accel[near, 2] - 9.81) / 400.0
+    fall_seen = c0 - (s.t_accel[near][0] - 0.5 / 400.0)  # free fall (f = 0) inside the summed intervals
+    assert dv_output == pytest.approx(dv_clipped - 9.81 * fall_seen, abs=2e-3)
+    assert dv_clipped < 0.8 * clack.impact_speed  # ~1/3 of the impact's velocity change is clipped away
+
+
+def test_pose_recordings_for_characterize_and_calibrate():
+    """simulate --still / --poses: what calibrate recovers is the simulated phone's error."""
+    from phonenav import imu
+    from phonenav.characterize import calibrate_multiposition
+
+    m = mo.poses(12)
+    assert len(m.rests) == 12 and m.duration == pytest.approx(12 * 4.0 + 11 * 2.0)
+    up = np.einsum("kji,j->ki", m.attitudes, [0.0, 0.0, 1.0])  # body up-vector per pose
+    assert len({tuple(np.round(u, 6)) for u in up}) == 12
+    tr = m.sample(np.arange(0.0, m.duration, 0.01))
+    np.testing.assert_allclose(tr.p, 0.0)
+    # turning between poses: integrating w_b reproduces the next pose
+    from phonenav.frames import so3_exp
+
+    t = np.arange(m.rests[0, 1], m.rests[1, 0] + 1e-9, 1e-4)
+    w = m.sample(t).w_b
+    R = m.attitudes[0].copy()
+    for k in range(t.size - 1):
+        R = R @ so3_exp(0.5 * (w[k] + w[k + 1]) * 1e-4)
+    np.testing.assert_allclose(R, m.attitudes[1], atol=1e-6)
+    prof = imu.SensorProfile(accel_noise_density=1e-4, accel_scale_sigma=0.01, accel_misalignment_sigma=5e-3,
+                             accel_bias_sigma=0.3, gyro_bias_sigma=1e-3)
+    sim = imu.simulate(m, prof, 8)
+    cal = calibrate_multiposition(sim.imu, g=9.81)
+    np.testing.assert_allclose(cal.accel_bias, sim.truth.errors.accel_bias, atol=1e-3)
+    still = mo.still(0.5)
+    assert still.duration == 30.0 and len(still.rests) == 1
