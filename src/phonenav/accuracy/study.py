@@ -211,38 +211,54 @@ def _empty_record(shape: str) -> dict:
 def measure_run(imu, shape: str, profile, truth: dict, true_rests=None, use_true_rests: bool = False) -> dict:
     """Measure one recording against known ``truth`` (see :func:`true_values`); a JSON-able record.
 
-    Keys: ``truth``, ``value``, ``sigma`` (per quantity, SI), ``n_detected``, ``n_true``, ``missed``,
-    ``invented`` (None without ``true_rests``), ``ok``, ``error`` (why a run failed), ``chi2``, ``dof``.
+    Rests are found by :func:`phonenav.measure.measure` itself (all of its rest logic, as for a
+    user's file), or are the true rests with ``use_true_rests``. Keys: ``truth``, ``value``,
+    ``sigma`` (per quantity, SI), ``n_detected``, ``n_true``, ``missed``, ``invented``, ``ok``,
+    ``error`` (why a run failed), ``chi2``, ``dof``, ``codes`` (the notices' codes).
+
+    Args:
+        imu: the recording.
+        shape: "box" or "rectangle".
+        profile: what the filter and the rest detector are told.
+        truth: true values (:func:`true_values`).
+        true_rests: (K, 2) true rest intervals, s, to score the detected ones (None: from the count).
+        use_true_rests: give the filter the true rests.
     """
     from ..measure import MeasureConfig, measure
     from ..rests import Rest, find_rests
     from ..shapes import SHAPES, ShapeError
 
     rec = {"truth": dict(truth), "ok": False, "error": None}
+    rests = None
     if use_true_rests:
         t = imu.t
         rests = []
         for a, b in np.asarray(true_rests, float):
             i0, i1 = int(np.searchsorted(t, a)), int(np.searchsorted(t, b, side="right"))
             rests.append(Rest(float(t[i0]), float(t[i1 - 1]), i0, i1, 1.0))
-    else:  # everything the rests know (hand-held rests, impacts, the velocity-check retry)
-        rests = list(find_rests(imu, profile=profile, n_expected=SHAPES[shape].n_rests, exact=SHAPES[shape].exact).rests)
-    rec["n_detected"] = len(rests)
+    m, error = None, None
+    try:
+        m = measure(imu, shape, MeasureConfig(profile=profile), rests=rests)
+        found = list(m.rests.rests)
+    except (ShapeError, ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        error = f"{type(exc).__name__}: {exc}"
+        found = rests if rests is not None else list(find_rests(
+            imu, profile=profile, n_expected=SHAPES[shape].n_rests, exact=SHAPES[shape].exact).rests)
+    rec["n_detected"] = len(found)
     if true_rests is not None:
         T = np.asarray(true_rests, float)
-        _, rec["missed"], rec["invented"] = match_rests(T, [[r.t_start, r.t_end] for r in rests])
+        _, rec["missed"], rec["invented"] = match_rests(T, [[r.t_start, r.t_end] for r in found])
         rec["n_true"] = len(T)
     else:
         need = SHAPES[shape].n_rests
         rec["n_true"] = need
-        rec["missed"], rec["invented"] = max(need - len(rests), 0), max(len(rests) - need, 0)
-    try:
-        m = measure(imu, shape, MeasureConfig(profile=profile), rests=rests)
-    except (ShapeError, ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        rec["missed"], rec["invented"] = max(need - len(found), 0), max(len(found) - need, 0)
+    if m is None:
         rec.update(_empty_record(shape))
-        rec["error"] = f"{type(exc).__name__}: {exc}"
+        rec["error"] = error
         return rec
     rec.update(_measurement_record(m, shape, truth))
+    rec["codes"] = sorted({n.code for n in m.warnings})
     rec["ok"] = all(math.isfinite(v) for v in rec["value"].values())
     if not rec["ok"]:
         rec["error"] = "non-finite measurement"

@@ -9,13 +9,13 @@
 from .artefacts import (StreamArtefacts, butterworth2, clump_stamps, dropout_windows, lowpass,
                         lowpass_group_delay)
 from .errors import TrueErrors, draw_errors, gauss_markov, random_walk
-from .profiles import (MAX_TIMING_JITTER, PRESETS, SOURCES, UNITS, SensorProfile, deg_per_hr, deg_per_rthr,
+from .profiles import (CALIBRATION_KEYS, MAX_TIMING_JITTER, PRESETS, SOURCES, UNITS, SensorProfile, deg_per_hr, deg_per_rthr,
                        dps, dps_per_rthz, lsb, mg, mps_per_rthr, mrad, percent, preset, ug, ug_per_rthz)
 from .simulate import (MIN_INTERVAL_FRACTION, RawStreams, SimTruth, Simulation, sample_times, simulate,
                        simulate_imu)
 
 __all__ = [
-    "MAX_TIMING_JITTER", "MIN_INTERVAL_FRACTION", "PRESETS", "SOURCES", "UNITS", "RawStreams", "SensorProfile",
+    "CALIBRATION_KEYS", "MAX_TIMING_JITTER", "MIN_INTERVAL_FRACTION", "PRESETS", "SOURCES", "UNITS", "RawStreams", "SensorProfile",
     "SimTruth", "Simulation", "StreamArtefacts", "TrueErrors", "butterworth2", "clump_stamps", "deg_per_hr",
     "deg_per_rthr", "dps", "dps_per_rthz", "draw_errors", "dropout_windows", "gauss_markov", "lowpass",
     "lowpass_group_delay", "lsb", "mg", "mps_per_rthr", "mrad", "percent", "preset", "random_walk",
