@@ -29,7 +29,7 @@ KNOWN_GAPS: set[str] = {
     'phonenav.accuracy.stats.format_table',
     # phonenav.accuracy.study
     'phonenav.accuracy.study.match_rests', 'phonenav.accuracy.study.measure_known',
-    'phonenav.accuracy.study.measure_run', 'phonenav.accuracy.study.run_rngs',
+    'phonenav.accuracy.study.run_rngs',
     'phonenav.accuracy.study.run_size', 'phonenav.accuracy.study.run_studies',
     'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
     # phonenav.cli.accuracy
