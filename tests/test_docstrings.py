@@ -34,23 +34,11 @@ KNOWN_GAPS: set[str] = {
     'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
     # phonenav.cli.accuracy
     'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
-    # phonenav.cli.seed
-    'phonenav.cli.seed.filter_experiment', 'phonenav.cli.seed.format_summary',
-    'phonenav.cli.seed.navigation_experiment', 'phonenav.cli.seed.register', 'phonenav.cli.seed.run',
-    'phonenav.cli.seed.run_experiments',
     # phonenav.cli.simulate
     'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
     'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.truth_dict',
-    # phonenav.cli.track
-    'phonenav.cli.track.register', 'phonenav.cli.track.run',
     # phonenav.eskf.state
     'phonenav.eskf.state.EpochFlag', 'phonenav.eskf.state.Mode',
-    # phonenav.frames
-    'phonenav.frames.attitude_error', 'phonenav.frames.dcm_to_euler', 'phonenav.frames.dcm_to_quat',
-    'phonenav.frames.euler_rate_matrix', 'phonenav.frames.euler_to_dcm', 'phonenav.frames.gravity_n',
-    'phonenav.frames.orthonormalize', 'phonenav.frames.quat_to_dcm', 'phonenav.frames.rot_x',
-    'phonenav.frames.rot_y', 'phonenav.frames.rot_z', 'phonenav.frames.skew', 'phonenav.frames.so3_exp',
-    'phonenav.frames.so3_log', 'phonenav.frames.unskew',
     # phonenav.imu.errors
     'phonenav.imu.errors.TrueErrors', 'phonenav.imu.errors.draw_errors', 'phonenav.imu.errors.gauss_markov',
     'phonenav.imu.errors.random_walk',
@@ -68,10 +56,6 @@ KNOWN_GAPS: set[str] = {
     # phonenav.motion.scenes
     'phonenav.motion.scenes.box', 'phonenav.motion.scenes.path', 'phonenav.motion.scenes.polygon',
     'phonenav.motion.scenes.realistic', 'phonenav.motion.scenes.rectangle',
-    # phonenav.platforms
-    'phonenav.platforms.PlatformRun', 'phonenav.platforms.one_axis', 'phonenav.platforms.one_axis_error',
-    'phonenav.platforms.one_axis_error_rhs', 'phonenav.platforms.one_axis_rhs', 'phonenav.platforms.rot2',
-    'phonenav.platforms.two_axis', 'phonenav.platforms.two_axis_error', 'phonenav.platforms.two_axis_rhs',
     # phonenav.plots.accuracy
     'phonenav.plots.accuracy.plot_budget', 'phonenav.plots.accuracy.plot_error_histograms',
     'phonenav.plots.accuracy.plot_error_vs_size', 'phonenav.plots.accuracy.plot_sigma_vs_error',
@@ -80,24 +64,10 @@ KNOWN_GAPS: set[str] = {
     'phonenav.plots.characterize.plot_allan', 'phonenav.plots.characterize.plot_histograms',
     'phonenav.plots.characterize.plot_integrated_spread', 'phonenav.plots.characterize.plot_psd',
     'phonenav.plots.characterize.plot_temperature', 'phonenav.plots.characterize.save_all',
-    # phonenav.plots.filter
-    'phonenav.plots.filter.plot_biases', 'phonenav.plots.filter.plot_path',
-    'phonenav.plots.filter.plot_velocity',
-    # phonenav.plots.rests
-    'phonenav.plots.rests.plot_rest_statistic',
-    # phonenav.plots.seed
-    'phonenav.plots.seed.fig_5_1_path', 'phonenav.plots.seed.fig_5_2_position_x',
-    'phonenav.plots.seed.fig_5_3_velocity_x', 'phonenav.plots.seed.fig_5_4_acceleration_x',
-    'phonenav.plots.seed.fig_5_5_specific_force', 'phonenav.plots.seed.fig_5_6_angular_rate',
-    'phonenav.plots.seed.fig_5_7_euler_method', 'phonenav.plots.seed.fig_nav_run',
     # phonenav.rests.config
     'phonenav.rests.config.Rest',
     # phonenav.rests.report
     'phonenav.rests.report.RestSummary',
-    # phonenav.seed_experiments
-    'phonenav.seed_experiments.seed_filter_experiment', 'phonenav.seed_experiments.seed_filter_runs',
-    # phonenav.track
-    'phonenav.track.TrackResult',
 }
 
 _ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?:\([^)]*\))?\s*:")

@@ -69,12 +69,23 @@ EULER_RATE_MIN_COS = 1e-3
 
 
 def gravity_n(g: float = GRAVITY) -> np.ndarray:
-    """Gravity vector in the ENU n frame, ``[0, 0, -g]`` (m/s^2)."""
+    """Gravity vector in the ENU n frame, ``[0, 0, -g]`` (m/s^2).
+
+    Args:
+        g: local gravity magnitude, m/s^2 (the physics parameter, not the unit g0).
+
+    Returns:
+        (3,) gravity ``g_n`` in n, m/s^2.
+    """
     return np.array([0.0, 0.0, -float(g)])
 
 
 def skew(w: np.ndarray) -> np.ndarray:
-    """Skew-symmetric matrix ``S(w)`` with ``S(w) @ u = w x u``; ``(3,) -> (3,3)``, ``(N,3) -> (N,3,3)``."""
+    """Skew-symmetric matrix ``S(w)`` with ``S(w) @ u = w x u``; ``(3,) -> (3,3)``, ``(N,3) -> (N,3,3)``.
+
+    Args:
+        w: (3,) or (N, 3) vectors (any frame and unit; ``S(w)`` keeps both).
+    """
     w = np.asarray(w, dtype=float)
     out = np.zeros(w.shape[:-1] + (3, 3))
     x, y, z = w[..., 0], w[..., 1], w[..., 2]
@@ -88,7 +99,14 @@ def skew(w: np.ndarray) -> np.ndarray:
 
 
 def unskew(S: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`skew`: the vector of the skew-symmetric part of ``S``."""
+    """Inverse of :func:`skew`: the vector of the skew-symmetric part of ``S``.
+
+    Args:
+        S: (3, 3) or (N, 3, 3) matrices; only ``(S - S^T) / 2`` is used.
+
+    Returns:
+        (3,) or (N, 3) vectors ``w`` with ``skew(w) = (S - S^T) / 2``.
+    """
     S = np.asarray(S, dtype=float)
     return 0.5 * np.stack(
         [S[..., 2, 1] - S[..., 1, 2], S[..., 0, 2] - S[..., 2, 0], S[..., 1, 0] - S[..., 0, 1]],
@@ -110,22 +128,50 @@ def _elementary(angle, i: int, j: int) -> np.ndarray:
 
 
 def rot_x(phi) -> np.ndarray:
-    """Right-handed rotation by ``phi`` (rad) about x: ``[[1,0,0],[0,c,-s],[0,s,c]]``."""
+    """Right-handed rotation by ``phi`` (rad) about x: ``[[1,0,0],[0,c,-s],[0,s,c]]``.
+
+    Args:
+        phi: scalar or (N,) roll angles, rad.
+
+    Returns:
+        (3, 3) or (N, 3, 3) active rotation matrices ``R_x(phi)``.
+    """
     return _elementary(phi, 1, 2)
 
 
 def rot_y(theta) -> np.ndarray:
-    """Right-handed rotation by ``theta`` (rad) about y: ``[[c,0,s],[0,1,0],[-s,0,c]]``."""
+    """Right-handed rotation by ``theta`` (rad) about y: ``[[c,0,s],[0,1,0],[-s,0,c]]``.
+
+    Args:
+        theta: scalar or (N,) pitch angles, rad.
+
+    Returns:
+        (3, 3) or (N, 3, 3) active rotation matrices ``R_y(theta)``.
+    """
     return _elementary(theta, 2, 0)
 
 
 def rot_z(psi) -> np.ndarray:
-    """Right-handed rotation by ``psi`` (rad) about z: ``[[c,-s,0],[s,c,0],[0,0,1]]``."""
+    """Right-handed rotation by ``psi`` (rad) about z: ``[[c,-s,0],[s,c,0],[0,0,1]]``.
+
+    Args:
+        psi: scalar or (N,) yaw angles, rad.
+
+    Returns:
+        (3, 3) or (N, 3, 3) active rotation matrices ``R_z(psi)``.
+    """
     return _elementary(psi, 0, 1)
 
 
 def euler_to_dcm(euler: np.ndarray) -> np.ndarray:
-    """321 Euler angles ``[roll, pitch, yaw]`` (rad) to ``R_nb = R_z(yaw) R_y(pitch) R_x(roll)``."""
+    """321 Euler angles ``[roll, pitch, yaw]`` (rad) to ``R_nb = R_z(yaw) R_y(pitch) R_x(roll)``.
+
+    Args:
+        euler: (3,) or (N, 3) angles ``[phi, theta, psi]`` (roll, pitch, yaw), rad.
+
+    Returns:
+        (3, 3) or (N, 3, 3) rotation matrices ``R_nb``, body to n.
+    """
     e = np.asarray(euler, dtype=float)
     return rot_z(e[..., 2]) @ rot_y(e[..., 1]) @ rot_x(e[..., 0])
 
@@ -137,6 +183,12 @@ def dcm_to_euler(R: np.ndarray) -> np.ndarray:
     only ``yaw - roll`` (pitch +90) or ``yaw + roll`` (pitch -90) is defined; roll is then set
     to 0 and the whole rotation about the vertical is put into yaw, so that
     ``euler_to_dcm(dcm_to_euler(R)) == R`` still holds.
+
+    Args:
+        R: (3, 3) or (N, 3, 3) rotation matrices ``R_nb``, body to n.
+
+    Returns:
+        (3,) or (N, 3) angles ``[phi, theta, psi]`` (roll, pitch, yaw), rad.
     """
     R = np.asarray(R, dtype=float)
     s_theta = -R[..., 2, 0]
@@ -159,6 +211,13 @@ def euler_rate_matrix(phi, theta) -> np.ndarray:
     ``T = [[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi/c_theta, c_phi/c_theta]]``.
     Raises ``ValueError`` when ``|cos(theta)| < EULER_RATE_MIN_COS`` (pitch near +-90 deg, where
     the 321 Euler angles are singular and their rates unbounded).
+
+    Args:
+        phi: scalar or (N,) roll angles, rad.
+        theta: scalar or (N,) pitch angles, rad (broadcast against ``phi``).
+
+    Returns:
+        (3, 3) or (N, 3, 3) matrices ``T``, mapping body rate (rad/s) to Euler-angle rates (rad/s).
     """
     phi = np.asarray(phi, dtype=float)
     theta = np.asarray(theta, dtype=float)
@@ -184,32 +243,69 @@ def euler_rate_matrix(phi, theta) -> np.ndarray:
 
 
 def so3_exp(phi: np.ndarray) -> np.ndarray:
-    """Exponential map: rotation vector ``phi`` (rad) to ``exp(S(phi))`` (Rodrigues)."""
+    """Exponential map: rotation vector ``phi`` (rad) to ``exp(S(phi))`` (Rodrigues).
+
+    Args:
+        phi: (3,) or (N, 3) rotation vectors (axis times angle), rad.
+
+    Returns:
+        (3, 3) or (N, 3, 3) rotation matrices.
+    """
     phi = np.asarray(phi, dtype=float)
     return Rotation.from_rotvec(phi.reshape(-1, 3)).as_matrix().reshape(phi.shape[:-1] + (3, 3))
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:
-    """Logarithm map: rotation matrix to rotation vector (rad), angle in [0, pi]."""
+    """Logarithm map: rotation matrix to rotation vector (rad), angle in [0, pi].
+
+    Args:
+        R: (3, 3) or (N, 3, 3) rotation matrices.
+
+    Returns:
+        (3,) or (N, 3) rotation vectors ``phi`` with ``exp(S(phi)) = R``, rad.
+    """
     R = np.asarray(R, dtype=float)
     return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(R.shape[:-2] + (3,))
 
 
 def quat_to_dcm(q: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``[x, y, z, w]`` (normalised here) to the rotation matrix it represents."""
+    """Unit quaternion ``[x, y, z, w]`` (normalised here) to the rotation matrix it represents.
+
+    Args:
+        q: (4,) or (N, 4) quaternions, scalar-last ``[x, y, z, w]``, representing ``R_nb``.
+
+    Returns:
+        (3, 3) or (N, 3, 3) rotation matrices ``R_nb``, body to n.
+    """
     q = np.asarray(q, dtype=float)
     return Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(q.shape[:-1] + (3, 3))
 
 
 def dcm_to_quat(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix to unit quaternion ``[x, y, z, w]`` with ``w >= 0``."""
+    """Rotation matrix to unit quaternion ``[x, y, z, w]`` with ``w >= 0``.
+
+    Args:
+        R: (3, 3) or (N, 3, 3) rotation matrices ``R_nb``, body to n.
+
+    Returns:
+        (4,) or (N, 4) unit quaternions, scalar-last, ``w >= 0``.
+    """
     R = np.asarray(R, dtype=float)
     q = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat(canonical=True)
     return q.reshape(R.shape[:-2] + (4,))
 
 
 def orthonormalize(R: np.ndarray) -> np.ndarray:
-    """Nearest rotation matrix (in the Frobenius sense) to ``R``, via the SVD."""
+    """Nearest rotation matrix (in the Frobenius sense) to ``R``, via the SVD.
+
+    ``R = U S V^T`` gives ``U D V^T`` with ``D = diag(1, 1, det(U V^T))``, so the result has det +1.
+
+    Args:
+        R: (3, 3) or (N, 3, 3) near-rotation matrices (e.g. drifted by integration).
+
+    Returns:
+        (3, 3) or (N, 3, 3) proper rotation matrices.
+    """
     U, _, Vt = np.linalg.svd(np.asarray(R, dtype=float))
     D = np.ones(U.shape[:-1])
     D[..., -1] = np.sign(np.linalg.det(U @ Vt))
@@ -217,5 +313,13 @@ def orthonormalize(R: np.ndarray) -> np.ndarray:
 
 
 def attitude_error(R_est: np.ndarray, R_true: np.ndarray) -> np.ndarray:
-    """Small-angle attitude error referred to n: ``eps`` with ``R_true = exp(S(eps)) R_est`` (rad)."""
+    """Small-angle attitude error referred to n: ``eps`` with ``R_true = exp(S(eps)) R_est`` (rad).
+
+    Args:
+        R_est: (3, 3) or (N, 3, 3) estimated ``R_nb``, body to n.
+        R_true: (3, 3) or (N, 3, 3) true ``R_nb``, body to n.
+
+    Returns:
+        (3,) or (N, 3) error rotation vectors ``eps`` in n, rad.
+    """
     return so3_log(np.asarray(R_true) @ np.swapaxes(np.asarray(R_est), -1, -2))

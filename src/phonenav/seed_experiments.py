@@ -29,7 +29,17 @@ def _sides(sol: Solution, start: np.ndarray) -> np.ndarray:
 
 
 def seed_filter_runs(rng_seed: int = 0) -> dict:
-    """Run the three variants; returns ``motion``, ``imu``, ``truth`` and the three Solutions."""
+    """Run the three variants; returns ``motion``, ``imu``, ``truth`` and the three Solutions.
+
+    Args:
+        rng_seed: seed of the ``numpy.random.Generator`` that draws the ``seed2012`` sensor errors
+            and noise.
+
+    Returns:
+        dict with ``motion``, ``imu``, ``truth``, ``profile``, ``true_rests`` (sample indices),
+        ``true_errors``, ``detected_rests`` and the Solutions ``seed_pseudocode``,
+        ``smoothed_true_rests``, ``smoothed_detected_rests``.
+    """
     from .rests import detect_rests
 
     m = seed_square()
@@ -68,8 +78,16 @@ def _summary(sol: Solution, truth, start) -> dict:
 
 
 def seed_filter_experiment(rng_seed: int = 0, runs: dict | None = None) -> dict:
-    """Numbers of the seed KF experiment (see the module docstring); ``runs`` reuses
-    :func:`seed_filter_runs` output."""
+    """Numbers of the seed KF experiment (see the module docstring).
+
+    Args:
+        rng_seed: seed of the simulated run (recorded in the output; used only when ``runs`` is None).
+        runs: output of :func:`seed_filter_runs` to reuse, or None to compute it.
+
+    Returns:
+        JSON-ready dict: per variant the rest count, side lengths and their errors against 0.3 m,
+        corner errors and sigmas, final position error (all m).
+    """
     r = runs if runs is not None else seed_filter_runs(rng_seed)
     start = r["truth"].p[0]
     out = {"rng_seed": int(rng_seed), "profile": "seed2012", "side_m": SIDE}

@@ -113,6 +113,8 @@ class TrackResult:
         level_floor: whether the level-floor aid was applied.
         warnings: :class:`~phonenav.data.Notice` list.
         solution: the filter's :class:`~phonenav.eskf.Solution`.
+        t0_abs: the recording's first sample time on the reader's clock, s (``t`` and the JSON
+            rest times are relative to it; the rests keep absolute times).
     """
 
     mount: str

@@ -50,6 +50,14 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     position error norm over the 16 s, max velocity error) and ``runs`` (per noisy run: the
     position error norm after 16 s per method, the Euler - high difference and what the
     constant biases alone would give).
+
+    Args:
+        seed: seed of the ``numpy.random.Generator`` from which the noisy runs' generators are spawned.
+        runs: number of noisy runs (each its own spawned generator).
+        g: local gravity, m/s^2, used by the simulation and the mechanisation alike.
+
+    Returns:
+        ``(summary, figures)``: the JSON-ready summary and ``(file name, make(path) -> Figure)`` pairs.
     """
     from ..imu import preset, simulate, simulate_imu
     from ..motion import seed_square
@@ -107,7 +115,14 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
 def filter_experiment(seed: int = DEFAULT_SEED):
     """Seed ch. 6: the square with ``seed2012`` noise through the seed's own scheme (LKF, one
     ZUPT at the start of each rest) and through the feedback filter + RTS smoother with true and
-    with detected rests (:mod:`phonenav.seed_experiments`). Returns ``(summary, figures)``."""
+    with detected rests (:mod:`phonenav.seed_experiments`). Returns ``(summary, figures)``.
+
+    Args:
+        seed: seed of the simulated ``seed2012`` run (:func:`phonenav.seed_experiments.seed_filter_runs`).
+
+    Returns:
+        ``(summary, figures)``: the side errors per variant and ``(file name, make(path) -> Figure)`` pairs.
+    """
     from ..plots import filter as plots
     from ..seed_experiments import seed_filter_experiment, seed_filter_runs
 
@@ -138,7 +153,15 @@ FILTER_LABELS = {
 
 
 def format_summary(summary: dict) -> str:
-    """Human-readable lines for the navigation experiment's summary."""
+    """Human-readable lines for the navigation experiment's summary.
+
+    Args:
+        summary: the merged summary of :func:`run_experiments` (key ``navigation``, optional
+            ``filter``); errors in m and m/s.
+
+    Returns:
+        The lines joined by newlines.
+    """
     nav = summary["navigation"]
     lines = [f"seed square, {nav['duration_s']:g} s at {nav['rate_hz']:g} Hz; "
              f"noise: {nav['profile']} (seed {nav['seed']})",
@@ -163,7 +186,17 @@ def format_summary(summary: dict) -> str:
 
 
 def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
-    """Run every experiment, save its figures in ``out`` and return the merged summary."""
+    """Run every experiment, save its figures in ``out`` and return the merged summary.
+
+    Also writes ``summary.json`` to ``out``.
+
+    Args:
+        out: output folder (created if missing).
+        seed: random seed passed to every experiment.
+
+    Returns:
+        dict of experiment name -> summary, plus ``figures`` (the file names written).
+    """
     import matplotlib.pyplot as plt
 
     os.makedirs(out, exist_ok=True)
@@ -181,6 +214,11 @@ def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
 
 
 def register(sub) -> None:
+    """Add the ``seed`` sub-command to the sub-parsers.
+
+    Args:
+        sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
+    """
     p = sub.add_parser("seed", help="reproduce the seed thesis's figures 5.1-5.10 (fixed)",
                        description="Reproduce the 2012 thesis's trajectory generator and navigation "
                                    "simulation (figs. 5.1-5.10) with its bugs fixed: Euler vs a "
@@ -191,6 +229,14 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run ``phonenav seed``: the experiments, their figures and summary in ``--out``.
+
+    Args:
+        args: the parsed arguments (``out``, ``seed``).
+
+    Returns:
+        The exit code, 0.
+    """
     summary = run_experiments(args.out, args.seed)
     print(format_summary(summary))
     print(f"wrote {len(summary['figures'])} figures and summary.json to {args.out}/")

@@ -26,6 +26,11 @@ CSV_COLUMNS = [("t", "s"), ("x", "m"), ("y", "m"), ("z", "m"), ("vx", "m/s"), ("
 
 
 def register(sub) -> None:
+    """Add the ``track`` sub-command to the sub-parsers.
+
+    Args:
+        sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
+    """
     p = sub.add_parser("track", help="track a walk (IMU on a foot) or a path with stops (phone in hand / on a table)",
                        description="Navigate a whole recording: distance walked, final displacement (a loop's "
                                    "closure error) +- sigma, the smoothed trajectory. Axes: x = the sensor's right "
@@ -100,6 +105,18 @@ def summary_lines(res, source: str = "") -> list[str]:
 
 
 def run(args) -> int:
+    """Run ``phonenav track``: read, track, print the summary, write the requested outputs.
+
+    A bad recording raises :class:`~phonenav.data.RecordingError` naming the file (the CLI's
+    main turns it into one line and exit 2).
+
+    Args:
+        args: the parsed arguments (``recording``, ``mount``, ``json``, ``csv``, ``report``,
+            ``profile``, ``rate``, ``level_floor``, ``heading_hold`` and the reader options).
+
+    Returns:
+        The exit code, 0.
+    """
     from ..io import read_recording, write_json
     from ..track import TrackConfig, track
 

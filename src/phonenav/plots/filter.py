@@ -19,7 +19,18 @@ def _rest_times(sol) -> np.ndarray:
 
 
 def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true path (top view)"):
-    """x-y path of each Solution in ``solutions`` ({label: Solution}) with its corners, and truth."""
+    """x-y path of each Solution in ``solutions`` ({label: Solution}) with its corners, and truth.
+
+    Args:
+        solutions: {legend label: :class:`~phonenav.eskf.Solution`}; positions ``p`` (N, 3) and
+            ``corners`` (K, 3) in n, m.
+        truth: the true trajectory (``p`` (N, 3) in n, m), drawn grey, or None.
+        path: save the figure there if given.
+        title: axes title.
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, ax = plt.subplots(figsize=(6, 6))
     if truth is not None:
         ax.plot(truth.p[:, 0], truth.p[:, 1], "k-", lw=2, alpha=0.4, label="true")
@@ -36,7 +47,18 @@ def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true p
 
 
 def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
-    """Velocity components vs time: smoothed, forward filter, truth; rests shaded."""
+    """Velocity components vs time: smoothed, forward filter, truth; rests shaded.
+
+    Args:
+        sol: a :class:`~phonenav.eskf.Solution` (``v`` smoothed and ``v_filter`` forward, (N, 3)
+            in n, m/s; ``rests`` as index pairs).
+        truth: the true trajectory (``t`` s, ``v`` (N, 3) in n, m/s), drawn grey, or None.
+        path: save the figure there if given.
+        title: title of the top axes.
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     for k, ax in enumerate(axes):
         shade_rests(ax, _rest_times(sol), color="0.9", label=None)
@@ -53,7 +75,19 @@ def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
 
 
 def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimates, 1-sigma bands"):
-    """Accelerometer (mg) and gyro (deg/s) bias estimates with +-1 sigma; true biases (N,3) dashed."""
+    """Accelerometer (mg) and gyro (deg/s) bias estimates with +-1 sigma; true biases (N,3) dashed.
+
+    Args:
+        sol: a :class:`~phonenav.eskf.Solution` (``ba``, ``std_ba`` in m/s^2 and ``bg``,
+            ``std_bg`` in rad/s, (N, 3) in b).
+        true_ba: true accelerometer bias, m/s^2: (N, 3) on ``sol.t`` or constant (3,), or None.
+        true_bg: true gyro bias, rad/s: (N, 3) on ``sol.t`` or constant (3,), or None.
+        path: save the figure there if given.
+        title: title of the top axes.
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     specs = ((sol.ba, sol.std_ba, true_ba, 1e3 / 9.81, "accel bias (mg)"),
              (sol.bg, sol.std_bg, true_bg, 180 / np.pi, "gyro bias (deg/s)"))

@@ -14,7 +14,10 @@ def plot_rest_statistic(stat, rests=None, true_rests=None, path=None, title="Res
         rests: detected :class:`phonenav.rests.Rest` list (green bands), optional.
         true_rests: (K, 2) true rest intervals, s (grey bands), optional.
         path: save the figure there if given.
-    Returns the matplotlib Figure.
+        title: start of the top axes' title (the noise sigmas are appended).
+
+    Returns:
+        The matplotlib Figure.
     """
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), constrained_layout=True)
     t = stat.t

@@ -18,7 +18,15 @@ METHOD_STYLE = {"euler": ("tab:orange", "--", "forward Euler (seed)"),
 
 
 def fig_5_1_path(truth, path=None):
-    """Fig. 5.1: the square in the x-y plane of n, corners marked in the order visited."""
+    """Fig. 5.1: the square in the x-y plane of n, corners marked in the order visited.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth` (``p``, ``v`` in n, m and m/s; ``corners`` (K, 3), m).
+        path: save the figure there if given (folders made).
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, ax = plt.subplots(figsize=(5.5, 5.5))
     ax.plot(truth.p[:, 0], truth.p[:, 1], "-", color="tab:blue", lw=2, label="path")
     ax.plot(truth.p[0, 0], truth.p[0, 1], "ko", label="start t = 0 s")
@@ -55,22 +63,58 @@ def _x_axis(truth, y, ylabel, title, path):
 
 
 def fig_5_2_position_x(truth, path=None):
-    """Fig. 5.2: x position, ``p = (f/w)(t - sin(w t)/w)`` along the sides."""
+    """Fig. 5.2: x position, ``p = (f/w)(t - sin(w t)/w)`` along the sides.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``p`` (N, 3) in n, m; ``rests`` shaded).
+        path: save the figure there if given (folders made).
+
+    Returns:
+        The matplotlib Figure.
+    """
     return _x_axis(truth, truth.p[:, 0], "$p_x$ (m)", "Fig. 5.2  Simulated x position", path)
 
 
 def fig_5_3_velocity_x(truth, path=None):
-    """Fig. 5.3: x velocity, ``v = (f/w)(1 - cos w t)``: bell-shaped, zero at the corners."""
+    """Fig. 5.3: x velocity, ``v = (f/w)(1 - cos w t)``: bell-shaped, zero at the corners.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``v`` (N, 3) in n, m/s; ``rests`` shaded).
+        path: save the figure there if given (folders made).
+
+    Returns:
+        The matplotlib Figure.
+    """
     return _x_axis(truth, truth.v[:, 0], "$v_x$ (m/s)", "Fig. 5.3  Simulated x velocity", path)
 
 
 def fig_5_4_acceleration_x(truth, path=None):
-    """Fig. 5.4: x acceleration, ``a = f sin(w t)``, ``f = 0.3 pi / 2 m/s^2``, ``w = pi rad/s``."""
+    """Fig. 5.4: x acceleration, ``a = f sin(w t)``, ``f = 0.3 pi / 2 m/s^2``, ``w = pi rad/s``.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, kinematic ``a`` (N, 3) in n,
+            m/s^2; ``rests`` shaded).
+        path: save the figure there if given (folders made).
+
+    Returns:
+        The matplotlib Figure.
+    """
     return _x_axis(truth, truth.a[:, 0], "$a_x$ (m/s$^2$)", "Fig. 5.4  Simulated x acceleration (kinematic)", path)
 
 
 def fig_5_5_specific_force(truth, imu, g, path=None, zoom=(4.0, 5.0)):
-    """Fig. 5.5: noisy accelerometer output ``f = a - g`` (z reads +g), full run and a zoom."""
+    """Fig. 5.5: noisy accelerometer output ``f = a - g`` (z reads +g), full run and a zoom.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth`; its true specific force in b is drawn dotted.
+        imu: the noisy :class:`~phonenav.data.ImuData` (``accel`` (N, 3) in b, m/s^2).
+        g: local gravity used for the true specific force, m/s^2.
+        path: save the figure there if given (folders made).
+        zoom: ``(t_start, t_end)`` of the right-hand zoom panels, s.
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, axs = plt.subplots(2, 2, figsize=(11, 6), gridspec_kw={"width_ratios": [2.2, 1]}, sharex="col")
     f_true = truth.specific_force(g)
     sel = (imu.t >= zoom[0]) & (imu.t <= zoom[1])
@@ -92,7 +136,16 @@ def fig_5_5_specific_force(truth, imu, g, path=None, zoom=(4.0, 5.0)):
 
 
 def fig_5_6_angular_rate(truth, imu, path=None):
-    """Fig. 5.6: angular rate (a) without noise (identically 0) and (b) with noise and bias, deg/s."""
+    """Fig. 5.6: angular rate (a) without noise (identically 0) and (b) with noise and bias, deg/s.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth` (true body rate ``w_b`` (N, 3), rad/s).
+        imu: the noisy :class:`~phonenav.data.ImuData` (``gyro`` (N, 3) in b, rad/s).
+        path: save the figure there if given (folders made).
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.8), sharey=False)
     for i in range(3):
         axs[0].plot(truth.t, np.degrees(truth.w_b[:, i]), color=COLORS[i], lw=1, label=AXES[i])
@@ -111,7 +164,17 @@ def fig_5_6_angular_rate(truth, imu, path=None):
 
 def fig_5_7_euler_method(truth, coarse_step, path=None):
     """Fig. 5.7: forward Euler ``x_{k+1} = x_k + Ts f(x_k)`` on ``dv/dt = a`` at coarse steps:
-    the rate is frozen over each step, and the error shrinks with the step."""
+    the rate is frozen over each step, and the error shrinks with the step.
+
+    Args:
+        truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``a`` and ``v`` along x; the
+            first 2 s are drawn).
+        coarse_step: up to three Euler step sizes ``Ts``, s (e.g. ``(0.4, 0.2, 0.1)``).
+        path: save the figure there if given (folders made).
+
+    Returns:
+        The matplotlib Figure.
+    """
     fig, ax = plt.subplots(figsize=(8, 4))
     t, a, v = truth.t, truth.a[:, 0], truth.v[:, 0]
     span = t <= 2.0 + 1e-9
@@ -134,6 +197,18 @@ def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
 
     ``sols`` maps method -> NavSolution of the noisy data; ``noise_free`` (optional) maps
     method -> NavSolution of the noise-free data (their error is the integrator's own).
+
+    Args:
+        k: the run's number, 1-based (figure 5.(7 + k)).
+        truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``p`` (N, 3) in n, m).
+        sols: {method: :class:`~phonenav.strapdown.NavSolution`} of the noisy data, methods
+            ``"euler"`` and/or ``"high"``.
+        noise_free: the same for the noise-free data, or None.
+        path: save the figure there if given (folders made).
+        profile: sensor-profile name shown in the title.
+
+    Returns:
+        The matplotlib Figure.
     """
     fig, axs = plt.subplots(1, 3, figsize=(15, 4.6))
     ax = axs[0]
