@@ -503,7 +503,7 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
     filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable)
     zupt = list(found.zupt_rests)
     sol = run_filter(imu, zupt, profile, config=filter_config, smooth=True, progress=progress,
-                     zupt_sigma=found.zupt_sigma, impacts=found.impacts)
+                     zupt_sigma=found.zupt_sigma, impacts=found.impacts, zupt_velocity=found.zupt_velocity)
     R_nb = sol.R  # computed once: (N, 3, 3)
     pick = np.asarray(found.corners, int)
     rows = (3 * pick[:, None] + np.arange(3)).ravel()  # the picked rests' rows of the joint covariance

@@ -76,6 +76,9 @@ class Schedule(NamedTuple):
         index: (E,) sample index of each epoch.
         flag: (E,) its :class:`phonenav.eskf.state.EpochFlag` bits.
         zupt_var: (E,) ZUPT variance per axis at the epoch, (m/s)^2 (rest's own sigma).
+        zupt_velocity: (E,3) the phone's velocity the ZUPT measures at the epoch, body frame, m/s
+            (zero for a still rest; a hand-held rest's tremor velocity from the accelerometer);
+            the update compares the nominal velocity with ``R_nb`` times it.
         bridge_var: (E,2) ``[sigma_a^2, sigma_w^2]``, the variance of the unknown constant
             accel ((m/s^2)^2) and gyro ((rad/s)^2) deviation over a bridged interval ending at
             the epoch (used where ``flag`` has BRIDGED).
@@ -86,6 +89,7 @@ class Schedule(NamedTuple):
     index: np.ndarray
     flag: np.ndarray
     zupt_var: np.ndarray
+    zupt_velocity: np.ndarray
     bridge_var: np.ndarray
     noise_index: np.ndarray
     added_noise: np.ndarray

@@ -61,9 +61,35 @@ def _rest_sigmas(rests, zupt_sigma, default: float) -> list:
     return out
 
 
-def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bridged, zupt_floor_var):
+def _rest_references(rests, zupt_velocity) -> list:
+    """Per rest (in the order given) ``None`` or ``(i_start, (m, 3) body-frame velocity, sigma of
+    the rest's mean velocity)`` (see ``run_filter``'s ``zupt_velocity``)."""
+    rests = list(rests) if rests is not None else []
+    if zupt_velocity is None:
+        return [None] * len(rests)
+    refs = list(zupt_velocity)
+    if len(refs) != len(rests):
+        raise ValueError(f"zupt_velocity: need one entry per rest ({len(rests)}), got {len(refs)}")
+    out = []
+    for r, ref in zip(rests, refs):
+        if ref is None:
+            out.append(None)
+            continue
+        u, s = np.asarray(ref[0], float), float(ref[1])
+        a, b = (int(r.i_start), int(r.i_end)) if hasattr(r, "i_start") else (int(r[0]), int(r[1]))
+        if u.shape != (b - a, 3) or not np.all(np.isfinite(u)):
+            raise ValueError(f"zupt_velocity: a rest of {b - a} samples needs a finite ({b - a}, 3) velocity, "
+                             f"got shape {u.shape}")
+        if not (math.isfinite(s) and s >= 0):
+            raise ValueError(f"zupt_velocity: the mean-velocity sigma must be finite and >= 0 m/s, got {s!r}")
+        out.append((a, u, s))
+    return out
+
+
+def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bridged, zupt_floor_var, refs=None):
     """The epochs (:func:`~phonenav.eskf.schedule.epochs`) with the impact and bridged epochs
-    inserted, the per-epoch ZUPT variance, the bridged deviations and the impact noise."""
+    inserted, the per-epoch ZUPT variance and measured velocity, the bridged deviations and the
+    impact noise."""
     t = imu.t
     n = t.size
     imp = impact_list(impacts, cfg.impact_velocity_sigma)
@@ -83,6 +109,18 @@ def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bri
     zupt_var = np.full(E, default_var)
     inside = rest_of >= 0
     zupt_var[inside] = np.sqrt(np.asarray(rest_sig, float)[rest_of[inside]] ** 2 + zupt_floor_var) ** 2
+    zupt_velocity = np.zeros((E, 3))
+    for r, ref in enumerate(refs or ()):
+        if ref is None:
+            continue
+        a0, u, s_mean = ref
+        sel = np.flatnonzero((rest_of == r) & ((flag & ZUPT) > 0))
+        if sel.size == 0:
+            continue
+        zupt_velocity[sel] = u[idx[sel] - a0]
+        # the residual (the hand's slow drift) is one value over the rest, not white from epoch to
+        # epoch: N updates of variance N s^2 give the rest's mean velocity exactly s^2
+        zupt_var[sel] = s_mean**2 * sel.size + zupt_floor_var
     bridge_var = np.zeros((E, 2))
     mask = np.zeros(n, bool)
     for a, b in zip(gs, ge):
@@ -107,12 +145,12 @@ def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bri
             noise_index[e] = len(added)
             added.append(Q)
     added = np.array(added, float).reshape(-1, NX, NX)
-    return Schedule(idx, flag, zupt_var, bridge_var, noise_index, added), mids
+    return Schedule(idx, flag, zupt_var, zupt_velocity, bridge_var, noise_index, added), mids
 
 
 def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None, smooth: bool = True,
                progress=None, aiding=None, store_covariances: bool = False, *, zupt_sigma=None,
-               impacts=None, bridged=None) -> Solution:
+               impacts=None, bridged=None, zupt_velocity=None) -> Solution:
     """Error-state filter (+ RTS smoother) over ``imu`` with ZUPT/ZARU in ``rests``.
 
     Args:
@@ -132,6 +170,13 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
             ``sigma^2 + floor``. The tremor velocity is treated as white from one update to
             the next (``rest_step`` samples; true for tremor at 5-10 Hz and updates >= 0.1 s
             apart, conservative-ish for closer ones).
+        zupt_velocity: per rest, aligned with ``rests``, None or ``(u, s)``: ``u`` (m, 3) the
+            phone's velocity on the rest's ``m`` samples, body frame, m/s (a hand's tremor,
+            ``RestResult.zupt_velocity``), and ``s`` the 1-sigma of the rest's mean true velocity
+            about it, m/s (the hand's slow drift). The ZUPTs there measure ``v = R_nb u``; the
+            residual is one slow value over the rest, so each of its ``N`` updates gets the
+            variance ``N s^2`` (together: ``s^2``, not ``s^2 / N``); ``zupt_sigma`` is not used
+            for such a rest.
         impacts: impact times, s, on ``imu.t``'s base: floats, ``(t, velocity_sigma)`` pairs
             or objects with ``t`` (and optionally ``velocity_sigma``, m/s), e.g.
             ``RestResult.impacts``. Each adds a velocity step of unknown size
@@ -150,7 +195,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     n = len(imu)
     t, acc, gyr = imu.t, imu.accel, imu.gyro
     rest_sig = _rest_sigmas(rests, zupt_sigma, cfg.rest_velocity_sigma)
-    rp, rest_sig = rest_pairs(rests, n, rest_sig)
+    refs = _rest_references(rests, zupt_velocity)
+    rp, both = rest_pairs(rests, n, list(zip(rest_sig, refs)))
+    rest_sig, refs = [x for x, _ in both], [y for _, y in both]
     mode = Mode(MODES.index(cfg.mode))
     fs = imu.rate_hz
     if progress:
@@ -175,7 +222,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     if not np.all(np.isfinite(init.P)):
         raise diverged(profile, float(t[0]), "initial")
     schedule, mids = _schedule(imu, rp, rest_sig, cfg, aid_k, impacts,
-                               imu.bridged if bridged is None else bridged, zupt_floor_var)
+                               imu.bridged if bridged is None else bridged, zupt_floor_var, refs)
     ep_idx, ep_flag = schedule.index, schedule.flag
     E = ep_idx.size
     store = _epoch_store(E)

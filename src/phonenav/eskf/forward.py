@@ -163,13 +163,16 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
         pack(P, store.P_prior[e])
         updated = False
         if flag & ZUPT:
+            quat_to_dcm_into(q, R)
+            ub = schedule.zupt_velocity[e]
             for j in range(3):
-                store.innovation[e, j] = -v[j] - dx[IV + j]
+                f0[j] = R[j, 0] * ub[0] + R[j, 1] * ub[1] + R[j, 2] * ub[2] - v[j]
+                store.innovation[e, j] = f0[j] - dx[IV + j]
                 store.innovation_var[e, j] = P[IV + j, IV + j] + schedule.zupt_var[e]
             for j in range(3):
                 h[:] = 0.0
                 h[IV + j] = 1.0
-                joseph_update(P, dx, h, -v[j], schedule.zupt_var[e])
+                joseph_update(P, dx, h, f0[j], schedule.zupt_var[e])
             updated = True
         if flag & ZARU:
             for j in range(3):

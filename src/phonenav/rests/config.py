@@ -35,6 +35,10 @@ class RestConfig:
         quiet_quantile: quantile of window variances taken as the rest noise.
         tremor_smooth_s: sigma of the Gaussian smoothing under which a hand-held phone is still
             (its tremor is at 5-10 Hz), s; rests are also sought there (:mod:`.handheld`); 0: not.
+        hand_drift_m: how far (1-sigma per axis, m) a hand holding the phone on a corner wanders
+            slowly, below the tremor band, during one rest: motion the accelerometer cannot tell
+            from a bias, so a prior (a steadied hand: ~1 mm); it sets how well a hand-held
+            rest's mean velocity is known (:meth:`.handheld.Tremor.velocity_reference`).
     """
 
     window_s: float = 0.1
@@ -60,6 +64,7 @@ class RestConfig:
     quiet_window_s: float = 0.5
     quiet_quantile: float = 0.1
     tremor_smooth_s: float = 0.12
+    hand_drift_m: float = 1.0e-3
 
     @classmethod
     def phone(cls, **kw) -> "RestConfig":

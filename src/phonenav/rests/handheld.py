@@ -18,6 +18,13 @@ a rest without tremor: the filter's own default applies). Integrated once more, 
 displacement (m) says how well the phone held its corner: a position-hold constraint of that
 sigma is what a filter needs to measure a hand-held box to ~mm (a white-noise ZUPT of the tremor's
 velocity sigma leaves the move's start velocity uncertain by it: ~10 mm sides, measured).
+
+That tremor velocity, turned into the body frame of each sample, is what the phone's velocity
+*is* during the rest (:meth:`Tremor.velocity_reference`): a ZUPT that measures ``v = R_nb u``
+instead of ``v = 0`` keeps the information a still rest gives on tilt and accelerometer bias. What
+it misses is the hand's slow wander (``RestConfig.hand_drift_m``) and the tremor's own net
+displacement over the interval (``hold_sigma``), both one value per rest: the rest's mean velocity
+is known to ``sqrt(2 (hold^2 + drift^2)) / D`` over an interval of ``D`` s.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from scipy import ndimage
 
 from ..data import ImuData
 from .config import Rest, RestConfig
-from .detector import gyro_compensated_accel, rest_statistic, rests_of
+from .detector import _rotate_to_first, gyro_compensated_accel, rest_statistic, rests_of
 from .noise import NoiseLevels, noise_from_data, noise_from_profile, scaled
 
 #: High-passed accelerometer variance above this many times the sensor's noise: the phone trembles.
@@ -98,6 +105,8 @@ class Tremor:
         self.imu = imu
         self.fs = imu.rate_hz
         self.smooth_s = float(smooth_s)
+        self.gyro_bias = np.zeros(3) if gyro_bias is None else np.asarray(gyro_bias, float)
+        self._C = None
         self.F = gyro_compensated_accel(imu, gyro_bias)
         self.F_lp = _lowpass(self.F, self.fs, self.smooth_s)
         self.w_lp = _lowpass(imu.gyro, self.fs, self.smooth_s)
@@ -171,18 +180,21 @@ class Tremor:
         """Tremor velocity ``v`` (detrended integral of ``F - F_lp``) and displacement over ``rest``."""
         a, b = rest.i_start, rest.i_end
         t = self.imu.t[a:b]
-        dt = np.diff(t, prepend=t[0] - (t[1] - t[0]))
+        dt = np.diff(t)
         X = np.column_stack([np.ones_like(t), t - t.mean()])
-        v = np.cumsum((self.F[a:b] - self.F_lp[a:b]) * dt[:, None], axis=0)
+        hp = self.F[a:b] - self.F_lp[a:b]
+        v = np.zeros_like(hp)  # trapezoidal: v_j is the velocity at t_j (a rectangle sum lags dt/2)
+        v[1:] = np.cumsum(0.5 * (hp[1:] + hp[:-1]) * dt[:, None], axis=0)
         v -= X @ np.linalg.lstsq(X, v, rcond=None)[0]
-        x = np.cumsum(v * dt[:, None], axis=0)
+        x = np.zeros_like(v)
+        x[1:] = np.cumsum(0.5 * (v[1:] + v[:-1]) * dt[:, None], axis=0)
         x -= X @ np.linalg.lstsq(X, x, rcond=None)[0]
         return v, x
 
     def velocity_sigma(self, rest, sigma_accel: float) -> float:
         """Tremor velocity rms per axis over ``rest``, m/s (0 without tremor).
 
-        ``v_j = sum_{i<=j} (F_i - F_lp,i) dt_i``, detrended (mean and slope removed per axis);
+        ``v_j = sum_{0<i<=j} (h_{i-1} + h_i) dt_i / 2`` with ``h = F - F_lp``, detrended (mean and slope removed per axis);
         ``sqrt(mean |v_j|^2 / 3)``.
 
         Args:
@@ -193,6 +205,37 @@ class Tremor:
             return 0.0
         v, _ = self._detrended(rest)
         return float(np.sqrt((v**2).sum(axis=1).mean() / 3.0))
+
+    def velocity_reference(self, rest, sigma_accel: float, hand_drift_m: float):
+        """``(u, s)``: the tremor velocity ``u`` (m, 3) on ``rest``'s samples in the body frame of
+        each sample (m/s) and the 1-sigma ``s`` (m/s) of the rest's mean true velocity about it;
+        None without tremor.
+
+        ``u_k = C_k^T v_k`` with ``v`` the detrended tremor velocity in the first sample's frame
+        (:meth:`velocity_sigma`) and ``C_k`` the gyro-integrated attitude that frame uses;
+        ``s = sqrt(2 (hold^2 + drift^2)) / D``: the phone's net displacement over the interval of
+        ``D`` s is the tremor's (``hold``, :meth:`displacement_sigma`) plus the hand's slow wander.
+
+        Args:
+            rest: a rest (its ZUPT interval) on the full-rate samples.
+            sigma_accel: the accelerometer's white-noise per-sample sigma, m/s^2.
+            hand_drift_m: the hand's slow wander over a rest, 1-sigma per axis, m.
+        """
+        if rest.i_end - rest.i_start < 8 or self.variance_ratio(rest, sigma_accel) <= TREMOR_VARIANCE_RATIO:
+            return None
+        v, x = self._detrended(rest)
+        a, b = rest.i_start, rest.i_end
+        if self._C is None:
+            eye = np.broadcast_to(np.eye(3)[:, None, :], (3, len(self.imu), 3))
+            b_ = self.gyro_bias
+            cols = [_rotate_to_first(np.ascontiguousarray(eye[j]), self.imu.gyro - b_, np.diff(self.imu.t))
+                    for j in range(3)]
+            self._C = np.stack(cols, axis=2)  # (N, 3, 3): column j = C_k e_j
+        u = np.einsum("kji,kj->ki", self._C[a:b], v)
+        hold = float(np.sqrt((x**2).sum(axis=1).mean() / 3.0))
+        duration = float(self.imu.t[b - 1] - self.imu.t[a])
+        s = float(np.sqrt(2.0 * (hold**2 + float(hand_drift_m) ** 2)) / max(duration, 1e-9))
+        return u, s
 
     def displacement_sigma(self, rest, sigma_accel: float) -> float:
         """Tremor displacement rms per axis over ``rest``, m (0 without tremor): the phone's position
