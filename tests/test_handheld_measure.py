@@ -1,0 +1,55 @@
+"""Boxes measured with the phone held by hand on each corner (issue 10): 0.3-1 mm tremor at
+5-10 Hz and a 1 mm slow drift per rest (the simulator's :class:`phonenav.motion.RestTremor`).
+
+The rest's ZUPTs measure the tremor velocity from the accelerometer (``v = R_nb u``) instead of
+allowing it as white noise, so a hand-held rest tells the filter about tilt and accelerometer bias
+almost as much as a still one."""
+
+import numpy as np
+
+from phonenav.accuracy.study import StudyConfig, build_run, simulate_run
+from phonenav.artefacts import parse_artefacts
+from phonenav.imu import simulate
+from phonenav.rests import find_rests
+
+CONFIG = StudyConfig(shape="box", size_range=(0.1, 0.6), seed=11,
+                     artefacts=parse_artefacts(["tremor=0.3..1mm", "drift=1mm"]))
+SIDES = ("length", "width", "height")
+
+
+def test_tremor_velocity_reference_is_the_phones_velocity():
+    """Per detected hand-held rest, ``u`` (body frame) against the true body-frame velocity: the
+    residual rms is < 12 % of the tremor's (a rectangle-rule integral lagging half a sample left
+    ~25 %), and its mean per axis within 4 of the stated mean-velocity sigmas."""
+    n = 0
+    for i in range(2):
+        _, mot, rng = build_run(CONFIG, i)
+        sim = simulate(mot, CONFIG.artefacts.sensor(CONFIG.profile), rng, artefacts=CONFIG.artefacts.stream())
+        r = find_rests(sim.imu, profile=CONFIG.sensor_for_filter, n_expected=6, exact=True)
+        tr = mot.sample(sim.imu.t)
+        for z, ref in zip(r.zupt_rests, r.zupt_velocity):
+            assert ref is not None
+            u, s = ref
+            vb = np.einsum("kji,kj->ki", tr.R[z.i_start:z.i_end], tr.v[z.i_start:z.i_end])
+            d = vb - u
+            assert np.sqrt((d**2).mean()) < 0.12 * np.sqrt((vb**2).mean()), i
+            assert np.all(np.abs(d.mean(axis=0)) < 4.0 * s), i
+            assert 1e-4 < s < 5e-3
+            n += 1
+    assert n == 12
+
+
+def test_hand_held_boxes_measure_to_a_few_mm_with_honest_sigmas():
+    """Eight seeded hand-held boxes through detection and ``measure``: median |side error| <= 3.5 mm
+    (it was ~8 mm with white tremor ZUPTs) and >= 80 % of the 24 sides within 2 reported sigma."""
+    err, z = [], []
+    for i in range(8):
+        rec = simulate_run(CONFIG, i)
+        assert rec["ok"], rec["error"]
+        for q in SIDES:
+            e = rec["value"][q] - rec["truth"][q]
+            err.append(abs(e))
+            z.append(abs(e) / rec["sigma"][q])
+    err, z = np.array(err), np.array(z)
+    assert np.median(err) <= 3.5e-3, np.median(err)
+    assert np.mean(z <= 2.0) >= 0.8, np.mean(z <= 2.0)
