@@ -271,6 +271,28 @@ def test_cli_known_geometry_on_written_recordings(tmp_path, capsys):
     assert d["stats"]["sides"]["rms"] < 5e-3
 
 
+def test_cli_known_geometry_exits_non_zero_when_a_recording_fails(tmp_path, capsys):
+    from phonenav.cli.main import main
+    from phonenav.data import ImuData
+    from phonenav.io import write_recording
+
+    cfg = acc.StudyConfig(n_runs=1, seed=21, motion=FAST)
+    _, mot, rng = acc.build_run(cfg, 0)
+    good = tmp_path / "box.csv"
+    write_recording(str(good), simulate_imu(mot, cfg.profile, rng), "phonenav")
+    t = np.arange(0, 12, 0.01)
+    still = ImuData(t, np.tile([0.0, 0.0, 9.81], (t.size, 1)) + 1e-3 * np.random.default_rng(1).standard_normal((t.size, 3)),
+                    1e-4 * np.random.default_rng(2).standard_normal((t.size, 3)))
+    bad = tmp_path / "still.csv"
+    write_recording(str(bad), still, "phonenav")
+    out = tmp_path / "known.json"
+    assert main(["accuracy", "--truth", "0.4", "0.3", "0.2", str(good), str(bad), "--json", str(out)]) == 1
+    captured = capsys.readouterr()
+    assert "failed: " in captured.out and "still.csv" in captured.out
+    assert "1 of 2 recording(s) could not be measured" in captured.err
+    assert json.loads(out.read_text())["accuracy"]["n_failed"] == 1
+
+
 # ------------------------------------------------------------------------------ artefacts
 
 

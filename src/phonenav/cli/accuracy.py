@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
+
 
 
 def register(sub) -> None:
@@ -195,6 +197,11 @@ def run(args) -> int:
         print(res.format_table(f"phonenav accuracy: {len(imus)} recording(s) of a {shape} "
                                + " x ".join(f"{s:g}" for s in args.truth) + f" m, profile '{prof.name}'"))
         _write(args, res)
+        n_failed = int((~np.asarray(res.ok)).sum())
+        if n_failed:
+            print(f"phonenav: error: {n_failed} of {len(imus)} recording(s) could not be measured (see 'failed:' above)",
+                  file=sys.stderr)
+            return 1
         return 0
     if args.recordings:
         raise UsageError("recordings given without --truth L W [H]; add --truth, or drop them to simulate")
