@@ -739,3 +739,19 @@ def test_simulated_recording_header_is_small(tmp_path):
     assert "streams" not in back.meta and "true_errors" not in back.meta
     assert back.meta["profile"] == "smartphone"
     np.testing.assert_array_equal(back.accel, imu.accel)
+
+
+def test_a_lone_sensor_file_points_to_an_invocation_that_works(tmp_path, capsys):
+    from phonenav.cli.main import main
+
+    rng = np.random.default_rng(4)
+    t = 0.01 * np.arange(3000)
+    acc = np.array([0.0, 0.0, 9.81]) + 1e-2 * rng.standard_normal((t.size, 3))
+    gyr = 1e-3 * rng.standard_normal((t.size, 3))
+    for name, xyz in (("Accelerometer.txt", acc), ("Gyroscope.txt", gyr)):
+        np.savetxt(tmp_path / name, np.column_stack([t, xyz]), fmt="%.8g", delimiter=",", header="t,x,y,z", comments="")
+    assert main(["characterize", str(tmp_path / "Accelerometer.txt")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pass the folder that holds both" in err[0]
+    d = read_recording(tmp_path)  # what the message says to do works
+    assert len(d) == t.size and d.accel[:, 2].mean() == pytest.approx(9.81, abs=0.01)

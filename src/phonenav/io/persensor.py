@@ -96,9 +96,10 @@ def _read_persensor(files: Files, names: list[str], opts: ReadOptions) -> ImuDat
         if role in kinds and ("accel" not in kinds):
             raise RecordingError(files.where(kinds[role]), msg)
     if "accel" in kinds:
-        raise RecordingError(files.where(kinds["accel"]), "missing gyroscope: pass the folder or both files "
-                                                          "(accelerometer and gyroscope)")
+        raise RecordingError(files.where(kinds["accel"]), "missing gyroscope: pass the folder that holds both "
+                                                          "the accelerometer and the gyroscope file")
     if "gyro" in kinds:
-        raise RecordingError(files.where(kinds["gyro"]), "missing accelerometer: pass the folder or both files")
+        raise RecordingError(files.where(kinds["gyro"]), "missing accelerometer: pass the folder that holds "
+                                                         "both the accelerometer and the gyroscope file")
     raise RecordingError(files.label, "cannot tell the sensors from the file names (want *accel*/*gyro*); "
                                       + _supported())
