@@ -3,7 +3,8 @@
 
 The rest's ZUPTs measure the tremor velocity from the accelerometer (``v = R_nb u``) instead of
 allowing it as white noise, so a hand-held rest tells the filter about tilt and accelerometer bias
-almost as much as a still one."""
+almost as much as a still one; the first rest levels on the specific force minus the tremor's mean
+acceleration."""
 
 import numpy as np
 
@@ -40,8 +41,9 @@ def test_tremor_velocity_reference_is_the_phones_velocity():
 
 
 def test_hand_held_boxes_measure_to_a_few_mm_with_honest_sigmas():
-    """Eight seeded hand-held boxes through detection and ``measure``: median |side error| <= 3.5 mm
-    (it was ~8 mm with white tremor ZUPTs) and >= 80 % of the 24 sides within 2 reported sigma."""
+    """Eight seeded hand-held boxes through detection and ``measure``: median |side error| <= 3 mm
+    (1.7 mm measured; 7.0 mm with white tremor ZUPTs and leveling on the tremor's mean
+    acceleration) and >= 85 % of the 24 sides within 2 reported sigma (100 % measured)."""
     err, z = [], []
     for i in range(8):
         rec = simulate_run(CONFIG, i)
@@ -51,5 +53,5 @@ def test_hand_held_boxes_measure_to_a_few_mm_with_honest_sigmas():
             err.append(abs(e))
             z.append(abs(e) / rec["sigma"][q])
     err, z = np.array(err), np.array(z)
-    assert np.median(err) <= 3.5e-3, np.median(err)
-    assert np.mean(z <= 2.0) >= 0.8, np.mean(z <= 2.0)
+    assert np.median(err) <= 3.0e-3, np.median(err)
+    assert np.mean(z <= 2.0) >= 0.85, np.mean(z <= 2.0)

@@ -522,6 +522,8 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
     filter_cov = C
     if config.placement_sigma > 0:
         C = C + config.placement_sigma**2 * np.eye(C.shape[0])
+    if found.hold_variance:  # a hand-held corner: the phone at mid-rest is off its corner by the hand's hold
+        C = C + np.kron(np.diag([found.hold_variance[k] for k in pick]), np.eye(3))
     fit = measure_corners(corners, C, sh, extra_cov=sensor_cov)
     refuse, gates = plausibility(imu, sh, config, found, sol, R_corner, fit, original_profile)
     if refuse:

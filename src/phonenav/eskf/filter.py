@@ -86,6 +86,17 @@ def _rest_references(rests, zupt_velocity) -> list:
     return out
 
 
+def _first_motion(rp, refs, cfg: FilterConfig):
+    """The first rest's ``(u, per-sample sigma)`` for leveling, or None: its velocity reference
+    and the per-update sigma its ZUPTs get (``s sqrt(N)``, see ``run_filter``)."""
+    if not len(rp) or refs[0] is None:
+        return None
+    a, b = rp[0]
+    a0, u, s_mean = refs[0]
+    n_updates = max(1, -(-(b - a) // int(cfg.rest_step)))
+    return u[a - a0:b - a0], s_mean * math.sqrt(n_updates)
+
+
 def _schedule(imu: ImuData, rp, rest_sig, cfg: FilterConfig, aid_k, impacts, bridged, zupt_floor_var, refs=None):
     """The epochs (:func:`~phonenav.eskf.schedule.epochs`) with the impact and bridged epochs
     inserted, the per-epoch ZUPT variance and measured velocity, the bridged deviations and the
@@ -218,7 +229,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
                         heading_rate_var=qg * qg, heading_floor_var=cfg.heading_floor_sigma**2,
                         aid_k=aid_k, aid_h=aid_h, aid_z=aid_z, aid_r=aid_r)
     with np.errstate(over="ignore", invalid="ignore"):  # an absurd profile: reported below
-        init, R0 = initial_state(acc, gyr, rp, fs, cfg, noise, first_sig)
+        init, R0 = initial_state(acc, gyr, rp, fs, cfg, noise, first_sig, _first_motion(rp, refs, cfg))
     if not np.all(np.isfinite(init.P)):
         raise diverged(profile, float(t[0]), "initial")
     schedule, mids = _schedule(imu, rp, rest_sig, cfg, aid_k, impacts,

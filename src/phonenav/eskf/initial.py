@@ -36,7 +36,7 @@ def level(f_mean: np.ndarray) -> np.ndarray:
     return euler_to_dcm(np.array([math.atan2(fy, fz), math.atan2(-fx, math.hypot(fy, fz)), 0.0]))
 
 
-def initial_state(accel, gyro, rests, fs: float, cfg, noise: NoiseModel, zupt_sigma: float):
+def initial_state(accel, gyro, rests, fs: float, cfg, noise: NoiseModel, zupt_sigma: float, motion=None):
     """The nominal state and covariance at sample 0.
 
     Args:
@@ -47,6 +47,12 @@ def initial_state(accel, gyro, rests, fs: float, cfg, noise: NoiseModel, zupt_si
         cfg: :class:`phonenav.eskf.FilterConfig`.
         noise: :class:`~phonenav.eskf.noise.NoiseModel`.
         zupt_sigma: the ZUPT sigma, m/s (initial velocity sigma unless ``cfg.sigma_v0``).
+        motion: None (the first rest is still) or ``(u, sigma)``: the phone's velocity on the
+            first rest's samples (body frame, m/s, a hand's tremor) and its 1-sigma per sample,
+            m/s. Its mean acceleration ``(u_last - u_first) / D`` is taken out of the mean specific
+            force before leveling (a 1 mm tremor's mean over a second is ~0.1 m/s^2: ~10 mrad of
+            tilt otherwise), its variance ``2 sigma^2 / D^2`` added to the leveling's; a rest
+            starting at sample 0 starts with ``v = R0 u_first``.
 
     Returns:
         ``(InitialState, R0 (3,3))``.
@@ -61,6 +67,8 @@ def initial_state(accel, gyro, rests, fs: float, cfg, noise: NoiseModel, zupt_si
         a, b = rests[0]
         f_mean = accel[a:b].mean(axis=0)
         n0 = b - a
+        if motion is not None and n0 >= 2:
+            f_mean = f_mean - (motion[0][-1] - motion[0][0]) * fs / (n0 - 1)
     else:
         f_mean = np.array([0.0, 0.0, g])
         n0 = 1
@@ -81,6 +89,8 @@ def initial_state(accel, gyro, rests, fs: float, cfg, noise: NoiseModel, zupt_si
         J[0, 1], J[1, 0] = -1.0 / g, 1.0 / g
         Ja = J @ R0
         noise_var = qa * qa * fs / n0
+        if motion is not None and n0 >= 2:
+            noise_var += 2.0 * (float(motion[1]) * fs / (n0 - 1)) ** 2
         Pee = Ja @ P0[IBA:IBA + 3, IBA:IBA + 3] @ Ja.T + noise_var / g**2 * horizontal
         Pea = Ja @ P0[IBA:IBA + 3, IBA:IBA + 3]
     else:
@@ -96,4 +106,7 @@ def initial_state(accel, gyro, rests, fs: float, cfg, noise: NoiseModel, zupt_si
     P0[IE:IE + 3, IE:IE + 3] = Pee
     P0[IE:IE + 3, IBA:IBA + 3] = Pea
     P0[IBA:IBA + 3, IE:IE + 3] = Pea.T
-    return InitialState(dcm_to_quat(R0), np.zeros(3), np.zeros(3), ba0, bg0, P0), R0
+    v0 = np.zeros(3)
+    if motion is not None and len(rests) and rests[0, 0] == 0:
+        v0 = R0 @ np.asarray(motion[0][0], float)
+    return InitialState(dcm_to_quat(R0), v0, np.zeros(3), ba0, bg0, P0), R0

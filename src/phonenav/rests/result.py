@@ -89,6 +89,10 @@ class RestResult:
             velocity ``u`` ((m, 3) on its ZUPT interval's samples, body frame, m/s) and the
             1-sigma ``s`` of its mean velocity about that (m/s): what ``run_filter``'s
             ``zupt_velocity`` takes.
+        hold_variance: per rest, the variance (m^2, per axis) of the phone's position at any one
+            instant of the rest about the corner it was held on: ``hold_sigma^2`` plus the hand's
+            slow wander (``RestConfig.hand_drift_m``) squared for a hand-held rest, 0.0 for a still
+            one (a corner taken at one instant carries it).
         hold_sigma: per rest, the rms displacement (m, per axis) of the hand's tremor in its ZUPT
             interval: the phone held its corner to within this (0.0 for a still rest).
         groups: indices into ``rests``, one tuple per corner (more than one: a jolt split it).
@@ -111,6 +115,7 @@ class RestResult:
     corners: tuple
     hold_sigma: tuple = ()
     zupt_velocity: tuple | None = None
+    hold_variance: tuple = ()
     jolts: tuple = ()
     rejected: tuple = ()
     impacts: tuple = ()
@@ -302,10 +307,12 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     zupt = tuple(trim_rests(refine_rests(imu, rests), imu.t, margin_s)) if margin_s > 0 else rests
     sigma, hold = (None,) * len(rests), (0.0,) * len(rests)
     reference = (None,) * len(rests)
+    held_var = (0.0,) * len(rests)
     if tremor is not None and rests:
         sigma = tuple(tremor.velocity_sigma(z, noise.sigma_accel) or None for z in zupt)
         hold = tuple(tremor.displacement_sigma(z, noise.sigma_accel) for z in zupt)
         reference = tuple(tremor.velocity_reference(z, noise.sigma_accel, cfg.hand_drift_m) for z in zupt)
+        held_var = tuple(h * h + cfg.hand_drift_m**2 if h > 0 else 0.0 for h in hold)
         shaky = [k for k, s in enumerate(sigma) if s is not None]
         if shaky:
             when = ", ".join(f"{rests[k].t_start - t0:.1f}-{rests[k].t_end - t0:.1f} s" for k in shaky[:12])
@@ -335,6 +342,6 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
             f"{longest:.1f} s, {', '.join(f'{a - t0:.1f}-{b - t0:.1f} s' for a, b in slow[:6])}): the position "
             f"error from the sensor biases and the tilt grows as T^1.5 ({(longest / 1.5) ** 1.5:.1f} times that of a "
             "1.5 s move); move briskly from corner to corner (1-2 s)"))
-    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=sigma, hold_sigma=hold, zupt_velocity=reference, groups=groups,
+    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=sigma, hold_sigma=hold, zupt_velocity=reference, hold_variance=held_var, groups=groups,
                       corners=corners, jolts=jolts, rejected=rejected, impacts=impacts, noise=noise, noise_data=data,
                       profile=profile, velocity_check=velocity_check, notices=tuple(notices))
