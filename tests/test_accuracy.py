@@ -345,3 +345,21 @@ def test_cli_accuracy_artefact_option(capsys):
     assert "artefacts tremor=0.0003..0.001 m drift=0.001 m" in out and "1 runs" in out
     assert main(["accuracy", "--runs", "1", "--artefact", "gyro_delay=1parsec"]) == 2
     assert "gyro_delay" in capsys.readouterr().err
+
+
+def test_clumped_stamps_measure_like_the_unclumped_recording():
+    """Issue 10: the same boxes, sensor values identical, once with clumped stamps. Re-timed from
+    the clumps' earliest stamps they measure like the clean recordings: median side error within
+    10 %, and the per-side differences from the clean errors well below the errors themselves (the
+    old least-squares clock through all stamps: ~2x the clean median)."""
+    from phonenav.artefacts import parse_artefacts
+
+    cfg = acc.StudyConfig(n_runs=6, seed=0, size_range=(0.1, 0.6), motion=FAST)
+    clean = acc.run_study(cfg, workers=2)
+    clumped = acc.run_study(dataclasses.replace(cfg, artefacts=parse_artefacts(["clump=5"])), workers=2)
+    assert clumped.summary()["n_measured"] == clean.summary()["n_measured"] == 6
+    e_clean = np.abs(clean.errors("sides"))
+    e_clump = np.abs(clumped.errors("sides"))
+    assert np.median(e_clump) == pytest.approx(np.median(e_clean), rel=0.10)
+    rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
+    assert rms(e_clump - e_clean) < 0.5 * rms(e_clean)

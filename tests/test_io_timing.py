@@ -46,9 +46,8 @@ def test_clumped_stamps_retimed_on_a_uniform_clock(tmp_path):
     assert d.has_notice("timestamps-clumped") and not d.bridged
     assert len(d) == len(rows)
     np.testing.assert_allclose(np.diff(d.t), 1 / RATE, rtol=1e-5)
-    # the fitted clock is the true one shifted by the mean arrival delay (between 0 and 4 samples + 0.4 ms)
-    shift = d.t - true_t
-    assert np.ptp(shift) < 1e-4 and 0 < shift.mean() < 5 / RATE
+    # each clump's earliest stamp is its last sample's instant: the re-timed clock is the true one
+    np.testing.assert_allclose(d.t, true_t, atol=1e-6)
     np.testing.assert_allclose(d.accel, rows[:, 1:4], atol=1e-9)
 
 
@@ -59,6 +58,30 @@ def test_clumps_measure_like_the_unclumped_recording(tmp_path):
     d = read_recording(write(tmp_path / "clumps.csv", rows))
     assert d.duration == pytest.approx(ref.duration, abs=1e-4)
     np.testing.assert_allclose(d.gyro, ref.gyro)
+
+
+def test_retimed_stamps_follow_a_wandering_sensor_clock():
+    """Simulated clocks wander (5 % interval jitter accumulates to ~10 ms rms over the run): the
+    re-timed stamps of each stream stay within ~1 ms of the true sample instants (interpolation
+    between clump anchors 5 samples apart: rms ~ 0.05 T sqrt(5) / 2 ~ 0.5 ms at 100 Hz), where a
+    uniform clock fitted through all stamps is 20 ms late on average and several ms off in rms."""
+    from phonenav.accuracy.study import StudyConfig, build_run
+    from phonenav.artefacts import parse_artefacts
+    from phonenav.imu import simulate
+
+    art = parse_artefacts(["clump=5"])
+    cfg = StudyConfig(size_range=(0.1, 0.6), seed=0, artefacts=art)
+    size, mot, rng = build_run(cfg, 0)
+    sim = simulate(mot, art.sensor(cfg.profile), rng, artefacts=art.stream())
+    s, tr = sim.truth.streams, sim.truth
+    for name, t, true in (("accelerometer", s.t_accel, tr.t_accel_true), ("gyroscope", s.t_gyro, tr.t_gyro_true)):
+        out, note = retime_clumps(t, "x", name)
+        assert note is not None and note.code == "timestamps-clumped"
+        err = out - true
+        assert np.sqrt(np.mean(err ** 2)) < 1e-3 and np.abs(err).max() < 5e-3 and abs(err.mean()) < 2e-4
+        k = np.arange(t.size)
+        uniform = np.polyval(np.polyfit(k, t, 1), k) - true  # the least-squares line through all stamps
+        assert uniform.std() > 3 * err.std()
 
 
 def test_retime_leaves_uniform_stamps_alone():

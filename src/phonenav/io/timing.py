@@ -1,12 +1,20 @@
-"""Time-stamp repairs: clumped stamps re-timed on a uniform clock, short drop-outs bridged.
+"""Time-stamp repairs: clumped stamps re-timed from the sample count, short drop-outs bridged.
 
 Apps that log the *arrival* time of sensor events write them in clumps: batches of a few samples
 stamped ~0.1 ms apart, then a jump to the next batch. The sampling itself was uniform, so the
-sample count is the better clock: the stamps are replaced by the least-squares line
-``t_i = t_0 + i T`` through them (``T`` = the mean interval), which keeps the clumps' average
-timing and the recording's duration. A short drop-out (a few samples lost) is bridged by linear
-interpolation at the stream's median interval; the bridged interval is reported so that the
-filter can treat those samples as unmeasured.
+sample count is the better clock between clumps. A clump is delivered when its last sample has
+been taken, so the clump's first (earliest) stamp is the least delayed one: it is the instant of
+the clump's last sample (plus the delivery latency, common to the streams). The re-timed clock
+runs through these anchors and spaces the samples between consecutive anchors evenly by count
+(piecewise linear in the sample index). A least-squares line through all stamps instead would be
+late by the mean in-clump delay (~(N-1)/2 periods) and, worse, blind to the sensor clock's
+wander (interval jitter accumulates: the simulator's 5 % jitter at 100 Hz leaves the count
+clock 6-11 ms rms off the true instants over a 25 s recording), which differs between the
+accelerometer and the gyro and acts as a changing inter-stream time offset.
+
+A short drop-out (a few samples lost) is bridged by linear interpolation at the stream's median
+interval; the bridged interval is reported so that the filter can treat those samples as
+unmeasured.
 """
 
 from __future__ import annotations
@@ -27,9 +35,9 @@ def retime_clumps(t: np.ndarray, where: str, name: str) -> tuple[np.ndarray, Not
 
     The clumps are the runs between "jumps" (steps over half the mean interval). A jump much longer
     than the typical one (1.5x the median jump) is a drop-out: the stream is cut there, each piece
-    gets its own uniform clock at the common period ``T`` (the pieces' least-squares
-    slopes weighted by length^3, least squares per piece for the offset), and the drop-out stays a gap for
-    :func:`bridge` or the gap check.
+    is re-timed on its own (:func:`_anchored_clock`), and the drop-out stays a gap for
+    :func:`bridge` or the gap check. The common period ``T`` (the pieces' least-squares slopes
+    weighted by length^3) extends the clock before a piece's first anchor.
 
     Args:
         t: (N,) non-decreasing time stamps, s.
@@ -65,20 +73,39 @@ def retime_clumps(t: np.ndarray, where: str, name: str) -> tuple[np.ndarray, Not
     if period <= 0:
         return t, None
     out = t.copy()
-    resid = 0.0
     for a, b in zip(bounds[:-1], bounds[1:]):
-        k = np.arange(b - a, dtype=float)
-        offset = float(np.mean(t[a:b] - period * k))
-        out[a:b] = offset + period * k
-        resid = max(resid, float(np.max(np.abs(out[a:b] - t[a:b]))))
+        out[a:b] = _anchored_clock(t[a:b], jump[a:b - 1], period)
+    resid = float(np.max(np.abs(out - t)))
     if resid > CLUMP_MAX_RESIDUAL_S or (np.diff(out) <= 0).any():
         return t, None
     per = (n - 1) / max(int(jump.sum()), 1)
     return out, Notice("timestamps-clumped",
                        f"{where}: {name} time stamps arrive in clumps (~{per:.1f} samples per clump, median step "
-                       f"{med * 1e3:.2f} ms, mean {mean * 1e3:.2f} ms): re-timed on a uniform {1.0 / period:.4g} Hz "
-                       f"clock fitted through them (largest shift {resid * 1e3:.1f} ms"
+                       f"{med * 1e3:.2f} ms, mean {mean * 1e3:.2f} ms): re-timed on the sample count ({1.0 / period:.4g} Hz) "
+                       f"anchored at each clump's earliest stamp (largest shift {resid * 1e3:.1f} ms"
                        + (f"; {cuts.size} drop-out(s) kept as gaps)" if cuts.size else ")"))
+
+
+def _anchored_clock(t: np.ndarray, jump: np.ndarray, period: float) -> np.ndarray:
+    """Sample instants of one gap-free piece of clumped stamps.
+
+    Clump ``c`` starts at sample ``s_c`` and ends at ``e_c = s_{c+1} - 1``; its earliest stamp
+    ``t[s_c]`` is taken as the instant of its last sample, ``T(e_c) = t[s_c]``. Between anchors
+    ``T(i)`` is linear in the sample index ``i``; before the first anchor it runs back at ``period``.
+
+    Args:
+        t: (n,) clumped stamps of the piece, s.
+        jump: (n - 1,) True where ``t[i + 1] - t[i]`` is a jump between clumps.
+        period: the stream's sample period, s.
+    """
+    n = t.size
+    starts = np.concatenate([[0], np.flatnonzero(jump) + 1])
+    ends = np.concatenate([starts[1:] - 1, [n - 1]])
+    idx = np.arange(n, dtype=float)
+    out = np.interp(idx, ends.astype(float), t[starts])
+    head = idx < ends[0]
+    out[head] = t[starts[0]] - (ends[0] - idx[head]) * period
+    return out
 
 
 def bridge(t: np.ndarray, xyz: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
