@@ -11,6 +11,7 @@ or renamed are ignored; the moved object is checked under its new name).
 
 from __future__ import annotations
 
+import enum
 import importlib
 import inspect
 import pkgutil
@@ -37,8 +38,6 @@ KNOWN_GAPS: set[str] = {
     # phonenav.cli.simulate
     'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
     'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.truth_dict',
-    # phonenav.eskf.state
-    'phonenav.eskf.state.EpochFlag', 'phonenav.eskf.state.Mode',
     # phonenav.imu.errors
     'phonenav.imu.errors.TrueErrors', 'phonenav.imu.errors.draw_errors', 'phonenav.imu.errors.gauss_markov',
     'phonenav.imu.errors.random_walk',
@@ -64,10 +63,6 @@ KNOWN_GAPS: set[str] = {
     'phonenav.plots.characterize.plot_allan', 'phonenav.plots.characterize.plot_histograms',
     'phonenav.plots.characterize.plot_integrated_spread', 'phonenav.plots.characterize.plot_psd',
     'phonenav.plots.characterize.plot_temperature', 'phonenav.plots.characterize.save_all',
-    # phonenav.rests.config
-    'phonenav.rests.config.Rest',
-    # phonenav.rests.report
-    'phonenav.rests.report.RestSummary',
 }
 
 _ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?:\([^)]*\))?\s*:")
@@ -129,6 +124,9 @@ def missing(obj) -> list[str]:
     if inspect.isclass(obj):
         if issubclass(obj, BaseException) or issubclass(obj, tuple) and not hasattr(obj, "_fields"):
             return []
+        if issubclass(obj, enum.Enum):  # constructed by value lookup: its members are what it documents
+            names = documented_names(doc, ("Attributes:",))
+            return [m for m in obj.__members__ if m not in names]
         params = _parameters(obj)
         names = documented_names(doc, ("Args:", "Attributes:"))
     else:

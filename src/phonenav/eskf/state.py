@@ -28,7 +28,15 @@ NSEG = 22
 
 
 class Mode(IntEnum):
-    """Filter mode (Hallingstad's feedback matrix ``S*``): see :mod:`phonenav.eskf`."""
+    """Filter mode (Hallingstad's feedback matrix ``S*``): see :mod:`phonenav.eskf`.
+
+    Attributes:
+        FEEDBACK: total-state feedback (TKF): the error estimate is fed back into the nominal
+            navigation solution after every update and reset to zero.
+        LINEARIZED: linearised filter (LKF) about the open-loop strapdown solution, no feedback.
+        EXTENDED: extended filter (EKF): linearised about the corrected solution, the correction
+            applied to the output only.
+    """
 
     FEEDBACK = 0
     LINEARIZED = 1
@@ -36,7 +44,16 @@ class Mode(IntEnum):
 
 
 class EpochFlag(IntFlag):
-    """What happens at a covariance epoch besides the time update."""
+    """What happens at a covariance epoch besides the time update (bits, combinable).
+
+    Attributes:
+        ZUPT: a zero-velocity (or known tremor velocity) update of ``v`` in n.
+        ZARU: a zero angular-rate update of the gyro bias (the body does not turn).
+        HEADING_HOLD: the yaw is held at the rest's reference yaw.
+        HEADING_REFERENCE: the rest's first epoch, where the reference yaw is taken.
+        BRIDGED: the interval ending here was interpolated by the reader (a drop-out): its samples
+            are no measurements, so the sensor error over it is widened.
+    """
 
     ZUPT = 1
     ZARU = 2

@@ -97,6 +97,13 @@ class Rest:
     Wilson-Hilferty normal scores ``z_k`` of the window statistic ``T_k`` (``z_k ~ N(0, 1)`` under
     rest) and ``z_thr`` the normal score of ``p_false``. A clean rest scores ~1 (``zbar ~ 0`` vs
     ``z_thr = 3.7``), a rest whose windows sit at the detection threshold 0.5.
+
+    Attributes:
+        t_start: time of the rest's first sample, s (the recording's clock).
+        t_end: time of the rest's last sample, s.
+        i_start: index of the first sample.
+        i_end: index one past the last sample.
+        confidence: in [0, 1], as above.
     """
 
     t_start: float

@@ -13,7 +13,17 @@ from .noise import NoiseLevels
 
 @dataclass
 class RestSummary:
-    """Counts for messages: number of rests, total rest time, longest motion, start/end at rest."""
+    """Counts for messages: number of rests, total rest time, longest motion, start/end at rest.
+
+    Attributes:
+        n_rests: number of rests found.
+        rest_time_s: their total duration, s.
+        duration_s: the recording's duration, s.
+        starts_at_rest: whether the recording starts inside a rest.
+        ends_at_rest: whether it ends inside a rest.
+        longest_motion_s: the longest stretch between rests (or before the first / after the last), s.
+        min_confidence: the lowest rest confidence in [0, 1].
+    """
 
     n_rests: int
     rest_time_s: float
