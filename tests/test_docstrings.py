@@ -38,17 +38,6 @@ KNOWN_GAPS: set[str] = {
     # phonenav.cli.simulate
     'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
     'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.truth_dict',
-    # phonenav.imu.errors
-    'phonenav.imu.errors.TrueErrors', 'phonenav.imu.errors.draw_errors', 'phonenav.imu.errors.gauss_markov',
-    'phonenav.imu.errors.random_walk',
-    # phonenav.imu.profiles
-    'phonenav.imu.profiles.SensorProfile', 'phonenav.imu.profiles.deg_per_hr',
-    'phonenav.imu.profiles.deg_per_rthr', 'phonenav.imu.profiles.dps', 'phonenav.imu.profiles.dps_per_rthz',
-    'phonenav.imu.profiles.lsb', 'phonenav.imu.profiles.mg', 'phonenav.imu.profiles.mps_per_rthr',
-    'phonenav.imu.profiles.mrad', 'phonenav.imu.profiles.percent', 'phonenav.imu.profiles.preset',
-    'phonenav.imu.profiles.ug', 'phonenav.imu.profiles.ug_per_rthz',
-    # phonenav.imu.simulate
-    'phonenav.imu.simulate.sample_times',
     # phonenav.motion.core
     'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
     'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',

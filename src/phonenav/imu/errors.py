@@ -30,6 +30,22 @@ class TrueErrors:
     Dynamic (filled by :func:`simulate_imu`): Gauss-Markov start/end values (3,), the random
     walk's end value (3,) (it starts at 0), stream time stamps, and ``*_bias_series`` (N, 3): the
     total additive bias ``b + k_b dT + b_gm + b_rrw`` interpolated onto the output time base.
+
+    Attributes:
+        accel_bias, gyro_bias: (3,) constant bias, fixed part + turn-on draw; m/s^2 and rad/s.
+        accel_scale, gyro_scale: (3,) scale-factor errors ``s``, dimensionless (0.01 = 1 %).
+        accel_misalignment, gyro_misalignment: (3, 3) misalignment ``M``, zero diagonal, rad.
+        accel_bias_temp_coeff, gyro_bias_temp_coeff: (3,) bias change per kelvin, m/s^2/K and
+            rad/s/K.
+        accel_scale_temp_coeff, gyro_scale_temp_coeff: (3,) scale-factor change per kelvin, 1/K.
+        temperature_ref: temperature at which the static errors hold, degC.
+        accel_gm_start, accel_gm_end, gyro_gm_start, gyro_gm_end: (3,) Gauss-Markov bias at the
+            first and last sample, m/s^2 and rad/s; None until simulated.
+        accel_rrw_end, gyro_rrw_end: (3,) rate-random-walk bias at the last sample (it starts at
+            0), m/s^2 and rad/s; None until simulated.
+        t_accel, t_gyro: (N,) sample times of each sensor stream, s; None until simulated.
+        accel_bias_series, gyro_bias_series: (N, 3) total additive bias on the output time base,
+            m/s^2 and rad/s; None until simulated.
     """
 
     accel_bias: np.ndarray
@@ -87,6 +103,13 @@ def draw_errors(profile: SensorProfile, rng: np.random.Generator) -> TrueErrors:
 
     Unit normals are drawn for every quantity whatever its sigma, so switching a source off does
     not change the others' realisation.
+
+    Args:
+        profile: sensor profile giving the per-axis sigmas and the fixed biases (SI).
+        rng: random generator; 36 standard normals are drawn from it.
+
+    Returns:
+        The static errors; the dynamic fields are None.
     """
     p = profile
 
@@ -126,7 +149,17 @@ def gauss_markov(t: np.ndarray, sigma: float, tau: float, rng: np.random.Generat
     """First-order Gauss-Markov process ``dx/dt = -x/tau + w`` with stationary sigma ``sigma``, at
     the increasing times ``t`` (s), by exact discretisation:
     ``x_{k+1} = phi_k x_k + sigma sqrt(1 - phi_k^2) w_k``, ``phi_k = exp(-(t_{k+1} - t_k)/tau)``.
-    ``x0`` defaults to a draw from the stationary distribution ``N(0, sigma^2)``. Returns (N, dim).
+
+    Args:
+        t: (N,) increasing sample times, s.
+        sigma: stationary standard deviation, in the unit of the process (m/s^2 or rad/s).
+        tau: correlation time, s.
+        rng: random generator for the driving noise (and ``x0``).
+        x0: (dim,) value at ``t[0]``; None draws it from the stationary ``N(0, sigma^2)``.
+        dim: number of independent components (axes).
+
+    Returns:
+        (N, dim) process values at ``t``.
     """
     t = np.asarray(t, float)
     if x0 is None:
@@ -139,7 +172,17 @@ def gauss_markov(t: np.ndarray, sigma: float, tau: float, rng: np.random.Generat
 
 def random_walk(t: np.ndarray, k: float, rng: np.random.Generator, dim: int = 3) -> np.ndarray:
     """Random walk ``dx/dt = k w`` (``k`` the rate-random-walk density) starting at 0 at ``t[0]``:
-    increments ``k sqrt(dt) w_k``, so ``var x(t) = k^2 (t - t0)``. Returns (N, dim)."""
+    increments ``k sqrt(dt) w_k``, so ``var x(t) = k^2 (t - t0)``.
+
+    Args:
+        t: (N,) increasing sample times, s.
+        k: random-walk density, unit of the process per sqrt(s) (m/s^2/sqrt(s) or rad/s/sqrt(s)).
+        rng: random generator for the increments.
+        dim: number of independent components (axes).
+
+    Returns:
+        (N, dim) process values at ``t``, zero at ``t[0]``.
+    """
     t = np.asarray(t, float)
     inc = (k * np.sqrt(np.diff(t)))[:, None] * rng.standard_normal((t.size - 1, dim))
     out = np.zeros((t.size, dim))

@@ -31,57 +31,105 @@ def _times(x, k: float):
 
 
 def ug(x):
-    """Micro-g to m/s^2: ``x * 9.81e-6`` (1 g = :data:`phonenav.frames.GRAVITY` = 9.81 m/s^2)."""
+    """Micro-g to m/s^2: ``x * 9.81e-6`` (1 g = :data:`phonenav.frames.GRAVITY` = 9.81 m/s^2).
+
+    Args:
+        x: value in ug (micro-g), a scalar or an array (the result has its shape).
+    """
     return _times(x, 1e-6 * GRAVITY)
 
 
 def mg(x):
-    """Milli-g to m/s^2: ``x * 9.81e-3`` (1 g = 9.81 m/s^2)."""
+    """Milli-g to m/s^2: ``x * 9.81e-3`` (1 g = 9.81 m/s^2).
+
+    Args:
+        x: value in mg (milli-g), a scalar or an array (the result has its shape).
+    """
     return _times(x, 1e-3 * GRAVITY)
 
 
 def ug_per_rthz(x):
-    """Accelerometer noise density ug/sqrt(Hz) to (m/s^2)/sqrt(Hz): ``x * 9.81e-6``."""
+    """Accelerometer noise density ug/sqrt(Hz) to (m/s^2)/sqrt(Hz): ``x * 9.81e-6``.
+
+    Args:
+        x: value in ug/sqrt(Hz), a scalar or an array (the result has its shape).
+    """
     return _times(x, 1e-6 * GRAVITY)
 
 
 def mps_per_rthr(x):
-    """Velocity random walk m/s/sqrt(h) to (m/s^2)/sqrt(Hz): ``x / 60`` (sqrt(3600 s) = 60 sqrt(s))."""
+    """Velocity random walk m/s/sqrt(h) to (m/s^2)/sqrt(Hz): ``x / 60`` (sqrt(3600 s) = 60 sqrt(s)).
+
+    Args:
+        x: value in m/s/sqrt(h), a scalar or an array (the result has its shape).
+    """
     return _times(x, 1.0 / 60.0)
 
 
 def dps(x):
-    """deg/s to rad/s: ``x * pi / 180``."""
+    """deg/s to rad/s: ``x * pi / 180``.
+
+    Args:
+        x: value in deg/s, a scalar or an array (the result has its shape).
+    """
     return _times(x, _DEG)
 
 
 def dps_per_rthz(x):
-    """Gyro noise density (deg/s)/sqrt(Hz) to (rad/s)/sqrt(Hz): ``x * pi / 180``."""
+    """Gyro noise density (deg/s)/sqrt(Hz) to (rad/s)/sqrt(Hz): ``x * pi / 180``.
+
+    Args:
+        x: value in (deg/s)/sqrt(Hz), a scalar or an array (the result has its shape).
+    """
     return _times(x, _DEG)
 
 
 def deg_per_rthr(x):
-    """Angular random walk deg/sqrt(h) to (rad/s)/sqrt(Hz): ``x * pi / 180 / 60``."""
+    """Angular random walk deg/sqrt(h) to (rad/s)/sqrt(Hz): ``x * pi / 180 / 60``.
+
+    Args:
+        x: value in deg/sqrt(h), a scalar or an array (the result has its shape).
+    """
     return _times(x, _DEG / 60.0)
 
 
 def deg_per_hr(x):
-    """deg/h to rad/s: ``x * pi / 180 / 3600``."""
+    """deg/h to rad/s: ``x * pi / 180 / 3600``.
+
+    Args:
+        x: value in deg/h, a scalar or an array (the result has its shape).
+    """
     return _times(x, _DEG / 3600.0)
 
 
 def percent(x):
-    """Percent to a fraction: ``x / 100`` (scale-factor errors)."""
+    """Percent to a fraction: ``x / 100`` (scale-factor errors).
+
+    Args:
+        x: value in percent, a scalar or an array (the result has its shape).
+    """
     return _times(x, 1e-2)
 
 
 def mrad(x):
-    """Milliradian to rad: ``x * 1e-3``."""
+    """Milliradian to rad: ``x * 1e-3``.
+
+    Args:
+        x: value in mrad, a scalar or an array (the result has its shape).
+    """
     return _times(x, 1e-3)
 
 
 def lsb(full_scale: float, bits: int) -> float:
-    """Resolution of a signed ``bits``-bit converter spanning +-``full_scale``: ``2 FS / 2^bits``."""
+    """Resolution of a signed ``bits``-bit converter spanning +-``full_scale``: ``2 FS / 2^bits``.
+
+    Args:
+        full_scale: range limit, the converter spans -full_scale..+full_scale (any unit).
+        bits: converter word length.
+
+    Returns:
+        One LSB in the unit of ``full_scale``.
+    """
     return 2.0 * float(full_scale) / 2.0**bits
 
 
@@ -151,7 +199,37 @@ class SensorProfile:
 
     ``sources`` tells, per field, where the number came from ('datasheet', 'measured', 'default',
     'seed', possibly followed by detail); ``notes`` are free text. Zero switches an error off.
-    Construction validates (``ValueError`` naming the field).
+    Construction validates (``ValueError`` naming the field). Units of every number are in
+    :data:`UNITS`; accel/gyro pairs are one entry.
+
+    Attributes:
+        name: profile name (a preset's name or "custom").
+        accel_noise_density, gyro_noise_density: white noise density, (m/s^2)/sqrt(Hz) and
+            (rad/s)/sqrt(Hz); the per-sample sigma is density * sqrt(rate).
+        accel_bias_sigma, gyro_bias_sigma: turn-on bias 1-sigma per axis, m/s^2 and rad/s.
+        accel_bias_instability, gyro_bias_instability: Gauss-Markov bias 1-sigma, m/s^2 and rad/s.
+        accel_bias_tau, gyro_bias_tau: Gauss-Markov correlation time, s (> 0).
+        accel_rate_random_walk, gyro_rate_random_walk: bias random-walk density, (m/s^3)/sqrt(Hz)
+            and (rad/s^2)/sqrt(Hz).
+        accel_scale_sigma, gyro_scale_sigma: scale-factor error 1-sigma per axis, dimensionless.
+        accel_misalignment_sigma, gyro_misalignment_sigma: 1-sigma per off-diagonal element, rad.
+        accel_resolution, gyro_resolution: one LSB, m/s^2 and rad/s (0: no quantisation).
+        accel_rate_hz, gyro_rate_hz: sample rate of each stream, Hz (> 0).
+        timing_jitter: 1-sigma of each sample interval as a fraction of it (<= 0.5).
+        accel_bias_temp_coeff, gyro_bias_temp_coeff: bias change 1-sigma per axis, (m/s^2)/K and
+            (rad/s)/K.
+        accel_scale_temp_coeff, gyro_scale_temp_coeff: scale-factor change 1-sigma per axis, 1/K.
+        sources: field name -> where its number came from.
+        notes: free-text remarks.
+        accel_full_scale, gyro_full_scale: each axis is clipped to +-this, m/s^2 and rad/s
+            (0: no saturation).
+        accel_bias_fixed, gyro_bias_fixed: (3,) deterministic bias added to the drawn one, m/s^2
+            and rad/s.
+        gyro_time_offset: gyro clock's first sample after the accelerometer's (at t = 0), s.
+        output_rate_hz: common output time base, Hz (0: the faster stream's rate).
+        temperature_ref: temperature at which dT = 0, degC.
+        calibration: the correction ``measure`` applies to the data before use
+            (:func:`phonenav.characterize.apply_calibration`); None for an uncalibrated phone.
     """
 
     name: str = "custom"
@@ -548,6 +626,12 @@ def preset(name: str) -> SensorProfile:
       accel bias 40 mg, scale 1 %, misalignment 10 mrad; gyro bias 3 deg/s, scale 1 %,
       misalignment 10 mrad (sources in :func:`_uncalibrated_phone`). What ``measure`` assumes
       of a phone that has not been calibrated.
+
+    Args:
+        name: one of :data:`PRESETS`.
+
+    Raises:
+        ValueError: unknown name.
     """
     try:
         return _PRESET_BUILDERS[name]()

@@ -49,6 +49,19 @@ def sample_times(duration: float, rate_hz: float, jitter: float, rng: np.random.
     Without jitter ``offset + k / rate_hz``. With jitter each interval is
     ``(1 + jitter z_k) / rate_hz``, ``z_k ~ N(0, 1)`` iid, floored at
     ``MIN_INTERVAL_FRACTION / rate_hz`` so the clock never goes backwards.
+
+    Args:
+        duration: end of the recording, s (the last sample is at or before it).
+        rate_hz: nominal sample rate, Hz.
+        jitter: relative standard deviation of each interval (0.01 = 1 %); 0 gives a regular clock.
+        rng: random generator for the jitter (unused when ``jitter`` is 0).
+        offset: time of the first sample, s; must be below ``duration``.
+
+    Returns:
+        (N,) increasing sample times, s.
+
+    Raises:
+        ValueError: ``offset`` is not below ``duration``.
     """
     span = float(duration) - float(offset)
     if span <= 0:
