@@ -21,38 +21,7 @@ import phonenav
 
 #: Public objects that do not document every parameter yet, grouped by module; the module's owner
 #: empties its group (document the parameters under ``Args:``, then delete the names here).
-KNOWN_GAPS: set[str] = {
-    # phonenav.accuracy.budget
-    'phonenav.accuracy.budget.BudgetResult', 'phonenav.accuracy.budget.budget_studies',
-    'phonenav.accuracy.budget.format_budget', 'phonenav.accuracy.budget.run_budget',
-    # phonenav.accuracy.stats
-    'phonenav.accuracy.stats.StudyResult', 'phonenav.accuracy.stats.error_stats',
-    'phonenav.accuracy.stats.format_table',
-    # phonenav.accuracy.study
-    'phonenav.accuracy.study.match_rests', 'phonenav.accuracy.study.measure_known',
-    'phonenav.accuracy.study.run_rngs',
-    'phonenav.accuracy.study.run_size', 'phonenav.accuracy.study.run_studies',
-    'phonenav.accuracy.study.run_study', 'phonenav.accuracy.study.true_values',
-    # phonenav.cli.accuracy
-    'phonenav.cli.accuracy.build_config', 'phonenav.cli.accuracy.register', 'phonenav.cli.accuracy.run',
-    # phonenav.cli.simulate
-    'phonenav.cli.simulate.default_truth_path', 'phonenav.cli.simulate.parse_points',
-    'phonenav.cli.simulate.register', 'phonenav.cli.simulate.run', 'phonenav.cli.simulate.truth_dict',
-    # phonenav.motion.core
-    'phonenav.motion.core.Motion', 'phonenav.motion.core.bump', 'phonenav.motion.core.minjerk',
-    'phonenav.motion.core.scenario', 'phonenav.motion.core.sine_profile',
-    # phonenav.motion.scenes
-    'phonenav.motion.scenes.box', 'phonenav.motion.scenes.path', 'phonenav.motion.scenes.polygon',
-    'phonenav.motion.scenes.realistic', 'phonenav.motion.scenes.rectangle',
-    # phonenav.plots.accuracy
-    'phonenav.plots.accuracy.plot_budget', 'phonenav.plots.accuracy.plot_error_histograms',
-    'phonenav.plots.accuracy.plot_error_vs_size', 'phonenav.plots.accuracy.plot_sigma_vs_error',
-    'phonenav.plots.accuracy.save_report',
-    # phonenav.plots.characterize
-    'phonenav.plots.characterize.plot_allan', 'phonenav.plots.characterize.plot_histograms',
-    'phonenav.plots.characterize.plot_integrated_spread', 'phonenav.plots.characterize.plot_psd',
-    'phonenav.plots.characterize.plot_temperature', 'phonenav.plots.characterize.save_all',
-}
+KNOWN_GAPS: set[str] = set()
 
 _ENTRY = re.compile(r"^\s*(\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?:\([^)]*\))?\s*:")
 

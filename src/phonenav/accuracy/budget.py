@@ -95,6 +95,15 @@ def budget_studies(config: StudyConfig, sources=None, true_rests: bool = True) -
     :data:`BUDGET_TILT_DEG` if the study has none). The filter is told ``config.sensor_for_filter``.
     ``true_rests`` (default): the filter gets the true rests, so the budget shows how each source
     propagates into the dimensions, not the rest detector (which is degenerate on noise-free data).
+
+    Args:
+        config: the study to break down.
+        sources: names from :data:`BUDGET_SENSOR_SOURCES` and :data:`BUDGET_MOTION_SOURCES`
+            (None: the sensor sources active in ``config.profile`` plus every motion source).
+        true_rests: give the filter the true rests.
+
+    Raises:
+        ValueError: an unknown source name.
     """
     p = config.profile
     active = set(p.active_sources())
@@ -131,7 +140,11 @@ def budget_studies(config: StudyConfig, sources=None, true_rests: bool = True) -
 
 @dataclass
 class BudgetResult:
-    """Per source (``"none"``, each source, ``"all"``) the :class:`StudyResult` of its runs."""
+    """Per source (``"none"``, each source, ``"all"``) the :class:`StudyResult` of its runs.
+
+    Attributes:
+        results: source name -> :class:`StudyResult`, in :func:`budget_studies` order.
+    """
 
     results: dict
 
@@ -175,14 +188,26 @@ class BudgetResult:
 
 def run_budget(config: StudyConfig, workers: int | None = None, progress: bool = False,
                sources=None, true_rests: bool = True) -> BudgetResult:
-    """Run :func:`budget_studies` in one pool."""
+    """Run :func:`budget_studies` in one pool.
+
+    Args:
+        config: the study to break down.
+        workers: number of worker processes (None: all cores).
+        progress: show a progress bar on stderr.
+        sources: the sources to run (None: see :func:`budget_studies`).
+        true_rests: give the filter the true rests.
+    """
     pairs = budget_studies(config, sources, true_rests)
     res = run_studies([c for _, c in pairs], workers, progress, desc="budget runs")
     return BudgetResult({name: r for (name, _), r in zip(pairs, res)})
 
 
 def format_budget(b: BudgetResult) -> str:
-    """The printed budget: RMS error per source and quantity, the dominant source, and what ZUPTs observe."""
+    """The printed budget: RMS error per source and quantity, the dominant source, and what ZUPTs observe.
+
+    Args:
+        b: the budget's results.
+    """
     qs = QUANTITIES[b.shape]
     rms = b.rms()
     n = len(next(iter(b.results.values())).runs)

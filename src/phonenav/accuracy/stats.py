@@ -31,7 +31,12 @@ SIDES = ("length", "width", "height")
 def error_stats(errors, sigmas=None) -> dict:
     """Statistics of an error sample (NaNs dropped): ``n``, ``median_abs``, ``p95_abs``, ``rms``,
     ``mean``, ``max_abs`` and, with ``sigmas``, ``coverage_1sigma`` = mean(|e| <= sigma) and
-    ``coverage_2sigma`` = mean(|e| <= 2 sigma)."""
+    ``coverage_2sigma`` = mean(|e| <= 2 sigma).
+
+    Args:
+        errors: (N,) estimate minus truth, SI (m, m^2 or m^3).
+        sigmas: (N,) the estimates' 1-sigma, same unit (None: no coverage).
+    """
     e = np.asarray(errors, float).reshape(-1)
     s = None if sigmas is None else np.asarray(sigmas, float).reshape(-1)
     keep = np.isfinite(e) if s is None else np.isfinite(e) & np.isfinite(s)
@@ -54,7 +59,15 @@ def error_stats(errors, sigmas=None) -> dict:
 
 @dataclass
 class StudyResult:
-    """The runs of one study (records of :func:`simulate_run` / :func:`measure_run`, in index order)."""
+    """The runs of one study (records of :func:`simulate_run` / :func:`measure_run`, in index order).
+
+    Attributes:
+        config: the study (None in known-geometry mode).
+        runs: the per-run records, in index order.
+        shape: "box" or "rectangle" (default ``config.shape``, else "box").
+        mode: "simulation" or "known_geometry".
+        names: recording names (known-geometry mode), else None.
+    """
 
     config: StudyConfig | None
     runs: list
@@ -152,7 +165,12 @@ def _fmt(x, k=1.0, digits=3):
 
 
 def format_table(result: StudyResult, title: str | None = None) -> str:
-    """The accuracy table: per quantity median |e|, p95 |e|, RMS, mean and sigma coverage."""
+    """The accuracy table: per quantity median |e|, p95 |e|, RMS, mean and sigma coverage.
+
+    Args:
+        result: the study's runs.
+        title: first line of the table (None or empty: no title line).
+    """
     lines = []
     if title:
         lines.append(title)

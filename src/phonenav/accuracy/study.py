@@ -125,7 +125,15 @@ class StudyConfig:
 
 
 def run_rngs(seed: int, index: int) -> dict:
-    """The generators of run ``index``: child ``index`` of ``SeedSequence(seed)``, split three ways."""
+    """The generators of run ``index``: child ``index`` of ``SeedSequence(seed)``, split four ways.
+
+    Args:
+        seed: the study's seed.
+        index: the run number.
+
+    Returns:
+        Independent generators under "size", "motion", "sensor" and "calibration".
+    """
     ss = np.random.SeedSequence(int(seed), spawn_key=(int(index),))
     size, motion, sensor, calibration = ss.spawn(4)
     return {"size": np.random.default_rng(size), "motion": np.random.default_rng(motion),
@@ -133,7 +141,12 @@ def run_rngs(seed: int, index: int) -> dict:
 
 
 def run_size(config: StudyConfig, rng: np.random.Generator) -> tuple:
-    """The true (L, W[, H]) of a run, m: ``config.size`` or U(size_range) per side."""
+    """The true (L, W[, H]) of a run, m: ``config.size`` or U(size_range) per side.
+
+    Args:
+        config: the study (its ``shape``, ``size`` and ``size_range``).
+        rng: the run's "size" generator (unused without ``size_range``).
+    """
     n = 3 if config.shape == "box" else 2
     if config.size_range is None:
         return tuple(float(s) for s in config.size[:n])
@@ -159,7 +172,12 @@ def build_run(config: StudyConfig, index: int):
 
 
 def true_values(shape: str, size) -> dict:
-    """True length, width, (height), area, (volume) of a cuboid of ``size`` (m, m^2, m^3)."""
+    """True length, width, (height), area, (volume) of a cuboid of ``size`` (m, m^2, m^3).
+
+    Args:
+        shape: "box" (adds height and volume) or "rectangle".
+        size: (L, W[, H]) sides, m.
+    """
     L, W = float(size[0]), float(size[1])
     out = {"length": L, "width": W, "area": L * W}
     if shape == "box":
@@ -173,7 +191,14 @@ def true_values(shape: str, size) -> dict:
 
 
 def match_rests(true_rests, detected_rests) -> tuple[int, int, int]:
-    """``(paired, missed, invented)``: intervals (K, 2) s paired when they overlap by > half the shorter."""
+    """``(paired, missed, invented)``: intervals paired when they overlap by > half the shorter.
+
+    Pairs are taken greedily, largest overlap first, each interval used once.
+
+    Args:
+        true_rests: (K, 2) true rest intervals ``[t_start, t_end]``, s.
+        detected_rests: (J, 2) detected rest intervals, s.
+    """
     T = np.asarray(true_rests, float).reshape(-1, 2)
     D = np.asarray(detected_rests, float).reshape(-1, 2)
     if len(T) == 0 or len(D) == 0:
@@ -376,6 +401,13 @@ def run_studies(configs, workers: int | None = None, progress: bool = False, des
     """Run every study of ``configs`` (one shared pool of ``workers`` processes); a list of :class:`StudyResult`.
 
     Results are ordered by run index whatever the worker count or finishing order.
+
+    Args:
+        configs: iterable of :class:`StudyConfig`.
+        workers: number of worker processes (None: :func:`default_workers`; capped at the
+            number of runs).
+        progress: show a tqdm progress bar on stderr.
+        desc: label of the progress bar.
     """
     configs = list(configs)
     jobs = [(ci, i) for ci, c in enumerate(configs) for i in range(int(c.n_runs))]
@@ -411,7 +443,14 @@ def run_studies(configs, workers: int | None = None, progress: bool = False, des
 
 
 def run_study(config: StudyConfig, workers: int | None = None, progress: bool = False) -> "StudyResult":
-    """Run one Monte Carlo study (see :func:`run_studies`)."""
+    """Run one Monte Carlo study (see :func:`run_studies`).
+
+    Args:
+        config: the study.
+        workers: number of worker processes (None: :func:`default_workers`; capped at the
+            number of runs).
+        progress: show a tqdm progress bar on stderr.
+    """
     return run_studies([config], workers, progress)[0]
 
 
@@ -424,6 +463,16 @@ def measure_known(imus, size, shape: str | None = None, profile=None, names=None
 
     ``shape`` defaults to "box" for three sizes, "rectangle" for two. ``profile`` is what the filter
     is told (default the ``smartphone`` preset). Rests missed/invented come from the rest count only.
+
+    Args:
+        imus: iterable of :class:`phonenav.data.ImuData` recordings of the object.
+        size: true (L, W[, H]), m.
+        shape: "box" or "rectangle" (None: from the number of sides).
+        profile: the sensor profile the filter and rest detector are told.
+        names: recording names for the table (None: numbered).
+
+    Raises:
+        ValueError: unsupported shape or too few sides.
     """
     size = tuple(float(s) for s in size)
     shape = shape or ("box" if len(size) >= 3 else "rectangle")

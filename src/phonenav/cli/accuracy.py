@@ -22,6 +22,11 @@ import numpy as np
 
 
 def register(sub) -> None:
+    """Add the ``accuracy`` subcommand and its options.
+
+    Args:
+        sub: the ``argparse`` subparsers object of the ``phonenav`` parser.
+    """
     from .common import add_reader_options
 
     p = sub.add_parser(
@@ -85,7 +90,11 @@ def _range(name, v, lo_ok=0.0):
 
 
 def build_config(args):
-    """The :class:`~phonenav.accuracy.StudyConfig` the arguments ask for (UsageError if inconsistent)."""
+    """The :class:`~phonenav.accuracy.StudyConfig` the arguments ask for (UsageError if inconsistent).
+
+    Args:
+        args: the parsed ``argparse`` namespace of ``accuracy``.
+    """
     from ..accuracy import StudyConfig
     from ..artefacts import parse_artefacts
     from .main import UsageError
@@ -167,6 +176,16 @@ def _title(cfg) -> str:
 
 
 def run(args) -> int:
+    """Run the Monte Carlo study (optionally its error budget) or the known-geometry mode
+    (``--truth L W [H]`` with recordings), print the table and write the JSON / report asked for.
+
+    Args:
+        args: the parsed ``argparse`` namespace of ``accuracy``.
+
+    Returns:
+        Exit code: 0, or 1 when a recording of ``--truth`` could not be measured (bad input raises
+        ``UsageError``, exit 2).
+    """
     from .. import accuracy
     from .common import protect_outputs
     from .main import UsageError

@@ -20,6 +20,11 @@ from ..shapes import NAMES
 
 
 def register(sub) -> None:
+    """Add the ``simulate`` subcommand and its options.
+
+    Args:
+        sub: the ``argparse`` subparsers object of the ``phonenav`` parser.
+    """
     p = sub.add_parser("simulate", help="simulate a measuring run as a phone recording (+ truth.json)",
                        description="Simulate resting a phone on the corners of a shape and write the IMU "
                                    "data as a phone app would export it, with the truth next to it.")
@@ -47,6 +52,17 @@ def register(sub) -> None:
 
 
 def parse_points(text: str) -> np.ndarray:
+    """The corners of ``--points``: ``'x,y[,z];x,y[,z];...'`` in metres, z = 0 when left out.
+
+    Args:
+        text: the option's value.
+
+    Returns:
+        (K, 3) points, m.
+
+    Raises:
+        UsageError: a point that is not 2 or 3 numbers.
+    """
     from .main import UsageError
 
     try:
@@ -60,7 +76,19 @@ def parse_points(text: str) -> np.ndarray:
 
 
 def truth_dict(motion, shape: str) -> dict:
-    """True corners, sides and dimensions in the keys of the ``measure`` JSON, plus rest times."""
+    """True corners, sides and dimensions in the keys of the ``measure`` JSON, plus rest times.
+
+    Corners are the contact points (the waypoints, not the IMU's positions, when the motion has a
+    lever arm).
+
+    Args:
+        motion: the simulated :class:`phonenav.motion.Motion`.
+        shape: rectangle, box, polygon or path (which dimensions are filled in).
+
+    Returns:
+        JSON-able dict: ``corners_m`` (K, 3), ``sides_m`` (K-1,), ``length_m`` ... ``volume_m3``
+        (None where the shape has none), ``rests_s`` (K, 2).
+    """
     C = np.asarray(motion.meta.get("contact_points", motion.corners), float)
     if len(C) != len(motion.corners):  # zero-length rests are no corners
         C = np.asarray(motion.corners, float)
@@ -105,6 +133,11 @@ def simulate_run(shape: str, size, profile, seed: int, points=None, lever_arm=No
 
 
 def default_truth_path(out: str) -> str:
+    """Where the truth JSON goes by default: ``out`` without a .zip/.csv extension + ``.truth.json``.
+
+    Args:
+        out: the recording path (a file or a folder).
+    """
     base = out.rstrip("/\\")
     root, ext = os.path.splitext(base)
     return (root if ext.lower() in (".zip", ".csv") else base) + ".truth.json"
@@ -183,6 +216,14 @@ def _calibration_run(args, profile, artefacts):
 
 
 def run(args) -> int:
+    """Simulate the run the arguments ask for, write the recording and its truth.
+
+    Args:
+        args: the parsed ``argparse`` namespace of ``simulate``.
+
+    Returns:
+        Exit code 0 (bad input raises ``UsageError``, exit 2).
+    """
     from ..artefacts import parse_artefacts
     from .main import UsageError
     from .common import load_profile, protect_outputs

@@ -63,7 +63,14 @@ class Truth:
 
 
 def minjerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Minimum-jerk ``s = 10u^3 - 15u^4 + 6u^5`` and its first two derivatives in u."""
+    """Minimum-jerk ``s = 10u^3 - 15u^4 + 6u^5`` and its first two derivatives in u.
+
+    Args:
+        u: normalised time ``(t - t0) / T`` of the move, any shape, in [0, 1].
+
+    Returns:
+        ``(s, ds/du, d2s/du2)``, each shaped like ``u``.
+    """
     u = np.asarray(u, dtype=float)
     u2 = u * u
     s = u2 * u * (10.0 + u * (-15.0 + 6.0 * u))
@@ -73,14 +80,28 @@ def minjerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def sine_profile(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Seed ch. 5 profile ``s = u - sin(2 pi u)/(2 pi)`` (one period of ``a = f sin(w t)``), derivatives in u."""
+    """Seed ch. 5 profile ``s = u - sin(2 pi u)/(2 pi)`` (one period of ``a = f sin(w t)``).
+
+    Args:
+        u: normalised time ``(t - t0) / T`` of the move, any shape, in [0, 1].
+
+    Returns:
+        ``(s, ds/du, d2s/du2)``, each shaped like ``u``.
+    """
     u = np.asarray(u, dtype=float)
     x = 2.0 * np.pi * u
     return u - np.sin(x) / (2.0 * np.pi), 1.0 - np.cos(x), 2.0 * np.pi * np.sin(x)
 
 
 def bump(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``b = 64 u^3 (1-u)^3`` (peak 1 at u = 1/2; b, b', b'' zero at both ends) and derivatives in u."""
+    """``b = 64 u^3 (1-u)^3`` (peak 1 at u = 1/2; b, b', b'' zero at both ends).
+
+    Args:
+        u: normalised time ``(t - t0) / T`` of the move, any shape, in [0, 1].
+
+    Returns:
+        ``(b, db/du, d2b/du2)``, each shaped like ``u``.
+    """
     u = np.asarray(u, dtype=float)
     q = u * (1.0 - u)
     b = 64.0 * q**3
@@ -116,6 +137,23 @@ def _durations(x, n: int, name: str, positive: bool) -> np.ndarray:
 
 class Motion:
     """Continuous-time rest-move-rest motion; evaluate with :meth:`sample` or :meth:`truth`.
+
+    Usually built by :func:`scenario`, which maps scene-frame inputs to these n-frame ones.
+
+    Args:
+        waypoints: (K, 3) rest positions in n, m, K >= 2.
+        move_durations: scalar or (K-1,) duration of each move, s, > 0.
+        rest_durations: scalar or (K,) duration of each rest, s, >= 0 (0: a stop, not a rest).
+        profile: "minjerk" or "sine", the move profile ``s(u)`` of position and heading.
+        headings: (K,) heading ``psi`` at each waypoint, rad (default all 0).
+        wobble: (3,) or (K-1, 3) roll/pitch/yaw amplitude of the hand wobble per move, rad.
+        wobble_cycles: scalar, (3,) or (K-1, 3) wobble cycles per move.
+        wobble_phase: scalar, (3,) or (K-1, 3) wobble phase ``phi``, rad.
+        bulge: (3,) or (K-1, 3) mid-move offset of the path from the straight line, n, m.
+        R_tilt: (3, 3) rotation of the table in n (default identity).
+        R_0: (3, 3) phone attitude on the table at heading 0 (default identity).
+        rate_hz: default sample rate of :meth:`truth`, Hz.
+        meta: extra metadata copied into :attr:`meta`.
 
     Attributes:
         duration: end of the last rest, s (the motion starts at t = 0).
@@ -269,8 +307,9 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
 
     Args:
         waypoints: (K, 3) rest positions in the scene (table) frame, m.
-        move_durations: scalar or (K-1,) s, > 0. rest_durations: scalar or (K,) s, >= 0
-            (a zero-length rest is a stop, not a rest: it is left out of ``rests``/``corners``).
+        move_durations: scalar or (K-1,) duration of each move, s, > 0.
+        rest_durations: scalar or (K,) duration of each rest, s, >= 0 (a zero-length rest is a
+            stop, not a rest: it is left out of ``rests``/``corners``).
         profile: "minjerk" or "sine" (seed ch. 5), for position and heading.
         heading_changes: scalar or (K-1,) rad; yaw about the table normal gained during each move.
         wobble: (3,) or (K-1, 3) rad; roll/pitch/yaw amplitude ``A`` of the hand wobble
@@ -284,6 +323,13 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
             corner of the phone) to the IMU. The IMU then rests at ``w_k + R_nb,k @ lever_arm``, so a
             heading change between rests moves it off the waypoint; ``meta["contact_points"]``
             keeps the waypoints in n and ``corners`` are the IMU's positions.
+        wobble_cycles: scalar, (3,) or (K-1, 3): cycles ``c`` of the wobble per move.
+        wobble_phase: scalar, (3,) or (K-1, 3) rad: wobble phase ``phi``.
+        rate_hz: default sample rate of :meth:`Motion.truth`, Hz.
+        meta: extra metadata merged into :attr:`Motion.meta`.
+
+    Returns:
+        The motion, in n (level ENU).
     """
     W = np.asarray(waypoints, dtype=float)
     if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2:

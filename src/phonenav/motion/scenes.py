@@ -46,13 +46,28 @@ def _shape(W, shape, kw):
 
 
 def rectangle(L: float, W: float, **kw) -> Motion:
-    """Rests at A=(0,0,0), B=(L,0,0), C=(L,W,0), D=(0,W,0), A: 5 rests. ``kw`` -> :func:`scenario`."""
+    """Rests at A=(0,0,0), B=(L,0,0), C=(L,W,0), D=(0,W,0), A: 5 rests.
+
+    Args:
+        L: side along x, m.
+        W: side along y, m.
+        **kw: further :func:`~phonenav.motion.core.scenario` arguments (durations, profile,
+            wobble, ...); ``meta`` is merged with the shape's.
+    """
     pts = [[0, 0, 0], [L, 0, 0], [L, W, 0], [0, W, 0], [0, 0, 0]]
     return _shape(pts, {"shape": "rectangle", "size": [float(L), float(W)]}, kw)
 
 
 def box(L: float, W: float, H: float, **kw) -> Motion:
-    """Top face A, B, C, D, A as :func:`rectangle`, then down to A'=(0,0,-H): 6 rests."""
+    """Top face A, B, C, D, A as :func:`rectangle`, then down to A'=(0,0,-H): 6 rests.
+
+    Args:
+        L: side along x, m.
+        W: side along y, m.
+        H: height, m (the last move goes down by H along -z).
+        **kw: further :func:`~phonenav.motion.core.scenario` arguments (durations, profile,
+            wobble, ...); ``meta`` is merged with the shape's.
+    """
     pts = [[0, 0, 0], [L, 0, 0], [L, W, 0], [0, W, 0], [0, 0, 0], [0, 0, -H]]
     return _shape(pts, {"shape": "box", "size": [float(L), float(W), float(H)]}, kw)
 
@@ -65,7 +80,13 @@ def _points3(points) -> np.ndarray:
 
 
 def polygon(points, **kw) -> Motion:
-    """Rests on each of the (K, 2|3) points in turn and back on the first: K + 1 rests."""
+    """Rests on each of the (K, 2|3) points in turn and back on the first: K + 1 rests.
+
+    Args:
+        points: (K, 2) or (K, 3) corners in the scene frame, m, K >= 3 (z = 0 when 2 columns).
+        **kw: further :func:`~phonenav.motion.core.scenario` arguments (durations, profile,
+            wobble, ...); ``meta`` is merged with the shape's.
+    """
     P = _points3(points)
     if len(P) < 3:
         raise ValueError(f"polygon: need at least 3 points, got {len(P)}")
@@ -73,7 +94,13 @@ def polygon(points, **kw) -> Motion:
 
 
 def path(points, **kw) -> Motion:
-    """Rests on each of the (K, 2|3) points in order (a measuring tape): K rests."""
+    """Rests on each of the (K, 2|3) points in order (a measuring tape): K rests.
+
+    Args:
+        points: (K, 2) or (K, 3) rest positions in the scene frame, m (z = 0 when 2 columns).
+        **kw: further :func:`~phonenav.motion.core.scenario` arguments (durations, profile,
+            wobble, ...); ``meta`` is merged with the shape's.
+    """
     P = _points3(points)
     return _shape(P, {"shape": "path", "points": P.tolist()}, kw)
 
@@ -98,6 +125,31 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
     hand holding the phone on each corner, plus a drift of ``drift_m`` m per rest (None / 0: the
     phone lies still); ``clack_lift_m`` > 0: the phone is lifted that far and dropped onto each
     corner with an impact of ``clack_peak_g`` g0.
+
+    Args:
+        shape: "rectangle", "box", "polygon" or "path".
+        size: (L, W) or (L, W, H) sides for rectangle/box, m.
+        rng: numpy Generator or int seed (required) from which everything is drawn.
+        points: (K, 2|3) corners for polygon/path, scene frame, m.
+        move_range: (lo, hi) move duration, s.
+        rest_range: (lo, hi) rest duration, s.
+        wobble_deg: (lo, hi) wobble amplitude per move and axis, deg.
+        wobble_cycles: (lo, hi) wobble cycles per move.
+        heading_deg: largest heading change per move, deg.
+        bulge_side_m: (lo, hi) sideways mid-move offset of the path, m.
+        bulge_up_m: (lo, hi) upward mid-move offset (horizontal moves), m.
+        tilt_deg: largest table roll/pitch, deg (0: level).
+        lever_arm: (3,) contact point to IMU, body frame, m (None: the IMU touches the corners).
+        rate_hz: default sample rate of :meth:`Motion.truth`, Hz.
+        tremor_m: (lo, hi) tremor amplitude at the rests, m (None: no tremor).
+        tremor_hz: (lo, hi) tremor frequency, Hz.
+        drift_m: slow hand drift per rest, m (0: none).
+        clack_lift_m: lift before each drop onto a corner, m (0: no clack).
+        clack_peak_g: peak of each clack's impact, in g0 (9.80665 m/s^2).
+
+    Raises:
+        TypeError: no ``rng``.
+        ValueError: unknown shape, or a size/points that do not fit it.
     """
     if rng is None:
         raise TypeError("realistic: pass a numpy Generator (or an int seed) as rng")

@@ -15,7 +15,15 @@ from ..accuracy import DISPLAY, SIDES
 
 
 def plot_error_histograms(result, title: str | None = None):
-    """One histogram per quantity of ``e = measured - true`` (display units), with +-RMS marked."""
+    """One histogram per quantity of ``e = measured - true`` (display units), with +-RMS marked.
+
+    Args:
+        result: the study's :class:`phonenav.accuracy.StudyResult`.
+        title: figure title (None: a default naming the plot).
+
+    Returns:
+        The matplotlib figure.
+    """
     qs = list(result.quantities)
     fig, axes = plt.subplots(1, len(qs), figsize=(3.6 * len(qs), 3.4), squeeze=False)
     for ax, q in zip(axes[0], qs):
@@ -38,7 +46,16 @@ def plot_error_histograms(result, title: str | None = None):
 
 def plot_error_vs_size(result, title: str | None = None, bins: int = 8):
     """Side error (mm) against true side length (m), all sides pooled; per length bin the RMS error
-    and the RMS reported sigma, both as +-2 bands."""
+    and the RMS reported sigma, both as +-2 bands.
+
+    Args:
+        result: the study's :class:`phonenav.accuracy.StudyResult`.
+        title: figure title (None: a default naming the plot).
+        bins: number of true-length bins.
+
+    Returns:
+        The matplotlib figure.
+    """
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for q, mk in zip(SIDES, "o^s"):
         if q not in result.quantities:
@@ -67,7 +84,15 @@ def plot_error_vs_size(result, title: str | None = None, bins: int = 8):
 
 
 def plot_sigma_vs_error(result, title: str | None = None):
-    """Reported 1-sigma against actual |error| per quantity, log-log, with |e| = sigma and 2 sigma lines."""
+    """Reported 1-sigma against actual |error| per quantity, log-log, with |e| = sigma and 2 sigma lines.
+
+    Args:
+        result: the study's :class:`phonenav.accuracy.StudyResult`.
+        title: figure title (None: a default naming the plot).
+
+    Returns:
+        The matplotlib figure.
+    """
     qs = list(result.quantities)
     fig, axes = plt.subplots(1, len(qs), figsize=(3.6 * len(qs), 3.6), squeeze=False)
     for ax, q in zip(axes[0], qs):
@@ -94,7 +119,15 @@ def plot_sigma_vs_error(result, title: str | None = None):
 
 
 def plot_budget(budget, title: str | None = None):
-    """Bar chart: RMS error of each dimension with one error source on (log scale)."""
+    """Bar chart: RMS error of each dimension with one error source on (log scale).
+
+    Args:
+        budget: the :class:`phonenav.accuracy.BudgetResult`.
+        title: figure title (None: a default naming the plot).
+
+    Returns:
+        The matplotlib figure.
+    """
     qs = [q for q in budget.results[next(iter(budget.results))].quantities]
     rms = budget.rms()
     names = list(budget.results)
@@ -113,7 +146,14 @@ def plot_budget(budget, title: str | None = None):
 
 
 def save_report(result, out_dir: str, budget=None, title: str | None = None) -> list:
-    """Write the study's figures (and the budget's, if given) as PNG into ``out_dir``; the paths."""
+    """Write the study's figures (and the budget's, if given) as PNG into ``out_dir``; the paths.
+
+    Args:
+        result: the study's :class:`phonenav.accuracy.StudyResult`.
+        out_dir: folder to write into (created if missing).
+        budget: a :class:`phonenav.accuracy.BudgetResult` to plot too (None: none).
+        title: title of the error histograms (None: a default).
+    """
     os.makedirs(out_dir, exist_ok=True)
     figs = {"errors_histogram.png": plot_error_histograms(result, title),
             "error_vs_side.png": plot_error_vs_size(result),

@@ -20,7 +20,15 @@ _SENSORS = (("accel", "accelerometer", "m/s$^2$"), ("gyro", "gyroscope", "rad/s"
 
 def plot_allan(char: Characterization, path=None):
     """Overlapping Allan deviation per axis with 68 % bands, the -1/2 white line (N at 1 s),
-    the bias-instability floor 0.664 B, the +1/2 rate-random-walk line and the white + GM fit."""
+    the bias-instability floor 0.664 B, the +1/2 rate-random-walk line and the white + GM fit.
+
+    Args:
+        char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
+        path: PNG file to save to (None: not saved).
+
+    Returns:
+        The matplotlib figure.
+    """
     fig, axs = plt.subplots(1, 2, figsize=(13, 5))
     for ax, (key, title, unit) in zip(axs, _SENSORS):
         s = getattr(char, key)
@@ -48,7 +56,16 @@ def plot_allan(char: Characterization, path=None):
 
 def plot_psd(imu, char: Characterization, path=None):
     """Amplitude spectral density per axis (Welch, two-sided level so white noise reads N),
-    with the fitted white-noise density as a horizontal line."""
+    with the fitted white-noise density as a horizontal line.
+
+    Args:
+        imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
+        char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
+        path: PNG file to save to (None: not saved).
+
+    Returns:
+        The matplotlib figure.
+    """
     fs = imu.rate_hz
     nper = int(min(len(imu), max(256, 2 ** int(np.log2(fs * 100)))))
     fig, axs = plt.subplots(1, 2, figsize=(13, 5))
@@ -78,7 +95,16 @@ def _bins(x: np.ndarray, mean: float, n: int = 80):
 
 
 def plot_histograms(imu, char: Characterization, path=None):
-    """Histograms of each axis about its mean, with the Gaussian of the same std."""
+    """Histograms of each axis about its mean, with the Gaussian of the same std.
+
+    Args:
+        imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
+        char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
+        path: PNG file to save to (None: not saved).
+
+    Returns:
+        The matplotlib figure.
+    """
     fig, axs = plt.subplots(2, 3, figsize=(13, 6.5))
     for row, (key, title, unit) in enumerate(_SENSORS):
         y = getattr(imu, key)
@@ -101,7 +127,17 @@ def plot_histograms(imu, char: Characterization, path=None):
 def plot_integrated_spread(spread: dict, char: Characterization, path=None):
     """The seed's experiment: spread (std over windows) of the integrated resting signal, velocity
     from the accelerometer and angle from the gyro, against the random-walk law N sqrt(t) (dotted)
-    and the full fitted model with the bias instability (solid)."""
+    and the full fitted model with the bias instability (solid).
+
+    Args:
+        spread: :func:`phonenav.characterize.integrated_spread` output: ``t`` (M,) s and the
+            (M, 3) velocity (m/s) and angle (rad) spreads.
+        char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
+        path: PNG file to save to (None: not saved).
+
+    Returns:
+        The matplotlib figure.
+    """
     t = spread["t"]
     fig, axs = plt.subplots(1, 2, figsize=(13, 5))
     for ax, key, s, lab, unit in (
@@ -125,7 +161,16 @@ def plot_integrated_spread(spread: dict, char: Characterization, path=None):
 
 def plot_temperature(imu, char: Characterization, path=None):
     """Window-mean bias against temperature per axis with the fitted line (None without a
-    temperature channel)."""
+    temperature channel).
+
+    Args:
+        imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
+        char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
+        path: PNG file to save to (None: not saved).
+
+    Returns:
+        The matplotlib figure, or None when ``imu`` has no temperature.
+    """
     tf = char.temperature
     if tf is None or imu.temperature is None:
         return None
@@ -150,7 +195,14 @@ def plot_temperature(imu, char: Characterization, path=None):
 
 
 def save_all(imu, char: Characterization, spread: dict | None, outdir) -> list[str]:
-    """Write every figure into ``outdir``; returns the paths written."""
+    """Write every figure into ``outdir``; returns the paths written.
+
+    Args:
+        imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
+        char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
+        spread: :func:`phonenav.characterize.integrated_spread` output (None: that figure is skipped).
+        outdir: folder to write the PNGs into.
+    """
     out = []
     for name, fn in (
         ("allan.png", lambda p: plot_allan(char, p)),
