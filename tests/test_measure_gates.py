@@ -136,3 +136,24 @@ def test_noise_far_above_the_profile_is_unreliable():
         codes[k] = set(m.codes)
     assert "noise-above-profile" in codes[2.0] and "noise-far-above-profile" not in codes[2.0]
     assert "noise-far-above-profile" in codes[8.0]
+
+
+def test_local_gravity_from_the_rests_or_given():
+    from phonenav.frames import local_gravity
+    from phonenav.imu import preset, simulate_imu
+    from phonenav.measure import MeasureConfig, measure, rests_gravity
+    from phonenav.motion import realistic
+
+    rng = np.random.default_rng(5)
+    mot = realistic("box", (0.4, 0.3, 0.2), rng)
+    imu = simulate_imu(mot, preset("smartphone"), rng)
+    res = measure(imu, "box", MeasureConfig(profile="smartphone"))
+    g = rests_gravity(res.recording, res.rests.zupt_rests)
+    assert g == pytest.approx(9.81, abs=0.1)  # the simulated 9.81 plus the vertical bias (a few mg)
+    same = measure(imu, "box", MeasureConfig(profile="smartphone", gravity=g))
+    assert same.height == res.height and same.length == res.length  # the default is the rests' own g
+    given = measure(imu, "box", MeasureConfig(profile="smartphone", gravity=local_gravity(60.0, 100.0)))
+    # a 0.1 % different g is taken up by the vertical accelerometer bias: the box barely moves
+    assert abs(given.height - res.height) < 0.5 * res.height_sigma
+    with pytest.raises(ValueError, match="9.7-9.9"):
+        MeasureConfig(gravity=98.1)

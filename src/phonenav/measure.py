@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .data import ImuData, Notice, RecordingError
+from .frames import GRAVITY
 from .geometry import ShapeFit, measure_corners, sensor_error_covariance, sensor_error_note
 from .shapes import NAMES, Shape, ShapeError, get_shape
 
@@ -83,6 +84,10 @@ class MeasureConfig:
         time_align: estimate the accelerometer-gyro time offset (:mod:`phonenav.timealign`), shift
             the gyro by it before anything else when it is significant, and add the corners'
             covariance from its sigma.
+        gravity: local gravity, m/s^2 (e.g. :func:`phonenav.frames.local_gravity` of the site's
+            latitude and height). None: the rests' own specific force, ``|mean f|`` over each rest
+            averaged over the rests (the calibrated data's; a tremor averages out of the mean). A
+            given ``filter`` keeps its own ``g`` unless this is set.
     """
 
     shape: str = "box"
@@ -107,6 +112,7 @@ class MeasureConfig:
     max_heading_turn_deg: float = 90.0
     path_bend_m: float = 0.05
     time_align: bool = True
+    gravity: float | None = None
 
     def __post_init__(self):
         get_shape(self.shape)
@@ -126,6 +132,8 @@ class MeasureConfig:
             object.__setattr__(self, "lever_arm", arm)
         if not (math.isfinite(self.placement_sigma) and 0.0 <= self.placement_sigma < 0.1):
             raise ValueError(f"placement sigma {self.placement_sigma:g}: give metres, from 0 to 0.1")
+        if self.gravity is not None and not (math.isfinite(self.gravity) and 9.7 <= self.gravity <= 9.9):
+            raise ValueError(f"gravity {self.gravity:g} m/s^2: local gravity on Earth is 9.7-9.9 m/s^2")
 
 
 @dataclass
@@ -277,6 +285,26 @@ def heading_spread(R_nb: np.ndarray) -> float:
     x = np.asarray(R_nb, float)[:, :2, 0]
     yaw = np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
     return float(np.max(np.abs(yaw - yaw[0]))) if len(yaw) else 0.0
+
+
+def rests_gravity(imu: ImuData, rests) -> float:
+    """Local gravity (m/s^2) from the recording itself: ``|mean f|`` over each rest, averaged
+    over the rests with their durations as weights.
+
+    At rest ``f = -R_bn g_n``, so ``|f| = g`` up to the accelerometer's residual bias and scale
+    along the vertical, which the filter's bias state takes up as long as the phone keeps its
+    attitude; a hand's tremor averages out of the mean vector.
+
+    Args:
+        imu: the (calibrated) recording.
+        rests: rests with ``i_start``/``i_end`` sample indices.
+    """
+    g = [(np.linalg.norm(imu.accel[r.i_start:r.i_end].mean(axis=0)), r.i_end - r.i_start)
+         for r in rests if r.i_end > r.i_start]
+    if not g:
+        return GRAVITY
+    values, weights = np.array(g).T
+    return float(np.average(values, weights=weights))
 
 
 def _profile(spec):
@@ -500,8 +528,11 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
         raise
     # the scale/misalignment errors are added after the filter as one correlated draw per
     # recording; the filter's white-noise stand-in for them would count them twice
-    filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable)
     zupt = list(found.zupt_rests)
+    filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable,
+                                                  g=rests_gravity(imu, zupt) if config.gravity is None else config.gravity)
+    if config.filter is not None and config.gravity is not None:
+        filter_config = replace(filter_config, g=config.gravity)
     sol = run_filter(imu, zupt, profile, config=filter_config, smooth=True, progress=progress,
                      zupt_sigma=found.zupt_sigma, impacts=found.impacts, zupt_velocity=found.zupt_velocity)
     R_nb = sol.R  # computed once: (N, 3, 3)

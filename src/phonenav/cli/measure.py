@@ -45,6 +45,10 @@ def register(sub) -> None:
                         "(x right, y up the screen, z out of it); corrects corners for heading changes")
     p.add_argument("--placement-sigma", type=float, default=0.0, metavar="M",
                    help="1-sigma of placing the phone on each corner by hand, m (default 0; e.g. 0.001)")
+    g = p.add_argument_group("local gravity (default: the rests' own |f|)")
+    g.add_argument("--latitude", type=float, metavar="DEG", help="geodetic latitude of the site, deg (WGS-84 normal gravity)")
+    g.add_argument("--height", type=float, metavar="M", help="height above sea level, m (free-air correction; default 0)")
+    g.add_argument("--g", type=float, metavar="M/S2", help="local gravity itself, m/s^2")
     add_reader_options(p)
     p.set_defaults(func=run)
 
@@ -78,7 +82,7 @@ class _Progress:
 
 
 def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, progress: bool | None = None,
-                 read_options=None, lever_arm=None, placement_sigma: float = 0.0):
+                 read_options=None, lever_arm=None, placement_sigma: float = 0.0, gravity: float | None = None):
     """:func:`phonenav.measure.measure` of ``path`` with a progress bar on a terminal for long recordings.
 
     Args:
@@ -90,6 +94,7 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
         read_options: further reader options (:class:`phonenav.io.ReadOptions`).
         lever_arm: (3,) m, phone axes, or None.
         placement_sigma: corner-placement 1-sigma, m.
+        gravity: local gravity, m/s^2 (None: the rests' own ``|f|``).
     """
     from ..io import ReadOptions, read_recording
     from ..measure import MeasureConfig, measure
@@ -103,7 +108,7 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
         options = options.with_(rate_hz=rate_hz)
     try:
         config = MeasureConfig(shape=shape, profile=profile, lever_arm=lever_arm, placement_sigma=placement_sigma,
-                               read=options)
+                               read=options, gravity=gravity)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     imu = read_recording(path, options)
@@ -129,8 +134,11 @@ def run(args) -> int:
 
     protect_outputs(args, ("recording", "profile"), ("json", "report"))
     profile = load_profile(args.profile)
+    from .numbers import gravity_from_args
+
+    gravity, _ = gravity_from_args(args)
     m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args),
-                     lever_arm=args.lever_arm, placement_sigma=args.placement_sigma)
+                     lever_arm=args.lever_arm, placement_sigma=args.placement_sigma, gravity=gravity)
     print(m.summary())
     if args.json:
         write_json(args.json, m.to_json())
