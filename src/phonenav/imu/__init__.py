@@ -9,8 +9,8 @@
 from .artefacts import (StreamArtefacts, butterworth2, clump_stamps, dropout_windows, lowpass,
                         lowpass_group_delay)
 from .errors import TrueErrors, draw_errors, gauss_markov, random_walk
-from .profiles import (CALIBRATION_KEYS, MAX_TIMING_JITTER, PRESETS, SOURCES, UNITS, SensorProfile, deg_per_hr, deg_per_rthr,
-                       dps, dps_per_rthz, lsb, mg, mps_per_rthr, mrad, percent, preset, ug, ug_per_rthz)
+from .datasheet import deg_per_hr, deg_per_rthr, dps, dps_per_rthz, lsb, mg, mps_per_rthr, mrad, percent, ug, ug_per_rthz
+from .profiles import CALIBRATION_KEYS, MAX_TIMING_JITTER, PRESETS, SOURCES, UNITS, SensorProfile, preset
 from .simulate import (MIN_INTERVAL_FRACTION, RawStreams, SimTruth, Simulation, sample_times, simulate,
                        simulate_imu)
 
