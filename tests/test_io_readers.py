@@ -755,3 +755,22 @@ def test_a_lone_sensor_file_points_to_an_invocation_that_works(tmp_path, capsys)
     assert len(err) == 1 and "pass the folder that holds both" in err[0]
     d = read_recording(tmp_path)  # what the message says to do works
     assert len(d) == t.size and d.accel[:, 2].mean() == pytest.approx(9.81, abs=0.01)
+
+
+def test_research_logger_start_time_from_record_properties(tmp_path, capsys):
+    from phonenav.cli.main import main
+
+    rng = np.random.default_rng(8)
+    fs, n = 100.0, 60100  # a bit over the 10 minutes characterize needs
+    t = np.arange(n) / fs - 0.5  # times before StartTime are allowed
+    acc = np.array([0.0, 0.0, 9.81]) + 2e-3 * rng.standard_normal((n, 3))
+    gyr = 1e-4 * rng.standard_normal((n, 3))
+    np.savetxt(tmp_path / "accelerometer.txt", np.column_stack([t, acc]), fmt="%.9g")
+    np.savetxt(tmp_path / "gyroscope.txt", np.column_stack([t, gyr, np.zeros((n, 3))]), fmt="%.9g")  # 7 columns
+    (tmp_path / "record.properties").write_text("[Device]\nModel=Pixel\n\n[Time]\nStartTime=1700000000.25\n")
+    d = read_recording(tmp_path)
+    assert d.meta["start_time_unix"] == pytest.approx(1700000000.25)
+    assert main(["characterize", str(tmp_path)]) == 0
+    assert "started 2023-11-14 22:13:20 UTC" in capsys.readouterr().out
+    (tmp_path / "record.properties").write_text("[Time]\nStartTime=yesterday\n")
+    expect_error(tmp_path, r"record.properties: no \[Time\] StartTime")

@@ -50,16 +50,21 @@ def _fmt3(v, scale=1.0, f="{:10.4g}") -> str:
     return "".join(f.format(x * scale) for x in v)
 
 
-def summary(char, source: str) -> str:
+def summary(char, source: str, start_time_unix: float | None = None) -> str:
     """The human summary table (datasheet units).
 
     Args:
         char: the :class:`~phonenav.characterize.Characterization`.
         source: the recording's name.
+        start_time_unix: when the recording started, Unix s (None: not known).
     """
+    import time
+
     a, w = char.accel, char.gyro
+    started = ("" if start_time_unix is None else
+               ", started " + time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(start_time_unix)))
     lines = [
-        f"phonenav characterize: {source}",
+        f"phonenav characterize: {source}{started}",
         f"  {char.duration_s:.0f} s at {char.rate_hz:.1f} Hz, {char.n_samples} samples, gravity on {char.gravity_axis}",
         "",
         f"  {'':34s}{'x':>10s}{'y':>10s}{'z':>10s}",
@@ -130,7 +135,7 @@ def run(args) -> int:
     protect_outputs(args, ("recording", "base"), ("json", "profile", "report"))
     imu = read_recording(args.recording, reader_options(args))
     char = characterize(imu, g=g)
-    print(summary(char, args.recording))
+    print(summary(char, args.recording, imu.meta.get("start_time_unix")))
     base = load_profile(args.base, "--base")
     profile = char.to_profile(base, name=args.name)
     if args.json:

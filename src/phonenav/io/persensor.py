@@ -60,9 +60,36 @@ def _sensor_of(name: str) -> str | None:
     return None
 
 
+def record_start_time(files: Files) -> float | None:
+    """A research logger's start time, Unix s: ``StartTime`` in the ``[Time]`` section of its
+    INI-style ``record.properties`` (its ``.txt`` times are seconds since then); None without one.
+
+    Args:
+        files: the recording's files.
+    """
+    import configparser
+
+    name = files.find("record.properties")
+    if name is None:
+        return None
+    ini = configparser.ConfigParser(strict=False, interpolation=None)
+    try:
+        ini.read_string(files.text(name))
+        value = float(ini.get("Time", "StartTime"))
+    except (configparser.Error, ValueError) as exc:
+        raise RecordingError(files.where(name), f"no [Time] StartTime in Unix seconds ({exc.__class__.__name__})") from None
+    if not (0.0 < value < 4.1e9):
+        raise RecordingError(files.where(name), f"[Time] StartTime = {value:g} is not a Unix time in s")
+    return value
+
+
 def _read_persensor(files: Files, names: list[str], opts: ReadOptions) -> ImuData:
     """One CSV per sensor (Timestamp,X,Y,Z), the sensor told by the file name."""
     meta = {"source": files.label, "format": "persensor", "warnings": [], "notes": []}
+    start = record_start_time(files)
+    if start is not None:
+        meta["start_time_unix"] = start
+        meta["notes"].append(f"start time {start:.3f} (Unix s) from record.properties")
     kinds: dict = {}
     for n in names:
         kinds.setdefault(_sensor_of(n), n)
