@@ -59,7 +59,7 @@ def one_case(seed: int) -> dict:
     out["side_err"] = (m.sides - ts).tolist()
     out["side_sigma"] = m.sides_sigma.tolist()
     out["chi2"], out["dof"] = m.chi2, m.dof
-    out["fit_warning"] = any("do not fit" in w for w in m.warnings)
+    out["fit_warning"] = "fit-chi2" in m.codes
     out["ok"] = True
     return out
 

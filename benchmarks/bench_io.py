@@ -24,10 +24,8 @@ FORMATS = ("phonenav", "phyphox", "sensorlogger", "generic")
 
 
 def _api():
-    try:
-        from phonenav.io import read_recording, write_recording
-    except ImportError:  # before the io/ package existed
-        from phonenav.recording import read_recording, write_recording
+    from phonenav.io import read_recording, write_recording
+
     return read_recording, write_recording
 
 
