@@ -1,6 +1,7 @@
 """Plausibility gates of a hand-held measurement (issue 11), each on simulated data: refused with
 exit code 3, or kept with ``"reliable": false`` and the notice codes; numeric options refused."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -150,8 +151,18 @@ def test_local_gravity_from_the_rests_or_given():
     res = measure(imu, "box", MeasureConfig(profile="smartphone"))
     g = rests_gravity(res.recording, res.rests.zupt_rests)
     assert g == pytest.approx(9.81, abs=0.1)  # the simulated 9.81 plus the vertical bias (a few mg)
-    same = measure(imu, "box", MeasureConfig(profile="smartphone", gravity=g))
-    assert same.height == res.height and same.length == res.length  # the default is the rests' own g
+    default = measure(imu, "box", MeasureConfig(profile="smartphone", gravity=9.81))
+    assert default.height == res.height  # an uncalibrated profile: the default g, not |f| (it holds the bias)
+    identity = {"accel_bias": [0.0] * 3, "accel_matrix": np.eye(3).tolist(), "gyro_bias": [0.0] * 3,
+                "accel_bias_sigma": [1e-3] * 3, "accel_matrix_sigma": np.full((3, 3), 1e-4).tolist(),
+                "gyro_bias_sigma": [1e-4] * 3, "g": 9.81}
+    calibrated = dataclasses.replace(preset("smartphone"), calibration=identity)
+    own = measure(imu, "box", MeasureConfig(profile=calibrated))
+    g_own = rests_gravity(own.recording, own.rests.zupt_rests)
+    same = measure(imu, "box", MeasureConfig(profile=calibrated, gravity=g_own))
+    assert same.height == own.height  # a calibrated profile: the rests' own g
+    other = measure(imu, "box", MeasureConfig(profile=calibrated, gravity=9.81))
+    assert other.height != own.height
     given = measure(imu, "box", MeasureConfig(profile="smartphone", gravity=local_gravity(60.0, 100.0)))
     # a 0.1 % different g is taken up by the vertical accelerometer bias: the box barely moves
     assert abs(given.height - res.height) < 0.5 * res.height_sigma

@@ -86,9 +86,12 @@ class MeasureConfig:
             the gyro by it before anything else when it is significant, and add the corners'
             covariance from its sigma.
         gravity: local gravity, m/s^2 (e.g. :func:`phonenav.frames.local_gravity` of the site's
-            latitude and height). None: the rests' own specific force, ``|mean f|`` over each rest
-            averaged over the rests (the calibrated data's; a tremor averages out of the mean). A
-            given ``filter`` keeps its own ``g`` unless this is set.
+            latitude and height). None: for a calibrated profile the rests' own specific force,
+            ``|mean f|`` over each rest averaged over the rests (the corrected data's; a tremor
+            averages out of the mean); for an uncalibrated one :data:`phonenav.frames.GRAVITY`,
+            because its ``|f|`` carries the accelerometer's bias and scale (tens of mg, 100 times
+            the spread of gravity over the Earth) and the filter's bias state must take those,
+            not gravity. A given ``filter`` keeps its own ``g`` unless this is set.
     """
 
     shape: str = "box"
@@ -427,8 +430,10 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
     # the scale/misalignment errors are added after the filter as one correlated draw per
     # recording; the filter's white-noise stand-in for them would count them twice
     zupt = list(found.zupt_rests)
-    filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable,
-                                                  g=rests_gravity(imu, zupt) if config.gravity is None else config.gravity)
+    gravity = config.gravity
+    if gravity is None:
+        gravity = rests_gravity(imu, zupt) if original_profile.calibration else GRAVITY
+    filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable, g=gravity)
     if config.filter is not None and config.gravity is not None:
         filter_config = replace(filter_config, g=config.gravity)
     sol = run_filter(imu, zupt, profile, config=filter_config, smooth=True, progress=progress,
