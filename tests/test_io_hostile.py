@@ -350,7 +350,7 @@ def test_output_through_a_symlink_to_the_input_refused(rec, tmp_path, capsys):
 
 def test_calibrate_corrected_onto_input_and_existing_recording(rec, tmp_path, capsys):
     err = cli_refuses(["calibrate", str(rec), "--corrected", str(rec)], capsys, str(rec))
-    assert "recording" in err
+    assert "would overwrite the input" in err
     other = tmp_path / "other.csv"
     other.write_text(csv_text(still(seed=3)))
     cli_refuses(["calibrate", str(rec), "--corrected", str(other)], capsys, "never overwritten")

@@ -13,7 +13,7 @@ import numpy as np
 from ..characterize import AXES, DEG, G0, calibrate_multiposition
 from ..io import read_recording, write_json, write_profile, write_recording
 from .common import add_reader_options, load_profile, protect_outputs, reader_options
-from .numbers import check_number, gravity_from_args, refuse_overwrite
+from .numbers import check_number, gravity_from_args
 
 
 def register(subparsers) -> None:
@@ -84,7 +84,6 @@ def run(args) -> int:
     """
     check_number(args.min_rest, "--min-rest", 0.0, 600.0, "s", lo_open=True)
     g, g_sigma = gravity_from_args(args)
-    refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--corrected": args.corrected})
     base = load_profile(args.base, "--base")
     protect_outputs(args, ("recording", "base"), ("json", "profile", "corrected"), recordings=("corrected",))
     imu = read_recording(args.recording, reader_options(args))

@@ -16,7 +16,7 @@ from ..characterize import AXES, DEG, G0, characterize, integrated_spread
 from ..data import RecordingError
 from ..io import read_recording, write_json, write_profile
 from .common import add_reader_options, load_profile, protect_outputs, reader_options
-from .numbers import check_number, gravity_from_args, refuse_overwrite
+from .numbers import check_number, gravity_from_args
 
 
 def register(subparsers) -> None:
@@ -131,7 +131,6 @@ def run(args) -> int:
     """
     check_number(args.window, "--window", 0.0, 3600.0, "s", lo_open=True)
     g, _ = gravity_from_args(args)
-    refuse_overwrite(args.recording, {"--json": args.json, "--profile": args.profile, "--report": args.report})
     protect_outputs(args, ("recording", "base"), ("json", "profile", "report"))
     imu = read_recording(args.recording, reader_options(args))
     char = characterize(imu, g=g)

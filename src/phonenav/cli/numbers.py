@@ -6,7 +6,6 @@ Bad values become a :class:`~phonenav.cli.main.UsageError` (one line, exit 2), n
 from __future__ import annotations
 
 import math
-import os
 
 
 def check_number(value, option: str, lo: float, hi: float, unit: str, *, lo_open: bool = False):
@@ -57,20 +56,3 @@ def gravity_from_args(args) -> tuple[float | None, float]:
         return None, 0.0
     return local_gravity(lat, 0.0 if h is None else h), 1e-3
 
-
-def refuse_overwrite(source: str, outputs: dict) -> None:
-    """UsageError if an output path is the recording read, or inside it (a folder recording).
-
-    Args:
-        source: the recording's path.
-        outputs: option name -> path (None entries skipped).
-    """
-    from .main import UsageError
-
-    src = os.path.realpath(source)
-    for option, path in outputs.items():
-        if not path:
-            continue
-        out = os.path.realpath(path)
-        if out == src or out.startswith(src.rstrip(os.sep) + os.sep):
-            raise UsageError(f"{option} {path}: that is the recording being read; choose another file name")
