@@ -413,6 +413,31 @@ def _sensor_sigma_vector(profile) -> np.ndarray:
     return out
 
 
+def move_kernels(t, rest_index):
+    """Per move between consecutive rests, the weights of the ZUPT-smoothed position error.
+
+    With zero velocity pinned at both ends of a move (duration ``T``, ``tau = t - t_start``) the
+    smoother removes a velocity error as a constant acceleration, so an acceleration error
+    ``da`` moves the next corner by ``dp = int (T/2 - tau) da dt``. Yields ``(m, sl, dt, kern)``:
+    the move after rest ``m``, its sample slice, the sample intervals and ``(T/2 - tau) dt``; a
+    move with no samples yields ``sl = None`` (the next corner carries the previous one's error).
+
+    Args:
+        t: (N,) time, s.
+        rest_index: (K, 2) first and last sample (inclusive) of each corner's rest.
+    """
+    idx = np.asarray(rest_index, int)
+    for m in range(idx.shape[0] - 1):
+        i0, i1 = int(idx[m, 1]), int(idx[m + 1, 0])
+        if i1 <= i0:
+            yield m, None, None, None
+            continue
+        sl = slice(i0, i1 + 1)
+        tt = t[sl]
+        dt = np.gradient(tt)
+        yield m, sl, dt, (0.5 * (tt[-1] - tt[0]) - (tt - tt[0])) * dt
+
+
 def sensor_error_jacobian(t, R_nb, accel, gyro, rest_index) -> np.ndarray:
     """(3K, 18) sensitivity of the K corners to ``vec(E_a)``, ``vec(E_g)`` (``f_meas = (I+E_a) f``).
 
@@ -439,16 +464,10 @@ def sensor_error_jacobian(t, R_nb, accel, gyro, rest_index) -> np.ndarray:
     K = idx.shape[0]
     B = np.zeros((K, 3, 18))
     dpsi0 = np.zeros(9)  # heading error per unit E_g element, carried across moves
-    for m in range(K - 1):
-        i0, i1 = int(idx[m, 1]), int(idx[m + 1, 0])
-        if i1 <= i0:
+    for m, sl, dt, kern in move_kernels(t, idx):
+        if sl is None:
             B[m + 1] = B[m]
             continue
-        sl = slice(i0, i1 + 1)
-        tt = t[sl]
-        dt = np.gradient(tt)
-        tau = tt - tt[0]
-        kern = (0.5 * (tt[-1] - tt[0]) - tau) * dt
         Rm = R[sl]
         f_ref = 0.5 * (f[idx[m, 0]:idx[m, 1] + 1].mean(0) + f[idx[m + 1, 0]:idx[m + 1, 1] + 1].mean(0))
         w_ref = 0.5 * (w[idx[m, 0]:idx[m, 1] + 1].mean(0) + w[idx[m + 1, 0]:idx[m + 1, 1] + 1].mean(0))

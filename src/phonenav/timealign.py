@@ -48,6 +48,7 @@ import numba
 import numpy as np
 
 from .data import ImuData, Notice, RecordingError
+from .geometry import move_kernels
 
 POLY_DEGREE = 4
 """Degree of the per-move polynomial that absorbs the translational acceleration (minimum jerk: 3)."""
@@ -378,15 +379,10 @@ def offset_corner_jacobian(t: np.ndarray, R_nb: np.ndarray, accel: np.ndarray, g
     idx = np.asarray(rest_index, int)
     K = idx.shape[0]
     J = np.zeros((K, 3))
-    for m in range(K - 1):
-        i0, i1 = int(idx[m, 1]), int(idx[m + 1, 0])
-        if i1 <= i0:
+    for m, sl, _, kern in move_kernels(t, idx):
+        if sl is None:
             J[m + 1] = J[m]
             continue
-        sl = slice(i0, i1 + 1)
-        tt = t[sl]
-        dt = np.gradient(tt)
-        kern = (0.5 * (tt[-1] - tt[0]) - (tt - tt[0])) * dt
         da = -np.einsum("tij,tj->ti", R_nb[sl], np.cross(gyro[sl], accel[sl]))
         J[m + 1] = J[m] + kern @ da
     return J.reshape(3 * K)
