@@ -45,6 +45,23 @@ class Notice:
         return {"code": self.code, "severity": self.severity, "message": self.message}
 
 
+def unique_notices(notices) -> list[Notice]:
+    """The notices in order, each message once (the first of equal ``(code, message)`` pairs, and a
+    plain string only if no Notice already says it).
+
+    Args:
+        notices: iterable of :class:`Notice` or plain strings (wrapped as code ``recording``).
+    """
+    out: list[Notice] = []
+    seen: set[str] = set()
+    for n in notices:
+        n = n if isinstance(n, Notice) else Notice("recording", str(n))
+        if n.message not in seen:
+            seen.add(n.message)
+            out.append(n)
+    return out
+
+
 class RecordingError(ValueError):
     """Bad input data. ``str(err)`` is a one-line message that names the source and the problem."""
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .data import ImuData, Notice, RecordingError
+from .data import ImuData, Notice, RecordingError, unique_notices
 from .frames import GRAVITY
 from .geometry import ShapeFit, measure_corners, sensor_error_covariance, sensor_error_note
 from .gates import plausibility
@@ -484,7 +484,7 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
         notices += offset.notices
     return MeasureResult(source=name or imu.source, config=config, shape=sh, fit=fit,
                          rests_s=np.array(found.spans(t0), float), recording=imu, rests=found, solution=sol,
-                         profile=profile, filter_cov=filter_cov, sensor_cov=sensor_cov, warnings=notices,
+                         profile=profile, filter_cov=filter_cov, sensor_cov=sensor_cov, warnings=unique_notices(notices),
                          time_offset=offset)
 
 

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .data import ImuData, Notice, RecordingError
+from .data import ImuData, Notice, RecordingError, unique_notices
 from .frames import dcm_to_euler
 from .stance import Stance, StanceConfig, StanceStatistic, detect_stances
 
@@ -354,7 +354,7 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         std_v=np.asarray(sol.std_v, float), std_euler=_euler_std(sol), rests=used, statistic=st,
         final_displacement=d, final_cov=_final_cov(sol), final_unaided=unaided,
         distance_m=horizontal_distance(sol.p, imu.t), zupt_sigma=sigma, level_floor=level,
-        warnings=notices, solution=sol)
+        warnings=unique_notices(notices), solution=sol)
     res.t0_abs = float(imu.t[0])
     return res
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data import ImuData, Notice, RecordingError
+from ..data import ImuData, Notice, RecordingError, unique_notices
 from ..frames import GRAVITY_UNKNOWN_LATITUDE
 from ..imu import SensorProfile
 from ..units import EARTH_RATE, G0
@@ -320,4 +320,4 @@ def characterize(imu: ImuData, g: float | None = None, taus: np.ndarray | None =
             code = next((c for key, c in _TEMPERATURE_CODES.items() if key in m), "temperature")
             warnings.append(Notice(code, m))
     tc = {k: v.copy() for k, v in comp.items()} if any(v.any() for v in comp.values()) else None
-    return Characterization(imu.duration, rate, N, gax, accel, gyro, temp, warnings, notes, tc)
+    return Characterization(imu.duration, rate, N, gax, accel, gyro, temp, unique_notices(warnings), notes, tc)

@@ -275,6 +275,8 @@ def run(args) -> int:
     out = args.out or default_out()
     if os.path.exists(out):
         raise UsageError(f"--out {out}: exists; give a new file name (a recording is never written over)")
+    if args.json and os.path.realpath(args.json) == os.path.realpath(out):
+        raise UsageError(f"--json {args.json}: that is where the recording goes (--out); choose another file")
     profile = load_profile(args.profile)
     say = _Say()
     rec = Recorder(PhyphoxClient(host, port, args.timeout), args.shape, profile, args.rests, args.poll,

@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from ..data import RecordingError
-from .common import add_reader_options, load_profile, reader_options
+from .common import add_reader_options, load_profile, protect_outputs, reader_options
 
 #: Time steps up to this long (s) are not gaps for a walk: the filter integrates across them
 #: (an 18 ms drop-out moves a foot by < 3 cm, within the stride's own uncertainty).
@@ -49,16 +49,6 @@ def register(sub) -> None:
     p.add_argument("--heading-hold", action="store_true", help="hold the heading within each stance (off by default)")
     add_reader_options(p)
     p.set_defaults(func=run)
-
-
-def _check_outputs(args) -> None:
-    from .main import UsageError
-
-    src = os.path.realpath(args.recording)
-    for opt in ("json", "csv"):
-        out = getattr(args, opt)
-        if out and os.path.realpath(out) == src:
-            raise UsageError(f"--{opt} {out}: that is the recording being read; choose another file")
 
 
 def trajectory_table(res) -> np.ndarray:
@@ -120,7 +110,7 @@ def run(args) -> int:
     from ..io import read_recording, write_json
     from ..track import TrackConfig, track
 
-    _check_outputs(args)
+    protect_outputs(args, ("recording", "profile"), ("json", "csv", "report"))
     profile = load_profile(args.profile)
     opts = reader_options(args)
     if args.rate:

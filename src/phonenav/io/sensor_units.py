@@ -19,7 +19,7 @@ def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     if unit is None:
         if 0.7 <= nm <= 1.3:
             unit = "g"
-            warnings.append(Notice("units-guessed", f"{s.where}: no accelerometer unit given; median |a| = {nm:.3g} -> read as g "
+            warnings.append(Notice("units-guessed", f"{s.where}: no accelerometer unit given; median |a| = {nm:.3g} in the file's units -> read as g "
                                     "(give it with --units accel=g or accel=m/s^2)"))
         elif 7.0 <= nm <= 12.5:
             unit = "m/s^2"
@@ -29,7 +29,7 @@ def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     if unit is not None and 7.0 <= si <= 12.5:
         return s.xyz * _ACCEL_SCALE[unit], unit
     if unit == "m/s^2" and 0.7 <= nm <= 1.3 and s.unit_src == "documented":
-        warnings.append(Notice("units-corrected", f"{s.where}: median |a| = {nm:.3g}: values are in g, not m/s^2; converted"))
+        warnings.append(Notice("units-corrected", f"{s.where}: median |a| = {nm:.3g} in the file's units: values are in g, not m/s^2; converted"))
         return s.xyz * G0, "g"
     if unit == "m/s^2" and 0.7 <= nm <= 1.3:
         raise RecordingError(s.where, f"median |a| = {nm:.3g} m/s^2, not ~9.81: the values look like g (pass "
@@ -51,7 +51,7 @@ def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     unit = s.unit
     if unit is None:
         unit = "deg/s" if p95 > 20 else "rad/s"
-        warnings.append(Notice("units-guessed", f"{s.where}: no gyroscope unit given; 95th percentile |w| = {p95:.3g} -> read as "
+        warnings.append(Notice("units-guessed", f"{s.where}: no gyroscope unit given; 95th percentile |w| = {p95:.3g} in the file's units -> read as "
                                     f"{unit} (a guess: give it with --units gyro=deg/s or gyro=rad/s)"))
     elif unit == "rad/s" and p95 > 20:
         warnings.append(Notice("units-doubtful", f"{s.where}: gyro 95th percentile {p95:.3g} rad/s is implausible; is it deg/s? "

@@ -8,6 +8,7 @@ import numpy as np
 from scipy import stats
 
 from ..data import ImuData, Notice
+from ..units import UG
 from ._windows import _samples
 from .config import RestConfig
 
@@ -106,7 +107,7 @@ def noise_from_data(imu: ImuData, config: RestConfig | None = None) -> NoiseLeve
     if sa2 > cap_a or sg2 > cap_g:
         warnings.append(
             "noise estimated from the quietest windows is implausibly high for a resting sensor "
-            f"(accel {np.sqrt(sa2 / fs) / 9.81 * 1e6:.0f} ug/sqrt(Hz), gyro "
+            f"(accel {np.sqrt(sa2 / fs) / UG:.0f} ug/sqrt(Hz), gyro "
             f"{np.rad2deg(np.sqrt(sg2 / fs)):.3f} deg/s/sqrt(Hz)): the sensor may never rest"
         )
         sa2, sg2 = min(sa2, cap_a), min(sg2, cap_g)
