@@ -472,6 +472,13 @@ def _uncalibrated_phone() -> SensorProfile:
       Android's drift compensation and the filter's zero-rate updates shrink it at the first rest;
     - gyro sensitivity tolerance 1 % and cross-axis 10 mrad (same tables).
     Noise, instability, rates and ranges stay those of ``smartphone``.
+
+    Why "typ" is 1 sigma: Bosch Sensortec states that its typical values are 1-sigma deviations
+    from the mean and its min/max values 3 sigma (community.bosch-sensortec.com, thread "BMI270
+    gyroscope x axis zero-rate offset out of spec", which also quotes BMI160 +-3 deg/s and BMI270
+    +-0.5 deg/s zero-rate offset). Checked against a source in this project: the BMI160 +-40 mg
+    zero-g offset and +-3 deg/s zero-rate offset, the ICM-42688-P +-0.5 deg/s. The sensitivity and
+    cross-axis figures are as remembered from the vendors' tables, not re-checked.
     """
     base = _smartphone()
     ds = "datasheet typ as 1 sigma (BMI160/BMI260, ICM-42605/ICM-42688-P), uncalibrated"
