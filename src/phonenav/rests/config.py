@@ -16,7 +16,7 @@ class RestConfig:
         ref_window_s: window of the reference test's mean ``Fbar2``, s (0 disables the test).
         p_ref: false-alarm probability of the reference test per sample.
         ref_span_s: span of the local reference ``F_ref`` (rest samples around the short window), s.
-        ref_passes: re-estimate passes of the reference test.
+        ref_passes: re-estimate passes of the reference test (after its first, median pass).
         p_confirm: a motion between rests must reach ``chi2.isf(p_confirm)`` (window or reference
             test) somewhere, else it is a false alarm and turned back to rest.
         p_velocity: false-alarm probability of the velocity check between rests (0 disables).

@@ -31,7 +31,9 @@ Four stages, all in units of the sensor noise (per-sample sigmas ``s_a``, m/s^2,
    ``Fbar_k`` the mean of ``F`` over the candidate samples of a short centred window
    (``ref_window_s``), ``F_ref,k`` the mean over the current rest samples of a long centred
    window (``ref_span_s``) outside the short one. Samples above ``chi2.isf(p_ref, 3)`` leave;
-   a few passes re-estimate the references.
+   a few passes re-estimate the references. The first pass takes a median instead of the mean
+   (:func:`_robust_reference_statistic`): a move without rotation may still lie inside the
+   candidates, and a mean over them would drag whole rests out with it.
 
 3. Velocity and jump check between consecutive rests (a slow move can pause its acceleration at
    speed): the velocity gained since the last rest, ``dv = sum (F_j - F_ref(t_j)) dt_j``, and the
@@ -178,6 +180,49 @@ def _reference_statistic(F, sa, cand_sums, mask, short, long):
     return D
 
 
+def _robust_reference_statistic(F, sa, cand_sums, mask, m, span):
+    """``D_k`` of :func:`_reference_statistic` with a median reference: the first pass.
+
+    The candidates of a slow level move without rotation (the gyro sees nothing, the window test
+    little) run from one rest through the move into the next: a mean over them as ``F_ref`` is
+    pulled off by the move's acceleration, so whole rests fail and, once gone from the mask, can
+    never be a reference again. Here ``F_ref,k`` is the per-axis median of the means of blocks of
+    ``b = m/4`` samples (blocks at least half in ``mask``) within ``span/2`` of sample ``k``'s block,
+    leaving out those within ``m/2`` of it (the short window): it stays on the rest value while
+    fewer than half the blocks belong to the move, whatever the move's acceleration. Under rest
+    ``D_k ~ chi2(3)`` approximately, with the median's variance ``(pi/2) s_a^2 / M_k`` (``M_k``
+    the samples of the blocks used).
+    """
+    sC, nC = cand_sums
+    n = F.shape[0]
+    b = max(1, m // 4)
+    nb = -(-n // b)
+    pad = nb * b - n
+    Fm = np.concatenate([F * mask[:, None], np.zeros((pad, 3))]).reshape(nb, b, 3).sum(axis=1)
+    cnt = np.concatenate([mask.astype(float), np.zeros(pad)]).reshape(nb, b).sum(axis=1)
+    valid = cnt >= 0.5 * b
+    means = np.full((nb, 3), np.nan)
+    means[valid] = Fm[valid] / cnt[valid, None]
+    h = -(-m // (2 * b))
+    K = max(h + 1, span // (2 * b))
+    offsets = np.concatenate([np.arange(-K, -h), np.arange(h + 1, K + 1)])
+    J = np.arange(nb)[:, None] + offsets[None, :]
+    Jc = np.clip(J, 0, nb - 1)
+    use = (J >= 0) & (J < nb) & valid[Jc]
+    nref = (use * cnt[Jc]).sum(axis=1)
+    srt = np.sort(np.where(use[..., None], means[Jc], np.nan), axis=1)  # unused blocks (NaN) sort last
+    c = use.sum(axis=1)
+    rows = np.arange(nb)
+    ref = 0.5 * (srt[rows, np.maximum(c - 1, 0) // 2] + srt[rows, np.minimum(c // 2, len(offsets) - 1)])
+    blk = np.arange(n) // b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = sC / nC[:, None] - ref[blk]
+        D = (d**2).sum(axis=1) / (sa**2 * (1.0 / nC + 0.5 * np.pi / nref[blk]))
+    D[nC < 0.5] = 0.0
+    D[nref[blk] < 0.5] = np.inf
+    return D
+
+
 def _velocity_check(F, wb, t, mask, sa, cfg, g, impacts=()):
     """Drop rests reached with a velocity or with an unexplained jump of the reference ``F``.
 
@@ -313,8 +358,12 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
         cand_sums = (_moving_sum(_csum(F * cand[:, None]), *short),
                      _moving_sum(_csum(cand.astype(float)), *short))
         dconf = float(stats.chi2.isf(cfg.p_confirm, 3))
-        for _ in range(max(1, cfg.ref_passes)):
-            D = _reference_statistic(F, sa, cand_sums, mask, short, long)
+        span = max(_samples(cfg.ref_span_s, fs, 2), 3 * m)
+        for p in range(1 + max(1, cfg.ref_passes)):
+            if p == 0:  # robust start: the candidates may still hold slow moves
+                D = _robust_reference_statistic(F, sa, cand_sums, mask, m, span)
+            else:
+                D = _reference_statistic(F, sa, cand_sums, mask, short, long)
             D[~cand] = np.nan
             new = cand & (D <= dthr)
             ratio = np.maximum(ratio_T, np.nan_to_num(D, nan=0.0) / dconf)
