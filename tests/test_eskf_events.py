@@ -44,18 +44,23 @@ def _slide(rng, v0=0.2, t_imp=3.0, t_end=5.0):
 
 def test_impact_velocity_step_keeps_the_corner():
     """The stop's deceleration (20 m/s^2) is clipped at 8 m/s^2: 0.12 m/s of the stop is not in
-    the data. Without the impact the ZUPTs after it spread that velocity over the move (the
-    corner is off by ~58 mm, 120 sigma); with it the step is put at the impact: the corner is
-    within 3 sigma of the noise-free run's and within 2 mm, and the velocity mid-move keeps
-    the value it had before the stop (within 3 sigma, < 5 mm/s)."""
+    the data. Without the impact (and without the sampling-error model) the ZUPTs after it
+    spread that velocity over the move (the corner is off by ~58 mm, 120 sigma); with it the
+    step is put at the impact: the corner is within 3 sigma of the noise-free run's and within
+    2 mm, and the velocity mid-move keeps the value it had before the stop (within 3 sigma,
+    < 5 mm/s). The sampling-error model alone (the default) sees the clipped sample's second
+    difference and puts most of the step there too: corner 1.3 mm off, within 3 sigma."""
     clean, noisy, k = _slide(np.random.default_rng(0))
     rests = [(0, 200), (k + 5, len(clean))]
     ref = run_filter(clean, rests, PROF)
     acc = noisy.accel.copy()
     acc[:, 0] = np.clip(acc[:, 0], -8.0, 8.0)
     d = ImuData(noisy.t, acc, noisy.gyro)
-    off = run_filter(d, rests, PROF)
+    off = run_filter(d, rests, PROF, config=FilterConfig(sampling_error=False))
     on = run_filter(d, rests, PROF, impacts=[noisy.t[k]])
+    alone = run_filter(d, rests, PROF)
+    e_alone = alone.corners[1] - ref.corners[1]
+    assert np.all(np.abs(e_alone) < 3 * np.sqrt(np.diag(alone.corner_cov)[3:6])) and np.all(np.abs(e_alone) < 3e-3)
     assert on.meta["n_impacts"] == 1 and off.meta["n_impacts"] == 0
     e_off = off.corners[1] - ref.corners[1]
     e_on = on.corners[1] - ref.corners[1]
@@ -250,22 +255,96 @@ def _side_errors(sol, truth):
 def test_clack_onto_each_corner_measured_with_impacts():
     """The simulator's clack (lift 10 mm, drop, 14 g impact clipped at the 8 g range, sampled
     as interval means), 6 seeded realistic boxes, true rests, the impacts' times from the
-    motion. Without impacts the sides are off by centimetres (measured median 82 mm over 12
-    boxes) and never within 2 sigma; with them the median is <= 3 mm (measured 2.0 mm over 12
-    boxes) and >= 80 % of the sides are within 2 sigma (measured 98 %)."""
+    motion. Without impacts and without the sampling-error model the sides are off by
+    centimetres (measured median 82 mm over 12 boxes) and never within 2 sigma; with the impacts
+    the median is <= 3 mm (measured 2.2 mm over 12 boxes) and >= 80 % of the sides are within 2
+    sigma (measured 98 %). The sampling-error model alone (the default, no impacts given) puts
+    the lost velocity at the clipped samples too: median <= 3 mm (measured 1.1 mm) and >= 70 %
+    within 2 sigma (measured 83 % over these 6 boxes, 90 % over 12: its sigma is the
+    interpolation error's, not the clipping's, so it is a little small there)."""
     from phonenav.motion import realistic
 
     prof = PROF if PROF.accel_full_scale else dataclasses.replace(PROF, accel_full_scale=8 * 9.80665)
-    on, off = [], []
+    on, off, alone = [], [], []
     for s in range(6):
         rng = np.random.default_rng(500 + s)
         m = realistic("box", size=rng.uniform(0.1, 0.6, 3), rng=rng, clack_lift_m=0.01)
         d = simulate_imu(m, prof, rng)
         rests = np.searchsorted(d.t, m.rests)
         truth = m.sample(d.t).p
-        off.append(_side_errors(run_filter(d, rests, prof), truth))
+        off.append(_side_errors(run_filter(d, rests, prof, config=FilterConfig(sampling_error=False)), truth))
+        alone.append(_side_errors(run_filter(d, rests, prof), truth))
         on.append(_side_errors(run_filter(d, rests, prof, impacts=list(m.impact_windows.mean(axis=1))), truth))
-    on, off = np.concatenate(on), np.concatenate(off)
+    on, off, alone = np.concatenate(on), np.concatenate(off), np.concatenate(alone)
+    assert np.median(alone[:, 0]) <= 3e-3 and np.mean(alone[:, 0] < 2 * alone[:, 1]) >= 0.7
     assert np.median(off[:, 0]) > 0.02 and np.mean(off[:, 0] < 2 * off[:, 1]) < 0.2
     assert np.median(on[:, 0]) <= 3e-3
     assert np.mean(on[:, 0] < 2 * on[:, 1]) >= 0.8
+
+
+def _heel_strike_errors(rate_hz, seeds):
+    """Per heel strike of noise-free simulated walks: the true integration error of the filter's
+    mechanisation (one :func:`nav_step` per interval from the true state, summed from the heel
+    strike to the stance) and the sampling-error sigma the filter models for it, m/s (n axes)."""
+    from phonenav.frames import dcm_to_quat, gravity_n
+    from phonenav.strapdown import nav_step
+    from phonenav.walk import foot_walk
+
+    err, model = [], []
+    for s in seeds:
+        tr = foot_walk(np.random.default_rng(s), n_strides=4, rate_hz=rate_hz)
+        t, f, w, q = tr.t, tr.specific_force(9.81), tr.w_b, dcm_to_quat(tr.R)
+        dt = 1.0 / rate_hz
+        for hs, (st, _) in zip(tr.meta["heel_strike_s"], tr.rests[1:]):
+            e, var = np.zeros(3), np.zeros(3)
+            for i in range(int(np.floor(hs * rate_hz)), int(np.ceil(st * rate_hz))):
+                qq, vv, pp = q[i].copy(), tr.v[i].copy(), tr.p[i].copy()
+                nav_step(qq, vv, pp, w[i], w[i + 1], f[i], f[i + 1], dt, gravity_n(9.81))
+                e += vv - tr.v[i + 1]
+                d = f[i + 2] - 2 * f[i + 1] + f[i]
+                var += (dt / 12 * tr.R[i] @ d) ** 2
+            err.append(e)
+            model.append(np.sqrt(var))
+    return np.array(err), np.array(model)
+
+
+@pytest.mark.parametrize("rate_hz", [100.0, 400.0])
+def test_sampling_error_sigma_matches_the_heel_strike_integration_error(rate_hz):
+    """A heel strike (1.5-3 g ringing at 15-25 Hz, 8 ms decay) is barely resolved at 100 Hz: the
+    linear interpolation between samples loses ~0.1 m/s of vertical velocity per strike. The
+    modelled ``(dt/12) |d|`` per sample, summed as white, must predict that error's RMS within
+    a factor 1.6 (measured ratio 1.20 at 100 Hz, 0.63 at 400 Hz; 0.80 at 200 Hz) at both rates."""
+    err, model = _heel_strike_errors(rate_hz, range(8))
+    ratio = np.sqrt(np.mean(err[:, 2] ** 2) / np.mean(model[:, 2] ** 2))
+    assert 1 / 1.6 <= ratio <= 1.6
+    assert np.sqrt(np.mean(err[:, 2] ** 2)) > (0.05 if rate_hz == 100 else 0.003)  # not a trivial match
+
+
+def test_sampling_error_of_white_noise_is_a_small_clipped_share():
+    """On white noise alone the second differences carry only the noise (``6 sigma^2`` per axis),
+    which the process noise already has: the kernel subtracts that share and floors at 0, so
+    what is left is ~1.7 % of the white noise's own velocity variance (``E max(chi2_1 - 1, 0)
+    / 24``; without the subtraction it would be 1/4 = 25 % more: 4.2 %), and a pure
+    curvature ``x = a t^2`` gives exactly ``(dt/12)^2 (2 a dt^2)^2`` per sample."""
+    from phonenav.eskf.forward import _sampling_error
+
+    rng = np.random.default_rng(3)
+    n, dt, q = 20000, 1.0 / FS, PROF.accel_noise_density
+    acc = q / np.sqrt(dt) * rng.standard_normal((n, 3))
+    gyr = np.zeros((n, 3))
+    qc = np.zeros(15)
+    qc[3:6] = q**2
+    qc[6:9] = 1.0
+    out = np.zeros(12)
+    for j in range(1, n - 1):
+        _sampling_error(acc, gyr, j, dt, np.eye(3), False, qc, 0.0, out)
+    share = out[:3] / ((n - 2) * q**2 * dt)
+    assert np.all((share > 0.010) & (share < 0.025))
+    a = 3.0
+    tt = np.arange(5) * dt
+    acc = np.column_stack([a * tt**2, np.zeros(5), np.zeros(5)])
+    out[:] = 0.0
+    _sampling_error(acc, np.zeros((5, 3)), 2, dt, np.eye(3), False, np.zeros(15), 0.5, out)
+    expected = (dt / 12 * 2 * a * dt**2) ** 2
+    assert out[0] == pytest.approx(expected, rel=1e-9) and out[3] == pytest.approx(0.5 * expected, rel=1e-9)
+    assert out[6] == pytest.approx(0.25 * expected, rel=1e-9) and out[1] == 0.0 and out[9] == 0.0

@@ -8,7 +8,7 @@ import pytest
 from phonenav.cli.main import main
 from phonenav.data import ImuData
 from phonenav.io import write_recording
-from phonenav.track import horizontal_distance, track
+from phonenav.track import TrackConfig, horizontal_distance, track
 from phonenav.walk import simulate_walk
 
 
@@ -25,6 +25,23 @@ def test_closure_within_two_sigma_on_90_percent_of_50_walks():
         z.append(_closure_error(truth, res) / res.final_sigma)
     z = np.array(z)
     assert np.mean(z <= 2.0) >= 0.9
+    assert np.median(z) > 0.2  # the sigma is not simply inflated
+
+
+@pytest.mark.parametrize("rate_hz", [100.0, 200.0, 400.0])
+def test_unaided_closure_within_two_sigma_on_45_of_50_walks(rate_hz):
+    """Level floor off: the closure, height included, is honest on its own. At 100 Hz the heel
+    strike is barely sampled (~0.1 m/s of vertical velocity lost per strike); without the
+    filter's sampling-error model 25 of these 50 walks closed within 2 sigma (measured
+    50/50 at 100, 200 and 400 Hz with it)."""
+    z = []
+    for seed in range(50):
+        truth, imu = simulate_walk(1000 + seed, n_strides=4, rate_hz=rate_hz, stand_s=1.5)
+        res = track(imu, "foot", config=TrackConfig(level_floor="off"))
+        assert not res.level_floor
+        z.append(_closure_error(truth, res) / res.final_sigma)
+    z = np.array(z)
+    assert np.sum(z <= 2.0) >= 45
     assert np.median(z) > 0.2  # the sigma is not simply inflated
 
 

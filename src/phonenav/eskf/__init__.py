@@ -81,10 +81,13 @@ Measurements (``dz = z - h(nominal) = h' dx + w``):
   ``sigma^2 = q_g^2 (t - t_ref) + heading_floor_sigma^2`` (the reference's own error is ignored).
 - aiding hook: ``(k, H, y, R)`` with ``y = H [p, v, 0, b_a, b_g] + w``, whitened by ``chol(R)``.
 
-Where the data say less than the noise model assumes (:mod:`~phonenav.eskf.events`):
-``run_filter(..., impacts=...)`` adds a velocity step of unknown size at each impact (a clipped,
-barely sampled clack; position continuous), and bridged drop-outs (``ImuData.bridged``) widen
-the covariance by an unknown input deviation over the interpolated span. A state that goes
+Where the data say less than the noise model assumes (:mod:`~phonenav.eskf.events`): the
+mechanisation's sampling error (what the straight line between two samples misses, from each
+sample's second difference, ``(dt/12)^2 d^2``; ``FilterConfig.sampling_error``, on by default)
+is added to the covariance at every sample; ``run_filter(..., impacts=...)`` adds a velocity
+step of unknown size at each impact (a clipped, barely sampled clack; position continuous),
+and bridged drop-outs (``ImuData.bridged``) widen the covariance by an unknown input
+deviation over the interpolated span. A state that goes
 non-finite raises :class:`~phonenav.eskf.sanity.FilterDivergedError` naming the implausible
 profile values (:mod:`~phonenav.eskf.sanity`).
 

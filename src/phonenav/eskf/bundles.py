@@ -36,6 +36,8 @@ class KernelModel(NamedTuple):
         attitude_body: attitude error referred to the body (else to n).
         order: 3 (third-order Van Loan series) or 1 (first order).
         unmodelled2: acceleration-proportional white noise, squared relative density, 1/Hz.
+        sampling_error: add the sampling (interpolation) error of the mechanisation
+            (:mod:`phonenav.eskf.forward`).
     """
 
     g_n: np.ndarray
@@ -45,6 +47,7 @@ class KernelModel(NamedTuple):
     attitude_body: bool
     order: int
     unmodelled2: float
+    sampling_error: bool
 
 
 class Measurements(NamedTuple):

@@ -1,4 +1,25 @@
-"""Impacts and bridged drop-outs: where the data say less than the white-noise model assumes.
+"""Impacts, bridged drop-outs, sampling error: where the data say less than the white-noise model assumes.
+
+**Sampling error** (always on, ``FilterConfig.sampling_error``; the kernel is
+:func:`phonenav.eskf.forward._sampling_error`). The mechanisation integrates the inputs as
+straight lines between samples; over an interval ``dt`` that misses ``-(dt^3/12) x''`` of the
+integral of a smooth input ``x``, and ``x'' dt^2`` is the second difference
+``d_k = x_{k+1} - 2 x_k + x_{k-1}``. Each sample's ``(dt/12)^2 d_k^2`` per n axis (``R~ d_k``
+for the specific force: a velocity variance, (m/s)^2; ``R~ d_k`` or ``d_k`` of the rate for the
+attitude, rad^2), less the white noise's own share of ``d_k^2`` (``6 q^2/dt`` per axis, which
+the process noise already has), floored at 0, is added at the epoch ending after it as a
+velocity jump at the sample: ``Var(dv) += s``, ``Cov(dp, dv) += s D``, ``Var(dp) += s D^2``
+(``D`` the time from the sample to the epoch; its coupling into the velocity through the
+tilt within the epoch is left out: ``< 1e-4`` rad per interval). Where the input is smooth
+and well sampled this is nothing; where it changes within a few samples - a heel strike at
+100 Hz (1.5-3 g ringing at 15-25 Hz, 8 ms decay: ~0.1 m/s of vertical velocity lost per
+strike), a clipped clack - it is large, and it puts the velocity the ZUPTs after it find at
+those samples instead of spreading it over the move. Measured against the simulated walks'
+true integration error over each heel strike (``tests/test_eskf_events.py``), the modelled
+sigma is 0.83x the true RMS at 100 Hz, 1.25x at 200 Hz, 1.6x at 400 Hz (the aliased part of
+the impact is not all in the second differences, the resolved part is). It is a model of
+what a sampled signal can hide, not of the sensor: for a smooth move its white-noise sum is
+an upper bound (the coherent error telescopes to ``(dt^2/12) [x']``).
 
 **Impacts** (the phone set down with a clack). A ~5 ms impact of ~10-20 g is clipped at the
 accelerometer's range and, at 100-400 Hz, barely sampled: the velocity change it causes is

@@ -2,7 +2,9 @@
 
 Between epochs ``k0 -> k1`` the nominal state is mechanised sample by sample
 (:func:`phonenav.strapdown.nav_step`, RK4) with the bias-corrected inputs, and the interval
-means ``F`` is built from are accumulated (weight ``dt``). At ``k1``: ``P <- Phi P Phi' + Qd``,
+means ``F`` is built from are accumulated (weight ``dt``), and, with ``model.sampling_error``,
+each sample's sampling-error variance (:func:`_sampling_error`, :mod:`phonenav.eskf.events`).
+At ``k1``: ``P <- Phi P Phi' + Qd`` (+ the sampling error),
 ``dx <- Phi dx``, then the epoch's measurements (:class:`phonenav.eskf.state.EpochFlag`) as
 scalar Joseph updates, then (feedback modes) the error estimate is fed back into the nominal
 and reset to 0.
@@ -63,6 +65,9 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
     w1 = np.empty(3)
     s_nom = np.zeros(NX)
     qs = qc.copy()
+    sampling = model.sampling_error
+    samp = np.zeros(12)
+    n = t.shape[0]
     yaw_ref = 0.0
     t_ref = t[0]
     na = 0
@@ -86,6 +91,8 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
         ax_ = 0.0
         ay_ = 0.0
         az_ = 0.0
+        samp[:] = 0.0
+        t1 = t[k1]
         for i in range(k0, k1):
             dt = t[i + 1] - t[i]
             for j in range(3):
@@ -124,6 +131,8 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
                 seg[SEG_A + 5] += dt * rf0
                 seg[SEG_A + 6] += dt * rf1
                 seg[SEG_A + 7] -= dt * rf0
+            if sampling and i + 2 < n:
+                _sampling_error(acc, gyr, i + 1, dt, R, att_b, qc, t1 - t[i + 1], samp)
             nav_step(q, v, p, w0, w1, f0, f1, dt, g_n)
             if i + 1 < k1:
                 q_out[i + 1, :] = q
@@ -151,6 +160,13 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
                 a = 0.5 * (P2[i, j] + P2[j, i]) + 0.5 * (Qd[i, j] + Qd[j, i])
                 P[i, j] = a
                 P[j, i] = a
+        if sampling:
+            for j in range(3):
+                P[IV + j, IV + j] += samp[j]
+                P[IP + j, IV + j] += samp[3 + j]
+                P[IV + j, IP + j] += samp[3 + j]
+                P[IP + j, IP + j] += samp[6 + j]
+                P[IE + j, IE + j] += samp[9 + j]
         if flag & BRIDGED:
             add_sensor_step_cov(F, seg, att_b, T, schedule.bridge_var[e, 0], schedule.bridge_var[e, 1], P)
         ni = schedule.noise_index[e]
@@ -229,6 +245,40 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
         if not _finite_state(q, v, p, ba, bg, P):
             return P, e
     return P, -1
+
+
+@numba.njit(cache=True, inline="always")
+def _sampling_error(acc, gyr, j, dt, R, att_b, qc, lever, out):
+    """Add sample ``j``'s sampling-error variance to ``out`` (12,): per n axis ``Var(dv)``,
+    ``Cov(dp, dv)``, ``Var(dp)`` of a velocity jump ``lever`` s before the epoch, then ``Var(eps)``.
+
+    The linear interpolation between samples misses ``-(dt^3/12) x''`` of the integral of a
+    sampled input ``x`` over an interval; ``x'' dt^2`` is the second difference
+    ``d_j = x_{j+1} - 2 x_j + x_{j-1}``: ``Var = (dt/12)^2 d^2`` per axis (n frame: ``R d``),
+    less the white noise's own share of ``d^2`` (``6 qc/dt``, i.e. ``qc dt/24``), floored at 0
+    (:mod:`phonenav.eskf.events`).
+    """
+    c = dt * dt / 144.0
+    a0 = acc[j + 1, 0] - 2.0 * acc[j, 0] + acc[j - 1, 0]
+    a1 = acc[j + 1, 1] - 2.0 * acc[j, 1] + acc[j - 1, 1]
+    a2 = acc[j + 1, 2] - 2.0 * acc[j, 2] + acc[j - 1, 2]
+    g0 = gyr[j + 1, 0] - 2.0 * gyr[j, 0] + gyr[j - 1, 0]
+    g1 = gyr[j + 1, 1] - 2.0 * gyr[j, 1] + gyr[j - 1, 1]
+    g2 = gyr[j + 1, 2] - 2.0 * gyr[j, 2] + gyr[j - 1, 2]
+    for k in range(3):
+        r = R[k, 0] * a0 + R[k, 1] * a1 + R[k, 2] * a2
+        s = c * r * r - qc[IV + k] * dt / 24.0
+        if s > 0.0:
+            out[k] += s
+            out[3 + k] += s * lever
+            out[6 + k] += s * lever * lever
+        if att_b:
+            r = g0 if k == 0 else (g1 if k == 1 else g2)
+        else:
+            r = R[k, 0] * g0 + R[k, 1] * g1 + R[k, 2] * g2
+        s = c * r * r - qc[IE + k] * dt / 24.0
+        if s > 0.0:
+            out[9 + k] += s
 
 
 @numba.njit(cache=True)
