@@ -33,6 +33,18 @@ the unaided stance heights show a level walk (no stance-to-stance step above
 ``LEVEL_STEP_M``), a pseudo-measurement ``z = z_first`` at the middle of each stance with sigma
 ``level_floor_sigma`` (a Notice says so; ``"off"`` never, ``"on"`` always). The final
 displacement without it is reported beside (``final_displacement_unaided_m``).
+
+Honesty of the unaided height: the heel strike (a ringing of a few tens of ms) is barely
+sampled at 100 Hz, and the mechanisation's straight line between samples loses ~0.1 m/s of
+vertical velocity per strike; the filter's sampling-error model (:mod:`phonenav.eskf.events`)
+puts that velocity, as the ZUPTs after the strike find it, at the strike instead of spreading
+it over the swing, and its variance into the sigma. With it, on simulated walks, the unaided
+closure is within its 2-sigma on 50 of 50 four-stride walks at 100, 200 and 400 Hz (25 of 50 at
+100 Hz without it; ``tests/test_track.py``). On the x-io walk the unaided height (+0.405 m) is
+5 sigma off: it moves by ~0.1 m per ms of accelerometer-gyro timing (a gyro stream shifted by
+-4 ms levels it), which neither the ZUPTs nor this filter observe (README, "What cannot be seen").
+Heel strikes passed as impacts (``run_filter(impacts=...)``) are not used: redundant with the
+sampling-error model, and the phone's impact detector also flags swing peaks (README).
 """
 
 from __future__ import annotations
