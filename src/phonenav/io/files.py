@@ -9,6 +9,7 @@ what they are instead of being opened.
 
 from __future__ import annotations
 
+import io
 import os
 import stat
 import zipfile
@@ -227,6 +228,24 @@ class Files:
             raise RecordingError(where, f"corrupt compressed data ({type(exc).__name__})") from None
         return data
 
+    def open(self, name: str):
+        """A binary stream of file ``name`` that refuses to go past :data:`MAX_MEMBER_BYTES`.
+
+        Reading it raises :class:`RecordingError` (one line, naming the file) past the cap or on a
+        corrupt zip member, instead of the decompressor's own exception. Close it after use.
+
+        Args:
+            name: a relative name from :attr:`names`.
+        """
+        where = self.where(name)
+        try:
+            fh = self._zip.open(self._paths[name]) if self._zip is not None else open(self._paths[name], "rb")
+        except (OSError, zipfile.BadZipFile, EOFError, NotImplementedError, RuntimeError) as exc:
+            raise RecordingError(where, f"cannot read ({exc})") from None
+        except Exception as exc:  # noqa: BLE001 - zlib/bz2/lzma errors from a corrupt member
+            raise RecordingError(where, f"corrupt compressed data ({type(exc).__name__})") from None
+        return io.BufferedReader(_CappedStream(fh, where, MAX_MEMBER_BYTES), 1 << 20)
+
     def raw(self, name: str) -> bytes:
         """The whole file, at most :data:`MAX_MEMBER_BYTES` (a larger one is refused).
 
@@ -270,3 +289,30 @@ class Files:
         """Close the zip, if any."""
         if self._zip is not None:
             self._zip.close()
+
+
+class _CappedStream(io.RawIOBase):
+    """A raw binary stream over ``fh`` that raises RecordingError past ``limit`` bytes or on a read error."""
+
+    def __init__(self, fh, where: str, limit: int):
+        self._fh, self._where, self._left = fh, where, limit
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, b) -> int:
+        try:
+            data = self._fh.read(min(len(b), self._left + 1))
+        except (OSError, zipfile.BadZipFile, EOFError, NotImplementedError, RuntimeError) as exc:
+            raise RecordingError(self._where, f"cannot read ({exc})") from None
+        except Exception as exc:  # noqa: BLE001 - zlib/bz2/lzma errors from a corrupt member
+            raise RecordingError(self._where, f"corrupt compressed data ({type(exc).__name__})") from None
+        if len(data) > self._left:
+            raise RecordingError(self._where, f"larger than {MAX_MEMBER_BYTES / 2**20:.0f} MiB; refusing to read")
+        self._left -= len(data)
+        b[:len(data)] = data
+        return len(data)
+
+    def close(self) -> None:
+        self._fh.close()
+        super().close()

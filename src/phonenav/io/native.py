@@ -52,27 +52,38 @@ _MAGIC = "# phonenav-recording"
 
 
 def _split_head(files: Files, name: str):
-    """(first line, column line, body as text or None, raw bytes) of a phonenav file.
-
-    UTF-8 files are not decoded past their two header lines: pandas parses the bytes in place
-    (skipping those lines), so a 400 MB file is not copied three times as text.
-    """
-    raw = files.raw(name)
-    if _utf16(raw[:4]) is None:
-        i1 = raw.find(b"\n")
-        i2 = raw.find(b"\n", i1 + 1) if i1 >= 0 else -1
-        first = decode(raw[: i1 if i1 >= 0 else len(raw)], partial=True)
-        head = decode(raw[i1 + 1: i2 if i2 >= 0 else len(raw)], partial=True) if i1 >= 0 else ""
-        return first, head, None if i2 >= 0 else "", raw
-    text = decode(raw)
+    """(first line, column line, body text, None) of a UTF-16 phonenav file (decoded whole)."""
+    text = decode(files.raw(name))
     first, _, rest = text.partition("\n")
     head, _, body = rest.partition("\n")
     return first, head, body, None
 
 
+def _stream_head(fh):
+    """(first line, column line, body: None when it follows in ``fh``, else '') of a UTF-8 phonenav file.
+
+    The two header lines are read from the stream and pandas parses the rest of it chunk by chunk,
+    so a 400 MB file is never held as bytes or text.
+    """
+    line1 = fh.readline()
+    if not line1.endswith(b"\n"):
+        return decode(line1, partial=True), "", ""
+    line2 = fh.readline()
+    head = decode(line2[:-1] if line2.endswith(b"\n") else line2, partial=True)
+    return decode(line1[:-1], partial=True), head, None if line2.endswith(b"\n") else ""
+
+
 def _read_phonenav(files: Files, name: str) -> ImuData:
     where = files.where(name)
-    first, head, body, raw = _split_head(files, name)
+    if _utf16(files.head_bytes(name)[:4]) is not None:
+        return _parsed(files, name, where, *_split_head(files, name)[:3], None)
+    with files.open(name) as fh:
+        first, head, body = _stream_head(fh)
+        return _parsed(files, name, where, first, head, body, fh)
+
+
+def _parsed(files: Files, name: str, where: str, first: str, head: str, body: str | None, fh) -> ImuData:
+    """The ImuData of a phonenav file from its header lines and its body (text, or the rest of ``fh``)."""
     try:
         meta = json.loads(first[len(_MAGIC):])
     except json.JSONDecodeError:
@@ -83,12 +94,12 @@ def _read_phonenav(files: Files, name: str) -> ImuData:
     if cols[:7] != ["t", "ax", "ay", "az", "gx", "gy", "gz"]:
         raise RecordingError(where, f"bad phonenav column header {head.strip()!r}")
     if body is None:
-        arr = _floats(raw, ",", False, skiprows=2)
+        arr = _floats(fh, ",", False)
     else:
         arr = _floats(body, ",", False) if body and not body.isspace() else np.empty((0, len(cols)))
     if arr is None or arr.shape[1] != len(cols):
         if body is None:
-            body = decode(raw).split("\n", 2)[-1]
+            body = decode(files.raw(name)).split("\n", 2)[-1]
         try:
             arr = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)  # for the message naming the bad row
         except ValueError as exc:

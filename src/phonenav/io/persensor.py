@@ -97,13 +97,14 @@ def _read_persensor(files: Files, names: list[str], opts: ReadOptions) -> ImuDat
 
     def stream(role):
         n = kinds[role]
-        text = files.text(n)
-        tab = _parse_table(text, files.where(n))
+        raw = files.raw(n)
+        tab = _parse_table(raw, files.where(n))
         headerless = all(_is_num(c) for c in tab.header)
         if headerless:  # a research logger's .txt: time (s), then the sensor values
-            tab = _parse_table(text, files.where(n), header=False)
+            tab = _parse_table(raw, files.where(n), header=False)
             tab.header = ["time", "x", "y", "z"] + [f"extra{k}" for k in range(len(tab.header) - 4)]
             tab.warnings.append(Notice("no-header", f"{tab.where}: no header: read as time (s), x, y, z"))
+        del raw
         meta["warnings"].extend(tab.warnings)
         g = _columns(tab, bare_role=role).get(role)
         if g is None:

@@ -76,7 +76,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
     gyr_name = files.find("Gyroscope.csv")
     lin = files.find("Linear Acceleration.csv", "Linear Accelerometer.csv")
     if acc_name and gyr_name:
-        ta, tg = (_parse_table(files.text(n), files.where(n)) for n in (acc_name, gyr_name))
+        ta, tg = (_parse_table(files.raw(n), files.where(n)) for n in (acc_name, gyr_name))
         for tab in (ta, tg):
             meta["warnings"] += tab.warnings
         ga, gg = _columns(ta, bare_role="accel"), _columns(tg, bare_role="gyro")
@@ -86,13 +86,14 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
             raise RecordingError(tg.where, "no gyroscope columns found")
         acc = _stream(ta, ga["accel"], "accel", meta["notes"], time_unit="s")
         gyr = _stream(tg, gg["gyro"], "gyro", meta["notes"], time_unit="s")
+        del ta, tg  # the streams hold copies of the columns
         return _finish(acc, gyr, meta, opts)
     csvs = [n for n in files.names if n.lower().endswith(".csv") and "/meta/" not in "/" + n.lower()]
     found: dict = {}
     tabs = {}
     for n in csvs:
         base = os.path.basename(n).lower()
-        tab = _parse_table(files.text(n), files.where(n))
+        tab = _parse_table(files.raw(n), files.where(n))
         hint = "gyro" if base.startswith("gyro") else "linaccel" if base.startswith("linear") else \
             "accel" if base.startswith("accel") else None
         for role, g in _columns(tab, bare_role=hint).items():
@@ -103,6 +104,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
         meta["warnings"] += ta.warnings + (tg.warnings if tg is not ta else [])
         acc = _stream(ta, ga, "accel", meta["notes"], time_unit="s")
         gyr = _stream(tg, gg, "gyro", meta["notes"], time_unit="s")
+        del ta, tg, found, tabs, tab  # the streams hold copies of the columns
         return _finish(acc, gyr, meta, opts)
     where = files.where(lin) if lin and lin in tabs else files.label
     if "linaccel" in found and "accel" not in found:

@@ -8,7 +8,6 @@ the Android convention unless the export was standardised (Metadata.csv).
 
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
@@ -19,7 +18,7 @@ from .columns import _columns
 from .files import Files
 from .options import ReadOptions
 from .streams import _clean, _stream, _Stream
-from .profile import check_json_depth
+from .sljson import json_tables
 from .table import _ints, _parse_table, _strings, _Table
 
 NAME = "sensorlogger"
@@ -59,28 +58,11 @@ def _sl_tables(files: Files) -> dict:
         elif low.endswith((".sqlite", ".sqlite3", ".db")):
             out.update(_sqlite_tables(files, n))
         elif low.endswith(".json"):
-            where = files.where(n)
-            text = files.text(n)
-            check_json_depth(text, where)
-            try:
-                recs = json.loads(text)
-            except json.JSONDecodeError as exc:
-                bad.append((where, f"not valid JSON ({exc.msg} at line {exc.lineno})"))
-                continue
-            except (RecursionError, ValueError) as exc:
-                bad.append((where, f"not valid JSON ({type(exc).__name__})"))
-                continue
-            if not isinstance(recs, list) or not recs or not isinstance(recs[0], dict) or "sensor" not in recs[0]:
-                bad.append((where, "JSON is not an array of sensor objects (Sensor Logger JSON export)"))
-                continue
-            groups: dict = {}
-            for k, r in enumerate(recs):
-                groups.setdefault(str(r.get("sensor", "")).lower(), []).append((k + 1, r))
-            for sensor, rows in groups.items():
-                keys = [k for k in rows[0][1] if k != "sensor"]
-                data = np.array([[str(r.get(k, "")) for k in keys] for _, r in rows], dtype=str)
-                out[sensor] = (None, _Table(f"{where} [{rows[0][1].get('sensor')}]", keys, data,
-                                            np.array([i for i, _ in rows]), []))
+            tables = json_tables(files, n)
+            if isinstance(tables, tuple):
+                bad.append(tables)
+            else:
+                out.update(tables)
     if bad and not out:
         raise RecordingError(*bad[0])
     return out
@@ -131,7 +113,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
             return None
         n, tab = entries[sensor]
         if tab is None:
-            tab = _parse_table(files.text(n), files.where(n))
+            tab = _parse_table(files.raw(n), files.where(n))
             entries[sensor] = (n, tab)
         return tab
 
@@ -166,6 +148,8 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
                                                            "as floating point, e.g. 1.700000e+18?): seconds_elapsed used"))
             g["time"], g["time_unit"] = names.index("seconds_elapsed"), "s"
         s = _stream(tab, g, role, meta["notes"], unit_src="documented")
+        if entries[sensor][0] is not None:  # a CSV: drop its parsed table (the stream holds copies of
+            entries[sensor] = (entries[sensor][0], None)  # the columns); it would be parsed again if asked for
         if s.xyz.shape[0] > 1 and not s.xyz[0].any():
             meta["notes"].append(f"{s.where}: dropped the all-zero first row")
             s = _Stream(s.t[1:], s.xyz[1:], s.where, s.unit, s.unit_src, s.lines[1:], s.origin, s.time_unit)

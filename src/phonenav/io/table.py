@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..data import Notice, RecordingError
+from .files import _utf16, decode
 
 
 @dataclass
@@ -26,6 +27,9 @@ class _Table:
     text: str = ""
     delim: str = ","
     comma: bool = False
+    ints: dict | None = None  # column -> exact int64 values of integer text (byte path only)
+    ints_exact: bool = False  # ``ints`` holds every integer column (no integer-valued-float shortcut)
+    texts: dict | None = None  # column -> its cells as strings, for the text columns of a byte-path table
 
 
 def _sniff(lines: list[str]) -> str:
@@ -56,9 +60,33 @@ def _split_rows(lines: list[str], d: str) -> list[list[str]]:
 _DECIMAL_COMMA = re.compile(r"^-?\d*,\d")
 
 
-def _parse_table(text: str, where: str, header: bool = True) -> _Table:
+def _parse_table(src: str | bytes, where: str, header: bool = True) -> _Table:
     """Parse delimited text: sniff the delimiter and decimal mark, skip a preamble and comment lines,
-    drop a truncated final row (with a warning). All-numeric bodies take a fast path (pandas.read_csv)."""
+    drop a truncated final row (with a warning). All-numeric bodies take a fast path (pandas.read_csv).
+
+    Given the file's bytes, an all-numeric body is parsed in place (:func:`_parse_bytes`: no text
+    copy, no list of lines); anything else is decoded (:func:`~phonenav.io.files.decode`) and split
+    into lines as before, with the same result.
+
+    Args:
+        src: the file's bytes, or its decoded text.
+        where: the file named in messages.
+        header: the table has a header row.
+    """
+    if isinstance(src, (bytes, bytearray)):
+        if _utf16(src[:4]) is not None:  # re-encoded as UTF-8 once, then parsed as bytes
+            src = decode(src).encode("utf-8")
+        from .tablebytes import _parse_bytes  # noqa: PLC0415 - it builds on this module
+
+        tab = _parse_bytes(src, where, header)
+        if tab is not None:
+            return tab
+        src = decode(src)
+    return _parse_text(src, where, header)
+
+
+def _parse_text(text: str, where: str, header: bool = True) -> _Table:
+    """:func:`_parse_table` on decoded text (a list of lines: the general path)."""
     all_lines = text.splitlines()
     keep = [(i + 1, ln) for i, ln in enumerate(all_lines) if ln.strip() and not ln.lstrip().startswith("#")]
     if not keep:
@@ -121,7 +149,8 @@ _NAN_TEXT = ["nan", "NaN", "NAN", "-nan", "+nan"]
 
 
 def _floats(src, delim: str, comma: bool, skiprows: int = 0) -> np.ndarray | None:
-    """An all-numeric body as a (rows, cols) float array, or None when some cell is not a number.
+    """An all-numeric body (text, bytes or a binary stream) as a (rows, cols) float array, or None when
+    some cell is not a number.
 
     ``pandas.read_csv`` (C parser) does the work: 3-7x faster than ``np.loadtxt`` on a 2-hour 400 Hz
     file and bit-identical on the values (benchmarks/bench_io.py). Only the spellings of NaN that
@@ -131,7 +160,8 @@ def _floats(src, delim: str, comma: bool, skiprows: int = 0) -> np.ndarray | Non
     import pandas as pd  # noqa: PLC0415 - 0.3 s to import; only readers need it
 
     try:
-        buf = io.BytesIO(src) if isinstance(src, (bytes, bytearray)) else io.StringIO(src)
+        buf = io.BytesIO(src) if isinstance(src, (bytes, bytearray)) else io.StringIO(src) if isinstance(src, str) \
+            else src
         df = pd.read_csv(buf, skiprows=skiprows, sep=r"\s+" if delim == " " else delim, header=None,
                          decimal="," if comma else ".", quotechar='"', dtype=float, engine="c",
                          keep_default_na=False, na_values=_NAN_TEXT, skip_blank_lines=True)
@@ -141,11 +171,22 @@ def _floats(src, delim: str, comma: bool, skiprows: int = 0) -> np.ndarray | Non
     return f if f.ndim == 2 else f.reshape(-1, 1)
 
 
+def _text_column(tab: _Table, j: int) -> np.ndarray | None:
+    """Column ``j`` as strings when the table holds it as text (the text path, or a text column of
+    the byte path), else None (its numbers are in ``tab.floats``)."""
+    if tab.texts and j in tab.texts:
+        col = tab.texts[j]
+        return col.astype(str) if col.dtype.kind == "S" else col
+    if tab.floats is None:
+        return tab.data[:, j]
+    return None
+
+
 def _num(tab: _Table, j: int) -> np.ndarray:
     """Column ``j`` as float (empty cells -> NaN); a clear error on non-numeric junk."""
-    if tab.floats is not None:
+    col = _text_column(tab, j)
+    if col is None:
         return tab.floats[:, j]
-    col = tab.data[:, j]
     col = np.where(col == "", "nan", col)
     try:
         return col.astype(float)
@@ -162,6 +203,11 @@ def _num(tab: _Table, j: int) -> np.ndarray:
 
 def _strings(tab: _Table) -> np.ndarray:
     """The cells as strings (also after the fast numeric path)."""
+    if tab.data is None and not tab.text:  # a large table parsed from bytes keeps no text
+        cells = np.array([[repr(v) for v in r] for r in tab.floats.tolist()], dtype=object)
+        for j in tab.texts or {}:
+            cells[:, j] = _text_column(tab, j)
+        tab.data = cells.astype(str)
     if tab.data is None:
         tab.data = np.array(_split_rows(tab.text.split("\n"), tab.delim), dtype=str)
         if tab.comma:
@@ -171,18 +217,22 @@ def _strings(tab: _Table) -> np.ndarray:
 
 def _ints(tab: _Table, j: int) -> np.ndarray | None:
     """Column ``j`` as exact int64 when it holds integers (ns epoch time does not fit a float), else None."""
-    if tab.floats is not None:
+    col = _text_column(tab, j)
+    if col is None and tab.ints_exact:
+        return tab.ints.get(j)
+    if col is None:
         f = tab.floats[:, j]
         if not (np.isfinite(f).all() and (f == np.round(f)).all()):
             return None
         if np.abs(f).max() < 2.0**53:
             return f.astype(np.int64)
+        if tab.ints is not None:
+            return tab.ints.get(j)
         try:
             return np.loadtxt(io.StringIO(tab.text), delimiter=None if tab.delim == " " else tab.delim, usecols=j,
                               dtype=np.int64, quotechar='"', comments=None, ndmin=1)
         except (ValueError, OverflowError):  # 1.700000e+18: integer-valued floats, not integer text
             return None
-    col = tab.data[:, j]
     if np.char.isdigit(np.char.lstrip(col, "-")).all():
         try:
             return col.astype(np.int64)

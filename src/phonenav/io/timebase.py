@@ -7,7 +7,7 @@ import numpy as np
 
 from ..data import RecordingError
 from .columns import _TIME_SCALE
-from .table import _Table, _ints, _is_num, _num
+from .table import _Table, _ints, _is_num, _num, _text_column
 
 _DATE_FORMATS = ("%d-%b-%Y %H:%M:%S.%f", "%d-%b-%Y %H:%M:%S", "%Y-%m-%d %H:%M:%S:%f", "%Y-%m-%d %H:%M:%S.%f",
                  "%Y-%m-%dT%H:%M:%S.%f", "%Y-%m-%d %H:%M:%S", "%Y-%m-%dT%H:%M:%S", "%Y-%m-%dT%H:%M:%S.%fZ",
@@ -48,8 +48,9 @@ def _parse_dates(col: np.ndarray, where: str, name: str) -> np.ndarray:
 def _time(tab: _Table, j: int, unit: str | None, notes: list) -> tuple[np.ndarray, tuple, str]:
     """Column ``j`` -> (seconds relative to its first sample, origin as (integer ns, remainder s), unit)."""
     name = tab.header[j]
-    if tab.floats is None and not _is_num(tab.data[0, j]):
-        us = _parse_dates(tab.data[:, j], tab.where, name)
+    text = _text_column(tab, j)
+    if text is not None and not _is_num(text[0]):
+        us = _parse_dates(text, tab.where, name)
         return (us - us[0]) * 1e-6, (int(us[0]) * 1000, 0.0), "date text"
     exact = False
     raw = _ints(tab, j) if unit in ("ns", "us", "ms", None) else None
