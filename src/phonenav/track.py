@@ -41,8 +41,10 @@ puts that velocity, as the ZUPTs after the strike find it, at the strike instead
 it over the swing, and its variance into the sigma. With it, on simulated walks, the unaided
 closure is within its 2-sigma on 50 of 50 four-stride walks at 100, 200 and 400 Hz (25 of 50 at
 100 Hz without it; ``tests/test_track.py``). On the x-io walk the unaided height (+0.405 m) is
-5 sigma off: it moves by ~0.1 m per ms of accelerometer-gyro timing (a gyro stream shifted by
--4 ms levels it), which neither the ZUPTs nor this filter observe (README, "What cannot be seen").
+5 sigma off: a gain of ~9 mm in every swing, the same with any noise model, i.e. a systematic
+sensor error that repeats every stride (gyro-accelerometer timing moves it by ~0.1 m per ms,
+gyro scale by 0.2 m per %; neither identified), which no state of this filter represents
+(README, "What cannot be seen").
 Heel strikes passed as impacts (``run_filter(impacts=...)``) are not used: redundant with the
 sampling-error model, and the phone's impact detector also flags swing peaks (README).
 """
