@@ -54,7 +54,7 @@ def test_candidates_spanning_a_move_keep_both_rests():
 
 def test_median_reference_statistic_is_about_chi2_3_under_rest():
     """A still phone (white noise): the first pass's ``D`` has mean ~3 and chi2(3) tails (the
-    median's variance taken as pi/2 that of a mean; measured 3.14, 1.1 and 1.4 times p)."""
+    median's variance taken as pi/2 that of a mean; measured 2.92; 0.94, 1.0 and 1.09 times p)."""
     from phonenav.motion import Truth
 
     rng = np.random.default_rng(12)
@@ -69,9 +69,9 @@ def test_median_reference_statistic_is_about_chi2_3_under_rest():
     short = _window_bounds(n, m)
     sums = (_moving_sum(_csum(F), *short), _moving_sum(_csum(np.ones(n)), *short))
     D = detector._robust_reference_statistic(F, st.noise.sigma_accel, sums, np.ones(n, bool), m, 200)[300:-300]
-    assert abs(D.mean() - 3.0) < 0.3
-    for p in (0.1, 0.01):
-        assert 0.6 * p < np.mean(D > stats.chi2.isf(p, 3)) < 1.7 * p, p
+    assert abs(D.mean() - 3.0) < 0.15
+    for p in (0.1, 0.01, 0.001):
+        assert 0.6 * p < np.mean(D > stats.chi2.isf(p, 3)) < 1.5 * p, p
 
 
 @pytest.mark.parametrize("wobble_deg", [0.0, 2.0])
@@ -91,3 +91,23 @@ def test_a_forgotten_stop_with_and_without_wobble(first, last, wobble_deg):
         e = getattr(res, q) - v
         assert abs(e) < 3 * getattr(res, q + "_sigma") and abs(e) < 4e-3, (q, e)
     assert res.reliable
+
+
+def test_short_rests_without_wobble():
+    """Rests of U(1.0, 1.6) s, moves of U(1.2, 2.8) s, sides U(0.1, 0.6) m, no wobble: every one of
+    10 boxes gives its 6 rests (before the median first pass: none of 20 did). No rest reaches
+    more than 50 ms into a move (measured 37 ms), none begins or ends more than 0.12 s inside the
+    true rest (measured 101 ms: the slow end of a move onto the floor corner)."""
+    into, inside = 0.0, 0.0
+    for seed in range(10):
+        rng = np.random.default_rng(300 + seed)
+        m = motion.box(*rng.uniform(0.1, 0.6, 3), move_durations=rng.uniform(1.2, 2.8, 5),
+                       rest_durations=rng.uniform(1.0, 1.6, 6))
+        d = imum.simulate_imu(m, PROFILE, rng)
+        rests = detect_rests(d)
+        assert len(rests) == 6, seed
+        e = _edge_errors(rests, m)
+        starts, ends = e[:5], e[5:]
+        into = max(into, -starts.min(), ends.max())
+        inside = max(inside, starts.max(), -ends.min())
+    assert into < 0.05 and inside < 0.12, (into, inside)

@@ -188,10 +188,12 @@ def _robust_reference_statistic(F, sa, cand_sums, mask, m, span):
     pulled off by the move's acceleration, so whole rests fail and, once gone from the mask, can
     never be a reference again. Here ``F_ref,k`` is the per-axis median of the means of blocks of
     ``b = m/4`` samples (blocks at least half in ``mask``) within ``span/2`` of sample ``k``'s block,
-    leaving out those within ``m/2`` of it (the short window): it stays on the rest value while
-    fewer than half the blocks belong to the move, whatever the move's acceleration. Under rest
-    ``D_k ~ chi2(3)`` approximately, with the median's variance ``(pi/2) s_a^2 / M_k`` (``M_k``
-    the samples of the blocks used).
+    leaving out that block and its two neighbours (most of the short window; leaving out all of it
+    leaves too few blocks of a rest under ~1.2 s to outvote the move): it stays on the rest value
+    while fewer than half the blocks belong to the move, whatever the move's acceleration. Under
+    rest ``D_k ~ chi2(3)`` approximately, with the median's variance ``(pi/2) s_a^2 / M_k``
+    (``M_k`` the samples of the blocks used; measured on white noise: mean 2.9, tails at 0.1 and
+    0.01 as chi2(3)).
     """
     sC, nC = cand_sums
     n = F.shape[0]
@@ -203,9 +205,8 @@ def _robust_reference_statistic(F, sa, cand_sums, mask, m, span):
     valid = cnt >= 0.5 * b
     means = np.full((nb, 3), np.nan)
     means[valid] = Fm[valid] / cnt[valid, None]
-    h = -(-m // (2 * b))
-    K = max(h + 1, span // (2 * b))
-    offsets = np.concatenate([np.arange(-K, -h), np.arange(h + 1, K + 1)])
+    K = max(2, span // (2 * b))
+    offsets = np.concatenate([np.arange(-K, -1), np.arange(2, K + 1)])
     J = np.arange(nb)[:, None] + offsets[None, :]
     Jc = np.clip(J, 0, nb - 1)
     use = (J >= 0) & (J < nb) & valid[Jc]
