@@ -9,7 +9,11 @@ Reads ``../shared/data/xio-long-walk/long_walk.csv`` (relative to the repository
   acceleration magnitude; threshold shifts 0, -0.5, -1 decades), same filter;
 - the same settings on 50 simulated 10-stride walks at 200 Hz: stances found, worst boundary
   error, closure within 2 sigma, median |error|/sigma;
-- the effect of the options: heading hold on, level floor off, on x-io and the simulations.
+- the effect of the options: heading hold on, level floor off, on x-io and the simulations;
+- the unaided closure (level floor off) on 50 four-stride walks at 100, 200 and 400 Hz with the
+  filter's sampling-error model on and off (within 2 sigma, median |e|/sigma, RMS height error);
+- x-io, unaided: the height gained per swing and per stance (median), and the unaided height
+  with the gyro stream moved by -5 .. +5 ms against the accelerometer.
 """
 
 from __future__ import annotations
@@ -80,6 +84,21 @@ def _xio(out: dict) -> None:
         print(f"  option {label}: final displacement {np.linalg.norm(r.final_displacement):.3f} m "
               f"(horizontal {np.hypot(*r.final_displacement[:2]):.3f} m)")
         out[f"track_xio_{label.replace(' ', '_')}_final_m"] = float(np.linalg.norm(r.final_displacement))
+    from phonenav.timealign import apply_time_offset
+
+    r = track(imu, "foot", config=TrackConfig(level_floor="off"))
+    pr = [(st.i_start, st.i_end - 1) for st in r.rests]
+    swing = [r.p[pr[k + 1][0], 2] - r.p[pr[k][1], 2] for k in range(len(pr) - 1)]
+    stance = [r.p[b, 2] - r.p[a, 2] for a, b in pr[1:-1]]
+    print(f"  unaided height: {np.median(swing) * 1e3:.1f} mm gained per swing, {np.median(stance) * 1e3:.1f} mm per "
+          f"stance (medians); its sigma at the end {np.sqrt(r.final_cov[2, 2]):.3f} m")
+    row = []
+    for shift_ms in (-5.0, -2.5, 0.0, 2.5, 5.0):  # gyro moved later (+) / earlier (-) against the accelerometer
+        im = apply_time_offset(imu, -shift_ms * 1e-3) if shift_ms else imu
+        rr = track(im, "foot", config=TrackConfig(level_floor="off"))
+        row.append(f"{shift_ms:+.1f} ms: {rr.final_displacement[2]:+.3f} m")
+    print("  unaided height with the gyro moved later by " + ", ".join(row))
+    out["track_xio_unaided_height_per_swing_m"] = float(np.median(swing))
 
 
 def _sim(out: dict) -> None:
@@ -116,10 +135,32 @@ def _sim(out: dict) -> None:
             out["track_sim_worst_boundary_s"] = worst
 
 
+def _sim_unaided(out: dict) -> None:
+    from phonenav.track import TrackConfig, track
+    from phonenav.walk import simulate_walk
+
+    for rate in (100.0, 200.0, 400.0):
+        for model in (True, False):
+            z, ez = [], []
+            for seed in range(N_SIM):
+                truth, imu = simulate_walk(1000 + seed, n_strides=4, rate_hz=rate, stand_s=1.5)
+                r = track(imu, "foot", config=TrackConfig(level_floor="off", sampling_error=model))
+                e = r.final_displacement - (truth.p[-1] - truth.p[0])
+                z.append(np.linalg.norm(e) / r.final_sigma)
+                ez.append(e[2])
+            z = np.array(z)
+            print(f"unaided closure, {N_SIM} x 4 strides at {rate:.0f} Hz, sampling-error model {'on ' if model else 'off'}: "
+                  f"within 2 sigma {int(np.sum(z <= 2))}/{N_SIM}, median |e|/sigma {np.median(z):.2f}, "
+                  f"RMS height error {np.sqrt(np.mean(np.square(ez))) * 100:.1f} cm")
+            if model:
+                out[f"track_sim_unaided_{rate:.0f}hz_within_2sigma"] = float(np.mean(z <= 2))
+
+
 def run() -> dict:
     out: dict = {}
     _xio(out)
     _sim(out)
+    _sim_unaided(out)
     return out
 
 

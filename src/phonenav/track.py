@@ -42,7 +42,7 @@ it over the swing, and its variance into the sigma. With it, on simulated walks,
 closure is within its 2-sigma on 50 of 50 four-stride walks at 100, 200 and 400 Hz (25 of 50 at
 100 Hz without it; ``tests/test_track.py``). On the x-io walk the unaided height (+0.405 m) is
 5 sigma off: a gain of ~9 mm in every swing, the same with any noise model, i.e. a systematic
-sensor error that repeats every stride (gyro-accelerometer timing moves it by ~0.1 m per ms,
+sensor error that repeats every stride (gyro-accelerometer timing moves it by ~0.12 m per ms,
 gyro scale by 0.2 m per %; neither identified), which no state of this filter represents
 (README, "What cannot be seen").
 Heel strikes passed as impacts (``run_filter(impacts=...)``) are not used: redundant with the
@@ -87,6 +87,8 @@ class TrackConfig:
         level_floor_sigma: sigma of the level-floor pseudo-measurement, m.
         heading_hold: pin the yaw within each stance (off by default).
         gyro_bias_from_rest: start the gyro bias at the first rest's mean rate.
+        sampling_error: the filter's sampling-error model (``FilterConfig.sampling_error``;
+            on: off only to measure what it does).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -95,6 +97,7 @@ class TrackConfig:
     level_floor_sigma: float = 0.01
     heading_hold: bool = False
     gyro_bias_from_rest: bool = True
+    sampling_error: bool = True
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming a field out of range."""
@@ -266,12 +269,13 @@ def _phone_rests(imu: ImuData, mount: str, profile):
     return list(res.rests), rests, res.profile or profile, list(res.notices)
 
 
-def _run(imu, pairs, profile, sigma, zaru, heading_hold, gyro_bias, aiding=None):
+def _run(imu, pairs, profile, sigma, zaru, cfg: TrackConfig, aiding=None):
     from .eskf import FilterConfig, run_filter
 
     step = max(1, int(round(ZUPT_SPACING_S * imu.rate_hz)))
-    fc = FilterConfig(zaru=zaru, rest_velocity_sigma=sigma, init_gyro_bias_from_rest=gyro_bias,
-                      heading_hold=heading_hold, rest_step=step, unmodelled=True)
+    fc = FilterConfig(zaru=zaru, rest_velocity_sigma=sigma, init_gyro_bias_from_rest=cfg.gyro_bias_from_rest,
+                      heading_hold=cfg.heading_hold, rest_step=step, unmodelled=True,
+                      sampling_error=cfg.sampling_error)
     return run_filter(imu, pairs, profile, config=fc, smooth=True, aiding=aiding)
 
 
@@ -324,7 +328,6 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         notices += rn
         pairs = [(r.i_start, r.i_end) for r in zr]
         zaru = mount == "table"
-    gb = cfg.gyro_bias_from_rest
     first = pairs[0]
     if (first[1] - first[0]) / imu.rate_hz < 1.0 or first[0] > 0.5 * imu.rate_hz:
         notices.append(Notice("no-initial-stand-still",
@@ -333,14 +336,14 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
                               f"{(first[0]) / imu.rate_hz:.2f} s): the gyro bias starts less well known"))
     if cfg.zupt_sigma is not None:
         sigma = float(cfg.zupt_sigma)
-        sol = _run(imu, pairs, profile, sigma, zaru, cfg.heading_hold, gb)
+        sol = _run(imu, pairs, profile, sigma, zaru, cfg)
     elif mount == "table":
         sigma = 0.0
-        sol = _run(imu, pairs, profile, sigma, zaru, cfg.heading_hold, gb)
+        sol = _run(imu, pairs, profile, sigma, zaru, cfg)
     else:
-        sol0 = _run(imu, pairs, profile, FIRST_PASS_SIGMA, zaru, cfg.heading_hold, gb)
+        sol0 = _run(imu, pairs, profile, FIRST_PASS_SIGMA, zaru, cfg)
         sigma = zupt_sigma_from_innovations(sol0, FIRST_PASS_SIGMA)
-        sol = _run(imu, pairs, profile, sigma, zaru, cfg.heading_hold, gb)
+        sol = _run(imu, pairs, profile, sigma, zaru, cfg)
     unaided = sol.p[-1] - sol.p[0]
     level = cfg.level_floor == "on"
     if cfg.level_floor == "auto" and mount == "foot":
@@ -349,7 +352,7 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         level = bool(len(z) >= MIN_STANCES and (steps.max() if steps.size else 0.0) < LEVEL_STEP_M)
     if level:
         aid = _level_aiding(pairs, cfg.level_floor_sigma, len(imu))
-        sol = _run(imu, pairs, profile, sigma, zaru, cfg.heading_hold, gb, aiding=aid)
+        sol = _run(imu, pairs, profile, sigma, zaru, cfg, aiding=aid)
         notices.append(Notice("level-floor",
                               f"a level walk (no stance-to-stance height change above {LEVEL_STEP_M * 100:.0f} cm): "
                               f"every stance held at the first one's height (sigma {cfg.level_floor_sigma * 100:.0f} cm); "
