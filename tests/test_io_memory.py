@@ -75,6 +75,7 @@ def _tables() -> dict[str, bytes]:
         "date_text.csv": ("Timestamp,X,Y,Z\n" + "".join(f"25-Nov-2025 09:00:{14 + k * 0.01:06.3f},{x:.6f},{y:.6f},{z:.6f}\n"
                                                         for k, (x, y, z) in enumerate(r[:500, 1:4]))).encode(),
         "junk_cell.csv": (plain.replace(body[50] + "\n", body[50].replace(",", ",abc,", 1) + "\n")).encode(),
+        "late_junk.csv": (plain.replace(body[450] + "\n", "4.5,abc," + body[450].split(",", 2)[2] + "\n")).encode(),
         "junk_in_first_rows.csv": (plain.replace(body[50] + "\n", "0.5,abc," + body[50].split(",", 2)[2] + "\n")).encode(),
         "androsensor_like.csv": ("AndroSensor CSV export;;;;\nACCELEROMETER X (m/s\u00b2);ACCELEROMETER Y (m/s\u00b2);"
                                  "ACCELEROMETER Z (m/s\u00b2);Time since start in ms ;YYYY-MO-DD HH-MI-SS_SSS\n"
@@ -90,7 +91,7 @@ TABLES = _tables()
 BYTE_PATH = {"plain.csv", "bom_crlf.csv", "utf16.csv", "utf16le_nobom.csv", "comments_blank.csv", "preamble.csv",
              "quoted_semicolon_comma.csv", "truncated.csv", "latin1_units.csv", "utf8_units.csv", "tabs.tsv",
              "spaces_no_header.txt", "old_mac_cr.csv", "ns_time.csv", "nan_padded.csv", "date_text.csv",
-             "junk_in_first_rows.csv", "androsensor_like.csv"}
+             "junk_in_first_rows.csv", "late_junk.csv", "androsensor_like.csv"}
 
 
 def _column(tab, j):
@@ -130,6 +131,33 @@ def test_byte_path_gives_the_text_paths_table(name):
     if fast is not None:
         _same_table(fast, _parse_text(decode(raw), name, header))
         assert fast.floats.shape[0] == fast.lines.size
+
+
+@pytest.mark.parametrize("name", sorted(TABLES))
+def test_byte_path_in_small_freed_pieces_gives_the_same_table(name, monkeypatch):
+    """The file in 7-byte pieces, each freed once parsed, chunks of 50 / 40 rows: lines and rows
+    across piece boundaries, a second read when the numeric pass fails after freeing."""
+    monkeypatch.setattr(tablebytes, "RELEASE_BYTES", 0)
+    monkeypatch.setattr(tablebytes, "NUMERIC_CHUNK_ROWS", 50)
+    monkeypatch.setattr(tablebytes, "MIXED_CHUNK_ROWS", 40)
+    monkeypatch.setattr(tablebytes, "_SCAN_BYTES", 5)
+    raw = TABLES[name]
+    header = not name.startswith("spaces_no_header")
+    reads = []
+
+    def source():
+        reads.append(1)
+        return [raw[k:k + 7] for k in range(0, len(raw), 7)]
+
+    fast = _parse_bytes(source, name, header)
+    late = name in ("late_junk.csv", "junk_in_first_rows.csv")  # junk after the first 40-row chunk of a
+    assert (fast is not None) == (name in BYTE_PATH and not late)  # numeric column: the text path names it
+    if fast is not None:
+        _same_table(fast, _parse_text(decode(raw), name, header), strings=False)
+    if late:
+        assert len(reads) == 2  # the numeric pass freed the pieces before it met the junk: read again
+    elif fast is not None:
+        assert len(reads) == 1  # text in the first rows (dates): straight to the mixed pass
 
 
 def test_byte_path_keeps_ns_integers_exact():

@@ -188,7 +188,7 @@ def _reindex(idx: np.ndarray, keep: np.ndarray) -> np.ndarray:
 
 def _check_range(s: _Stream, si: np.ndarray, name: str, limit: float, unit: str) -> np.ndarray:
     """Refuse values beyond any sensor's range (a corrupt cell such as 1e308), naming the line."""
-    big = np.abs(si) > limit
+    big = (si > limit) | (si < -limit)
     if big.any():
         k, j = np.argwhere(big)[0]
         raise RecordingError(s.where, f"{name} value {float(s.xyz[k, j]):.6g} at line {s.lines[k]} is beyond any "

@@ -246,6 +246,22 @@ class Files:
             raise RecordingError(where, f"corrupt compressed data ({type(exc).__name__})") from None
         return io.BufferedReader(_CappedStream(fh, where, MAX_MEMBER_BYTES), 1 << 20)
 
+    def parts(self, name: str, part_bytes: int = 1 << 24) -> list[bytes]:
+        """The whole file as a list of ``part_bytes`` pieces (capped as :meth:`raw`): a reader
+        can free the pieces it has parsed.
+
+        Args:
+            name: a relative name from :attr:`names`.
+            part_bytes: size of each piece but the last.
+        """
+        out = []
+        with self.open(name) as fh:
+            while True:
+                piece = fh.read(part_bytes)
+                if not piece:
+                    return out
+                out.append(piece)
+
     def raw(self, name: str) -> bytes:
         """The whole file, at most :data:`MAX_MEMBER_BYTES` (a larger one is refused).
 

@@ -12,7 +12,7 @@ from .columns import _columns, _norm_unit, _supported
 from .files import Files
 from .options import ReadOptions
 from .streams import _stream
-from .table import _is_num, _parse_table
+from .table import _is_num, _parse_file
 
 NAME = "persensor"
 DESCRIPTION = ("one file per sensor, told by its name (*accel*, *gyro*): MATLAB Mobile Timestamp,X,Y,Z "
@@ -97,14 +97,12 @@ def _read_persensor(files: Files, names: list[str], opts: ReadOptions) -> ImuDat
 
     def stream(role):
         n = kinds[role]
-        raw = files.raw(n)
-        tab = _parse_table(raw, files.where(n))
+        tab = _parse_file(files, n)
         headerless = all(_is_num(c) for c in tab.header)
         if headerless:  # a research logger's .txt: time (s), then the sensor values
-            tab = _parse_table(raw, files.where(n), header=False)
+            tab = _parse_file(files, n, header=False)
             tab.header = ["time", "x", "y", "z"] + [f"extra{k}" for k in range(len(tab.header) - 4)]
             tab.warnings.append(Notice("no-header", f"{tab.where}: no header: read as time (s), x, y, z"))
-        del raw
         meta["warnings"].extend(tab.warnings)
         g = _columns(tab, bare_role=role).get(role)
         if g is None:

@@ -16,7 +16,7 @@ from .columns import _columns
 from .files import Files
 from .options import ReadOptions
 from .streams import _stream
-from .table import _parse_table, _strings
+from .table import _parse_file, _parse_table, _strings
 
 NAME = "phyphox"
 DESCRIPTION = "phyphox export (zip or folder; Accelerometer.csv + Gyroscope.csv, any CSV variant)"
@@ -76,7 +76,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
     gyr_name = files.find("Gyroscope.csv")
     lin = files.find("Linear Acceleration.csv", "Linear Accelerometer.csv")
     if acc_name and gyr_name:
-        ta, tg = (_parse_table(files.raw(n), files.where(n)) for n in (acc_name, gyr_name))
+        ta, tg = (_parse_file(files, n) for n in (acc_name, gyr_name))
         for tab in (ta, tg):
             meta["warnings"] += tab.warnings
         ga, gg = _columns(ta, bare_role="accel"), _columns(tg, bare_role="gyro")
@@ -93,7 +93,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
     tabs = {}
     for n in csvs:
         base = os.path.basename(n).lower()
-        tab = _parse_table(files.raw(n), files.where(n))
+        tab = _parse_file(files, n)
         hint = "gyro" if base.startswith("gyro") else "linaccel" if base.startswith("linear") else \
             "accel" if base.startswith("accel") else None
         for role, g in _columns(tab, bare_role=hint).items():

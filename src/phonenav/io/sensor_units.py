@@ -27,7 +27,7 @@ def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
         raise RecordingError(s.where, f"unknown accelerometer unit {str(unit)!r} (use m/s^2 or g)")
     si = nm * _ACCEL_SCALE.get(unit, 1.0)
     if unit is not None and 7.0 <= si <= 12.5:
-        return s.xyz * _ACCEL_SCALE[unit], unit
+        return _scaled(s.xyz, _ACCEL_SCALE[unit]), unit
     if unit == "m/s^2" and 0.7 <= nm <= 1.3 and s.unit_src == "documented":
         warnings.append(Notice("units-corrected", f"{s.where}: median |a| = {nm:.3g} in the file's units: values are in g, not m/s^2; converted"))
         return s.xyz * G0, "g"
@@ -47,7 +47,7 @@ def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
 
 def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     """Gyro in rad/s: header unit first; fallback 95th percentile of |w| > 20 => deg/s."""
-    p95 = float(np.percentile(np.abs(s.xyz), 95))
+    p95 = float(np.percentile(np.abs(s.xyz).ravel(), 95, overwrite_input=True))
     unit = s.unit
     if unit is None:
         unit = "deg/s" if p95 > 20 else "rad/s"
@@ -58,7 +58,12 @@ def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
                                     "(--units gyro=deg/s)"))
     if unit not in _GYRO_SCALE:
         raise RecordingError(s.where, f"unknown gyroscope unit {str(unit)!r} (use rad/s or deg/s)")
-    return s.xyz * _GYRO_SCALE[unit], unit
+    return _scaled(s.xyz, _GYRO_SCALE[unit]), unit
+
+
+def _scaled(xyz: np.ndarray, scale: float) -> np.ndarray:
+    """``xyz * scale``; ``xyz`` itself when the scale is 1 (SI already: no copy of millions of rows)."""
+    return xyz if scale == 1.0 else xyz * scale
 
 
 TILT_MIN_RAD = 0.5
@@ -86,14 +91,15 @@ def tilt_rate_ratio(t: np.ndarray, accel: np.ndarray, t_gyro: np.ndarray, gyro: 
     kernel = np.ones(k) / k
     f = np.column_stack([np.convolve(accel[:, j], kernel, mode="same") for j in range(3)])
     norm = np.linalg.norm(f, axis=1)
-    w = np.column_stack([np.interp(t, t_gyro, gyro[:, j]) for j in range(3)])
-    w = np.column_stack([np.convolve(w[:, j], kernel, mode="same") for j in range(3)])
     u = f / np.maximum(norm, 1e-9)[:, None]
-    du = np.gradient(u, t, axis=0)
+    del f  # (N, 3) temporaries freed as soon as used: a 2-hour 400 Hz recording has 2.9 M rows
     ok = (np.abs(norm - np.median(norm)) < 0.1 * np.median(norm))  # no strong linear acceleration
     ok[: k] = ok[-k:] = False
-    seen = np.linalg.norm(du, axis=1)[ok]
+    seen = np.linalg.norm(np.gradient(u, t, axis=0), axis=1)[ok]
+    w = np.column_stack([np.interp(t, t_gyro, gyro[:, j]) for j in range(3)])
+    w = np.column_stack([np.convolve(w[:, j], kernel, mode="same") for j in range(3)])
     said = np.linalg.norm(np.cross(w, u), axis=1)[ok]
+    del w, u
     step = np.gradient(t)[ok]
     tilt_seen, tilt_said = float(np.sum(seen * step)), float(np.sum(said * step))
     if max(tilt_seen, tilt_said) < TILT_MIN_RAD or tilt_said <= 0:

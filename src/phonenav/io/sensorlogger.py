@@ -19,7 +19,7 @@ from .files import Files
 from .options import ReadOptions
 from .streams import _clean, _stream, _Stream
 from .sljson import json_tables
-from .table import _ints, _parse_table, _strings, _Table
+from .table import _ints, _parse_file, _strings, _Table
 
 NAME = "sensorlogger"
 DESCRIPTION = "Sensor Logger export (zip or folder of CSVs, the JSON or the SQLite export)"
@@ -113,7 +113,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
             return None
         n, tab = entries[sensor]
         if tab is None:
-            tab = _parse_table(files.raw(n), files.where(n))
+            tab = _parse_file(files, n)
             entries[sensor] = (n, tab)
         return tab
 
@@ -148,8 +148,7 @@ def read(files: Files, opts: ReadOptions) -> ImuData:
                                                            "as floating point, e.g. 1.700000e+18?): seconds_elapsed used"))
             g["time"], g["time_unit"] = names.index("seconds_elapsed"), "s"
         s = _stream(tab, g, role, meta["notes"], unit_src="documented")
-        if entries[sensor][0] is not None:  # a CSV: drop its parsed table (the stream holds copies of
-            entries[sensor] = (entries[sensor][0], None)  # the columns); it would be parsed again if asked for
+        del entries[sensor]  # each sensor's stream is built once; the stream holds copies of the columns
         if s.xyz.shape[0] > 1 and not s.xyz[0].any():
             meta["notes"].append(f"{s.where}: dropped the all-zero first row")
             s = _Stream(s.t[1:], s.xyz[1:], s.where, s.unit, s.unit_src, s.lines[1:], s.origin, s.time_unit)

@@ -20,7 +20,7 @@ from .files import Files, _utf16
 from .profile import check_json_depth
 from .table import _Table
 
-CHUNK_ROWS = 65_536
+CHUNK_ROWS = 16_384
 """Records of one sensor converted to columns at a time (a sensor with fewer keeps its strings)."""
 READ_BYTES = 4 << 20
 """Bytes of the file decoded and parsed at a time."""
@@ -148,7 +148,8 @@ class _Group:
     def __init__(self, label: str, keys: list):
         self.label, self.keys = label, keys
         self.rows: list = []
-        self.lines: list = []
+        self.pending: list = []  # line numbers of the held rows
+        self.lines: list = []  # line numbers of the converted rows, an array per chunk
         self.floats: list = []
         self.ints: dict = {j: [] for j in range(len(keys))}
         self.texts: dict = {}
@@ -164,7 +165,7 @@ class _Group:
                 v = str(v)
             vals.append(v)
         self.rows.append(vals)
-        self.lines.append(line)
+        self.pending.append(line)
         if len(self.rows) >= CHUNK_ROWS:
             self.flush()
 
@@ -199,17 +200,19 @@ class _Group:
                 else:
                     self.ints[j].append(exact)
         self.floats.append(out)
-        self.rows = []
+        self.lines.append(np.array(self.pending, np.int64))
+        self.rows, self.pending = [], []
         self.chunks += 1
 
     def table(self) -> _Table:
-        lines = np.array(self.lines)
         if not self.chunks:  # small: strings, exactly as the whole-text path
             data = np.array(self.rows, dtype=str).reshape(len(self.rows), len(self.keys))
-            return _Table(self.label, self.keys, data, lines, [])
+            return _Table(self.label, self.keys, data, np.array(self.pending), [])
         self.flush()
         texts = {j: np.concatenate(v) for j, v in self.texts.items()}
-        return _Table(self.label, self.keys, None, lines, [], floats=np.concatenate(self.floats),
+        lines, self.lines = np.concatenate(self.lines), None
+        floats, self.floats = np.concatenate(self.floats), None
+        return _Table(self.label, self.keys, None, lines, [], floats=floats,
                       ints={j: np.concatenate(v) for j, v in self.ints.items()}, ints_exact=True, texts=texts)
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..data import Notice, RecordingError
-from .files import _utf16, decode
+from .files import decode
 
 
 @dataclass
@@ -74,8 +74,6 @@ def _parse_table(src: str | bytes, where: str, header: bool = True) -> _Table:
         header: the table has a header row.
     """
     if isinstance(src, (bytes, bytearray)):
-        if _utf16(src[:4]) is not None:  # re-encoded as UTF-8 once, then parsed as bytes
-            src = decode(src).encode("utf-8")
         from .tablebytes import _parse_bytes  # noqa: PLC0415 - it builds on this module
 
         tab = _parse_bytes(src, where, header)
@@ -83,6 +81,22 @@ def _parse_table(src: str | bytes, where: str, header: bool = True) -> _Table:
             return tab
         src = decode(src)
     return _parse_text(src, where, header)
+
+
+def _parse_file(files, name: str, header: bool = True) -> _Table:
+    """:func:`_parse_table` of file ``name`` of ``files`` (a :class:`~phonenav.io.files.Files`), read
+    in pieces that are freed as they are parsed; the whole text only when the byte path declines.
+
+    Args:
+        files: the input's files.
+        name: the file's name in ``files``.
+        header: the table has a header row.
+    """
+    from . import tablebytes  # noqa: PLC0415
+
+    where = files.where(name)
+    tab = tablebytes._parse_bytes(lambda: files.parts(name, tablebytes.PART_BYTES), where, header)
+    return tab if tab is not None else _parse_text(decode(files.raw(name)), where, header)
 
 
 def _parse_text(text: str, where: str, header: bool = True) -> _Table:

@@ -17,7 +17,7 @@ from .columns import _columns, _norm_unit, _supported
 from .files import Files
 from .options import ReadOptions
 from .streams import _stream, _Stream
-from .table import _is_num, _num, _parse_table
+from .table import _is_num, _num, _parse_file
 
 DESCRIPTIONS = {
     "generic": "one CSV with all channels and units in the headers (or columns=/units= options)",
@@ -122,14 +122,13 @@ def _read_table_format(files: Files, name: str, fmt: str, opts: ReadOptions) -> 
     """One CSV with all channels: unit-labelled headers, AndroSensor, Physics Toolbox, or columns=."""
     meta = {"source": files.where(name), "format": fmt, "warnings": [], "notes": []}
     columns = opts.columns
-    raw = files.raw(name)
     where = files.where(name)
     if columns:
         spec = _column_spec(columns, where)
         positional = all(isinstance(v, int) for v in spec.values())
-        tab = _parse_table(raw, where, header=True)
+        tab = _parse_file(files, name, header=True)
         if positional and all(_is_num(c) for c in tab.header if c):
-            tab = _parse_table(raw, where, header=False)
+            tab = _parse_file(files, name, header=False)
         idx = {h.lower(): j for j, h in enumerate(tab.header)}
 
         def col(key):
@@ -152,10 +151,9 @@ def _read_table_format(files: Files, name: str, fmt: str, opts: ReadOptions) -> 
         if col("temp") is not None:
             found["temp"] = {"col": col("temp"), "time": col("t"), "time_unit": None, "unit": "degC"}
     else:
-        tab = _parse_table(raw, where)
+        tab = _parse_file(files, name)
         flavour = "physicstoolbox" if fmt == "physicstoolbox" else ""
         found = _columns(tab, flavour)
-    del raw
     meta["warnings"] += tab.warnings
     units = opts.units or {}
     for role in ("accel", "gyro"):
@@ -175,7 +173,7 @@ def _read_table_format(files: Files, name: str, fmt: str, opts: ReadOptions) -> 
         tv = _num(tab, g["col"])
         if np.isfinite(tv).all():
             temp = _Stream(acc.t, tv.copy()[:, None], where, "degC", "header", tab.lines, acc.origin)
-    del tab  # the streams hold copies of the columns
+    tab = None  # the streams hold copies of the columns
     if acc.time_unit == "rate":
         meta["notes"].append(f"no time column: t = n / {opts.rate_hz} Hz")
     return _finish(acc, gyr, meta, opts, temp=temp)
