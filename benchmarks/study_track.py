@@ -178,7 +178,9 @@ def strikes() -> None:
                         qq, vv, pp = q[i].copy(), tr.v[i].copy(), tr.p[i].copy()
                         nav_step(qq, vv, pp, w[i], w[i + 1], f[i], f[i + 1], dt, g_n)
                         e += vv - tr.v[i + 1]
-                        var += (dt / 12 * tr.R[i] @ (f[i + 2] - 2 * f[i + 1] + f[i])) ** 2
+                        dm, d0, dp = (f[i + k + 1] - 2 * f[i + k] + f[i + k - 1] for k in (0, 1, 2))
+                        u = d0 - 0.5 * (dm + dp)
+                        var += (dt / 12 * tr.R[i] @ np.where(np.abs(d0) < np.abs(u), d0, u)) ** 2
                     err.append(e)
                     model.append(np.sqrt(var))
             err, model = np.array(err), np.array(model)

@@ -48,8 +48,8 @@ def test_impact_velocity_step_keeps_the_corner():
     spread that velocity over the move (the corner is off by ~58 mm, 120 sigma); with it the
     step is put at the impact: the corner is within 3 sigma of the noise-free run's and within
     2 mm, and the velocity mid-move keeps the value it had before the stop (within 3 sigma,
-    < 5 mm/s). The sampling-error model alone (the default) sees the clipped sample's second
-    difference and puts most of the step there too: corner 1.3 mm off, within 3 sigma."""
+    < 5 mm/s). The sampling-error model alone (the default) sees the clipped sample's unresolved
+    curvature and puts most of the step there too: corner 1.3 mm off, within 3 sigma."""
     clean, noisy, k = _slide(np.random.default_rng(0))
     rests = [(0, 200), (k + 5, len(clean))]
     ref = run_filter(clean, rests, PROF)
@@ -260,7 +260,7 @@ def test_clack_onto_each_corner_measured_with_impacts():
     the median is <= 3 mm (measured 2.2 mm over 12 boxes) and >= 80 % of the sides are within 2
     sigma (measured 98 %). The sampling-error model alone (the default, no impacts given) puts
     the lost velocity at the clipped samples too: median <= 3 mm (measured 1.1 mm) and >= 70 %
-    within 2 sigma (measured 83 % over these 6 boxes, 90 % over 12: its sigma is the
+    within 2 sigma (measured 87 % over these 6 boxes, 92 % over 12: its sigma is the
     interpolation error's, not the clipping's, so it is a little small there)."""
     from phonenav.motion import realistic
 
@@ -301,8 +301,9 @@ def _heel_strike_errors(rate_hz, seeds):
                 qq, vv, pp = q[i].copy(), tr.v[i].copy(), tr.p[i].copy()
                 nav_step(qq, vv, pp, w[i], w[i + 1], f[i], f[i + 1], dt, gravity_n(9.81))
                 e += vv - tr.v[i + 1]
-                d = f[i + 2] - 2 * f[i + 1] + f[i]
-                var += (dt / 12 * tr.R[i] @ d) ** 2
+                dm, d0, dp = (f[i + k + 1] - 2 * f[i + k] + f[i + k - 1] for k in (0, 1, 2))
+                u = d0 - 0.5 * (dm + dp)
+                var += (dt / 12 * tr.R[i] @ np.where(np.abs(d0) < np.abs(u), d0, u)) ** 2
             err.append(e)
             model.append(np.sqrt(var))
     return np.array(err), np.array(model)
@@ -311,9 +312,10 @@ def _heel_strike_errors(rate_hz, seeds):
 @pytest.mark.parametrize("rate_hz", [100.0, 400.0])
 def test_sampling_error_sigma_matches_the_heel_strike_integration_error(rate_hz):
     """A heel strike (1.5-3 g ringing at 15-25 Hz, 8 ms decay) is barely resolved at 100 Hz: the
-    linear interpolation between samples loses ~0.1 m/s of vertical velocity per strike. The
-    modelled ``(dt/12) |d|`` per sample, summed as white, must predict that error's RMS within
-    a factor 1.6 (measured ratio 1.20 at 100 Hz, 0.63 at 400 Hz; 0.80 at 200 Hz) at both rates."""
+    straight line between samples loses ~0.12 m/s of vertical velocity per strike. The modelled
+    ``(dt/12) |m|`` per sample (``m`` the unresolved curvature), summed as white, must predict
+    that error's RMS within a factor 1.6 at both rates (measured: the true RMS is 1.21x the
+    modelled at 100 Hz, 0.87x at 200 Hz, 0.77x at 400 Hz)."""
     err, model = _heel_strike_errors(rate_hz, range(8))
     ratio = np.sqrt(np.mean(err[:, 2] ** 2) / np.mean(model[:, 2] ** 2))
     assert 1 / 1.6 <= ratio <= 1.6
@@ -321,11 +323,13 @@ def test_sampling_error_sigma_matches_the_heel_strike_integration_error(rate_hz)
 
 
 def test_sampling_error_of_white_noise_is_a_small_clipped_share():
-    """On white noise alone the second differences carry only the noise (``6 sigma^2`` per axis),
-    which the process noise already has: the kernel subtracts that share and floors at 0, so
-    what is left is ~1.7 % of the white noise's own velocity variance (``E max(chi2_1 - 1, 0)
-    / 24``; without the subtraction it would be 1/4 = 25 % more: 4.2 %), and a pure
-    curvature ``x = a t^2`` gives exactly ``(dt/12)^2 (2 a dt^2)^2`` per sample."""
+    """On white noise alone the unresolved curvature ``m`` carries only the noise
+    (``E m^2 = 5.93 sigma^2`` per axis), which the process noise already has: the kernel
+    subtracts that share and floors at 0, so what is left is ~2.0 % of the white noise's own
+    velocity variance (without the subtraction 4.1 %). Resolved input adds nothing: a quadratic
+    and a slow sinusoid (10 Hz at 100 Hz: ``u = (1 - cos 0.63) d``) give ``m = u`` and, for the
+    quadratic, exactly 0; a Nyquist-rate alternation ``+-A`` gives ``m = d = 4 A``, variance
+    ``(dt/12)^2 (4 A)^2``."""
     from phonenav.eskf.forward import _sampling_error
 
     rng = np.random.default_rng(3)
@@ -336,15 +340,19 @@ def test_sampling_error_of_white_noise_is_a_small_clipped_share():
     qc[3:6] = q**2
     qc[6:9] = 1.0
     out = np.zeros(12)
-    for j in range(1, n - 1):
+    for j in range(2, n - 2):
         _sampling_error(acc, gyr, j, dt, np.eye(3), False, qc, 0.0, out)
-    share = out[:3] / ((n - 2) * q**2 * dt)
-    assert np.all((share > 0.010) & (share < 0.025))
-    a = 3.0
+    share = out[:3] / ((n - 4) * q**2 * dt)
+    assert np.all((share > 0.015) & (share < 0.026))
     tt = np.arange(5) * dt
-    acc = np.column_stack([a * tt**2, np.zeros(5), np.zeros(5)])
-    out[:] = 0.0
-    _sampling_error(acc, np.zeros((5, 3)), 2, dt, np.eye(3), False, np.zeros(15), 0.5, out)
-    expected = (dt / 12 * 2 * a * dt**2) ** 2
-    assert out[0] == pytest.approx(expected, rel=1e-9) and out[3] == pytest.approx(0.5 * expected, rel=1e-9)
-    assert out[6] == pytest.approx(0.25 * expected, rel=1e-9) and out[1] == 0.0 and out[9] == 0.0
+    slow = np.sin(2 * np.pi * 10.0 * tt + 0.3)
+    d = slow[3] - 2 * slow[2] + slow[1]
+    for x, expected in ((3.0 * tt**2, 0.0), (slow, (dt / 12 * (1 - np.cos(2 * np.pi * 0.1)) * d) ** 2),
+                        (0.5 * (-1.0) ** np.arange(5), (dt / 12 * 4 * 0.5) ** 2)):
+        acc = np.column_stack([x, np.zeros(5), np.zeros(5)])
+        out[:] = 0.0
+        _sampling_error(acc, np.zeros((5, 3)), 2, dt, np.eye(3), False, np.zeros(15), 0.5, out)
+        assert out[0] == pytest.approx(expected, rel=1e-6, abs=1e-30)
+        assert out[3] == pytest.approx(0.5 * expected, rel=1e-6, abs=1e-30)
+        assert out[6] == pytest.approx(0.25 * expected, rel=1e-6, abs=1e-30)
+        assert out[1] == 0.0 and out[9] == 0.0

@@ -23,8 +23,8 @@ variance of ``log10 T``) over the samples of the walk (long stand-stills, which 
 even lower mode, are left out so that they do not pull the split down), then moved
 ``threshold_shift`` = -0.5 decades towards the low mode (the valley itself lies in the roll of
 heel strike and heel-off, where the foot is not still). Measured (``benchmarks/bench_track.py``,
-same filter, level-floor aid on): x-io long walk final displacement 0.30 / 0.14 / 0.11 m for
-shifts 0 / -0.5 / -1 (SHOE), 0.23 / 0.08 / 0.10 m (angular-rate energy), 3.0 / 4.6 / 0.34 m
+same filter, level-floor aid on): x-io long walk final displacement 0.30 / 0.14 / 0.105 m for
+shifts 0 / -0.5 / -1 (SHOE), 0.23 / 0.08 / 0.10 m (angular-rate energy), 3.0 / 4.6 / 0.33 m
 (acceleration moving variance), 1.4 / 1.0 / 0.26 m (magnitude); on 20 simulated 10-stride walks
 at 200 Hz (SHOE) every stance found at all three shifts, worst boundary error 12 / 20 / 27 ms
 (-1 splits real stances in two on x-io: 55 stances for ~40 strides). SHOE at -0.5 is the

@@ -82,8 +82,9 @@ Measurements (``dz = z - h(nominal) = h' dx + w``):
 - aiding hook: ``(k, H, y, R)`` with ``y = H [p, v, 0, b_a, b_g] + w``, whitened by ``chol(R)``.
 
 Where the data say less than the noise model assumes (:mod:`~phonenav.eskf.events`): the
-mechanisation's sampling error (what the straight line between two samples misses, from each
-sample's second difference, ``(dt/12)^2 d^2``; ``FilterConfig.sampling_error``, on by default)
+mechanisation's sampling error (what the straight line between samples misses where the input
+changes within a few samples, from each sample's unresolved curvature ``m``, ``(dt/12)^2 m^2``;
+``FilterConfig.sampling_error``, on by default)
 is added to the covariance at every sample; ``run_filter(..., impacts=...)`` adds a velocity
 step of unknown size at each impact (a clipped, barely sampled clack; position continuous),
 and bridged drop-outs (``ImuData.bridged``) widen the covariance by an unknown input

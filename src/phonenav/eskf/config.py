@@ -35,10 +35,10 @@ class FilterConfig:
             noise in the filter. Off by default: :func:`phonenav.geometry.sensor_error_covariance`
             adds their (unobservable, common to all sides) covariance to the corners exactly;
             both together would count them twice.
-        sampling_error: add the mechanisation's sampling error to the covariance: the
-            integral of a sampled input between its samples is known only to
-            ``(dt/12) |x_{k+1} - 2 x_k + x_{k-1}|`` (:mod:`phonenav.eskf.forward`); it matters
-            where the input changes within a few samples (a heel strike at 100 Hz).
+        sampling_error: add the mechanisation's sampling error to the covariance: where an
+            input changes within a few samples (a heel strike at 100 Hz, a clipped clack) its
+            integral between the samples is known only to ``(dt/12) |m|`` per sample, ``m``
+            its unresolved curvature (:mod:`phonenav.eskf.events`).
         init_gyro_bias_from_rest: start ``b_g^`` at the first rest's mean rate.
         sigma_p0, sigma_yaw0: initial position (m) and yaw (rad) 1-sigma (both 0 by definition
             of the n frame; tiny, to keep P positive definite).

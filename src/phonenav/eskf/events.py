@@ -2,24 +2,34 @@
 
 **Sampling error** (always on, ``FilterConfig.sampling_error``; the kernel is
 :func:`phonenav.eskf.forward._sampling_error`). The mechanisation integrates the inputs as
-straight lines between samples; over an interval ``dt`` that misses ``-(dt^3/12) x''`` of the
-integral of a smooth input ``x``, and ``x'' dt^2`` is the second difference
-``d_k = x_{k+1} - 2 x_k + x_{k-1}``. Each sample's ``(dt/12)^2 d_k^2`` per n axis (``R~ d_k``
-for the specific force: a velocity variance, (m/s)^2; ``R~ d_k`` or ``d_k`` of the rate for the
-attitude, rad^2), less the white noise's own share of ``d_k^2`` (``6 q^2/dt`` per axis, which
-the process noise already has), floored at 0, is added at the epoch ending after it as a
-velocity jump at the sample: ``Var(dv) += s``, ``Cov(dp, dv) += s D``, ``Var(dp) += s D^2``
-(``D`` the time from the sample to the epoch; its coupling into the velocity through the
-tilt within the epoch is left out: ``< 1e-4`` rad per interval). Where the input is smooth
-and well sampled this is nothing; where it changes within a few samples - a heel strike at
-100 Hz (1.5-3 g ringing at 15-25 Hz, 8 ms decay: ~0.1 m/s of vertical velocity lost per
-strike), a clipped clack - it is large, and it puts the velocity the ZUPTs after it find at
-those samples instead of spreading it over the move. Measured against the simulated walks'
-true integration error over each heel strike (``tests/test_eskf_events.py``), the modelled
-sigma is 0.83x the true RMS at 100 Hz, 1.25x at 200 Hz, 1.6x at 400 Hz (the aliased part of
-the impact is not all in the second differences, the resolved part is). It is a model of
-what a sampled signal can hide, not of the sensor: for a smooth move its white-noise sum is
-an upper bound (the coherent error telescopes to ``(dt^2/12) [x']``).
+straight lines between samples. Where an input ``x`` is resolved (many samples per wiggle) the
+error that leaves is the trapezoidal rule's ``-(dt^2/12) (x'(t) - x'(t_0))``: bounded,
+deterministic, back to ~0 when the input settles (it telescopes over a move from rest to rest),
+so it is not white noise. Where ``x`` changes within a few samples - a heel strike at 100 Hz
+(1.5-3 g ringing at 15-25 Hz, 8 ms decay: ~0.12 m/s of vertical velocity lost per strike), a
+clipped clack - the samples do not say what happened between them and the error is a random
+draw per interval, of about the trapezoid's ``(dt/12) |d|`` with the second difference
+``d_k = x_{k+1} - 2 x_k + x_{k-1}`` (for a sinusoid at a quarter of the sample rate the
+interval's RMS error is ``0.097 dt |d|_rms``, at Nyquist ``0.16``). To leave resolved input out,
+the curvature used is the smaller of ``d_k`` and its part the neighbours do not share,
+``u_k = d_k - (d_{k-1} + d_{k+1})/2`` (a sinusoid of ``theta = omega dt`` has
+``u = (1 - cos theta) d``: ~0 for slow content such as a hand's 5-10 Hz tremor, ``>= d`` from a
+quarter of the sample rate up): ``m_k``, and ``Var = (dt/12)^2 m_k^2`` per n axis (``R~ m`` of the
+specific force: a velocity variance, (m/s)^2; ``R~ m`` or ``m`` of the rate for the attitude,
+rad^2), less the white noise's own share (``E m^2 = 5.93 q^2/dt`` per axis, which the process
+noise already has; ``NOISE_SHARE``), floored at 0 (what the floor leaves of pure noise is ~2 % of
+the white noise's velocity variance). It is added at the epoch ending after the sample as a
+velocity jump there: ``Var(dv) += s``, ``Cov(dp, dv) += s D``, ``Var(dp) += s D^2`` (``D`` the
+time from the sample to the epoch; its coupling into the velocity through the tilt within the
+epoch is left out: ``< 1e-4`` rad per interval), so the velocity the ZUPTs after an impact find
+is put at the impact instead of being spread over the move. Measured against the simulated
+walks' true integration error (``benchmarks/study_track.py strikes``, 32 strikes per rate, the
+vertical): the modelled sigma is 0.83x the true RMS over a heel strike at 100 Hz, 1.16x at
+200 Hz, 1.3x at 400 Hz, and 0.85-1.0x over a swing without impact (1.1 vs 1.3 mm/s at 100 Hz).
+With ``d`` alone (no ``u``) the hand-held box study (``--artefact tremor=0.3..1mm
+--artefact drift=1mm``) measured 2.46 instead of 2.26 mm median side error: the tremor's
+resolved curvature summed as white noise; with the fourth difference ``u`` alone the
+scale-error Jacobian test (``tests/test_cli_measure.py``) missed the filter by 50 % instead of 37-40 %.
 
 **Impacts** (the phone set down with a clack). A ~5 ms impact of ~10-20 g is clipped at the
 accelerometer's range and, at 100-400 Hz, barely sampled: the velocity change it causes is

@@ -131,7 +131,7 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
                 seg[SEG_A + 5] += dt * rf0
                 seg[SEG_A + 6] += dt * rf1
                 seg[SEG_A + 7] -= dt * rf0
-            if sampling and i + 2 < n:
+            if sampling and i >= 1 and i + 3 < n:
                 _sampling_error(acc, gyr, i + 1, dt, R, att_b, qc, t1 - t[i + 1], samp)
             nav_step(q, v, p, w0, w1, f0, f1, dt, g_n)
             if i + 1 < k1:
@@ -247,27 +247,42 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
     return P, -1
 
 
+#: White noise's share of ``m^2`` (:func:`_unresolved`), in units of the per-sample variance
+#: ``q^2/dt``: ``E min(d^2, u^2) = 5.93`` (Monte Carlo over 2e7 samples; ``E d^2 = 6``).
+NOISE_SHARE = 5.93 / 144.0
+
+
+@numba.njit(cache=True, inline="always")
+def _unresolved(x, j, a):
+    """The unresolved curvature ``m`` of column ``a`` at sample ``j``: of the second difference
+    ``d_j`` and its part the neighbours do not share, ``u_j = d_j - (d_{j-1} + d_{j+1})/2``, the
+    smaller in magnitude."""
+    dm = x[j, a] - 2.0 * x[j - 1, a] + x[j - 2, a]
+    d0 = x[j + 1, a] - 2.0 * x[j, a] + x[j - 1, a]
+    dp = x[j + 2, a] - 2.0 * x[j + 1, a] + x[j, a]
+    u = d0 - 0.5 * (dm + dp)
+    return d0 if abs(d0) < abs(u) else u
+
+
 @numba.njit(cache=True, inline="always")
 def _sampling_error(acc, gyr, j, dt, R, att_b, qc, lever, out):
     """Add sample ``j``'s sampling-error variance to ``out`` (12,): per n axis ``Var(dv)``,
     ``Cov(dp, dv)``, ``Var(dp)`` of a velocity jump ``lever`` s before the epoch, then ``Var(eps)``.
 
-    The linear interpolation between samples misses ``-(dt^3/12) x''`` of the integral of a
-    sampled input ``x`` over an interval; ``x'' dt^2`` is the second difference
-    ``d_j = x_{j+1} - 2 x_j + x_{j-1}``: ``Var = (dt/12)^2 d^2`` per axis (n frame: ``R d``),
-    less the white noise's own share of ``d^2`` (``6 qc/dt``, i.e. ``qc dt/24``), floored at 0
-    (:mod:`phonenav.eskf.events`).
+    ``Var = (dt/12)^2 m_j^2`` per axis (:func:`_unresolved`; n frame: ``R m``), less the white
+    noise's own share ``NOISE_SHARE q^2 dt``, floored at 0 (:mod:`phonenav.eskf.events`). Needs
+    ``2 <= j < N - 2``.
     """
     c = dt * dt / 144.0
-    a0 = acc[j + 1, 0] - 2.0 * acc[j, 0] + acc[j - 1, 0]
-    a1 = acc[j + 1, 1] - 2.0 * acc[j, 1] + acc[j - 1, 1]
-    a2 = acc[j + 1, 2] - 2.0 * acc[j, 2] + acc[j - 1, 2]
-    g0 = gyr[j + 1, 0] - 2.0 * gyr[j, 0] + gyr[j - 1, 0]
-    g1 = gyr[j + 1, 1] - 2.0 * gyr[j, 1] + gyr[j - 1, 1]
-    g2 = gyr[j + 1, 2] - 2.0 * gyr[j, 2] + gyr[j - 1, 2]
+    a0 = _unresolved(acc, j, 0)
+    a1 = _unresolved(acc, j, 1)
+    a2 = _unresolved(acc, j, 2)
+    g0 = _unresolved(gyr, j, 0)
+    g1 = _unresolved(gyr, j, 1)
+    g2 = _unresolved(gyr, j, 2)
     for k in range(3):
         r = R[k, 0] * a0 + R[k, 1] * a1 + R[k, 2] * a2
-        s = c * r * r - qc[IV + k] * dt / 24.0
+        s = c * r * r - qc[IV + k] * dt * NOISE_SHARE
         if s > 0.0:
             out[k] += s
             out[3 + k] += s * lever
@@ -276,7 +291,7 @@ def _sampling_error(acc, gyr, j, dt, R, att_b, qc, lever, out):
             r = g0 if k == 0 else (g1 if k == 1 else g2)
         else:
             r = R[k, 0] * g0 + R[k, 1] * g1 + R[k, 2] * g2
-        s = c * r * r - qc[IE + k] * dt / 24.0
+        s = c * r * r - qc[IE + k] * dt * NOISE_SHARE
         if s > 0.0:
             out[9 + k] += s
 
