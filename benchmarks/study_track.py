@@ -12,6 +12,8 @@ minutes). Reads the x-io long walk in place (``bench_track._xio_path``) and says
   and the smartphone profile's scale/misalignment sigmas propagated to the end
   (``geometry.sensor_error_jacobian``).
 - ``unmodelled``: the acceleration-proportional noise off/on, 20 ten-stride walks at 200 Hz.
+- ``topview``: the x-io loop as a text plot (the README's figure): path ``.``, stances ``o``,
+  start ``S``, end ``E`` (under ``S`` when they share a cell), equal scale on both axes.
 - ``strikes``: the mechanisation's own integration error (one ``nav_step`` per interval from
   the true state, noise-free walks) summed over each heel strike (heel strike to stance) and
   over each swing of walks without impacts, against the sampling-error sigma the filter models.
@@ -189,8 +191,47 @@ def strikes() -> None:
                   f"modelled sigma RMS {np.round(np.sqrt(np.mean(model**2, axis=0)) * 1e3, 1)} mm/s")
 
 
+def text_plot(x, y, marks=(), width=72) -> str:
+    """A top view as text: cells of equal size in x and y (a character is ~2x as tall as wide).
+
+    Args:
+        x, y: the path, m.
+        marks: ``(x, y, char)`` drawn over the path in order.
+        width: columns.
+    """
+    x0, x1, y0, y1 = x.min(), x.max(), y.min(), y.max()
+    cell = (x1 - x0) / (width - 1)
+    rows = int(np.ceil((y1 - y0) / (2 * cell))) + 1
+    grid = [[" "] * width for _ in range(rows)]
+
+    def put(px, py, ch):
+        grid[rows - 1 - int(round((py - y0) / (2 * cell)))][int(round((px - x0) / cell))] = ch
+
+    for px, py in zip(x, y):
+        put(px, py, ".")
+    for px, py, ch in marks:
+        put(px, py, ch)
+    return "\n".join("".join(r).rstrip() for r in grid) + f"\n(one column = {cell:.2f} m, one row = {2 * cell:.2f} m)"
+
+
+def topview() -> None:
+    from phonenav.track import track
+
+    imu = _xio()
+    if imu is None:
+        return
+    res = track(imu, "foot")
+    p = res.p - res.p[0]
+    marks = [(*p[(r.i_start + r.i_end) // 2, :2], "o") for r in res.rests]
+    marks += [(*p[-1, :2], "E"), (*p[0, :2], "S")]
+    print(text_plot(p[:, 0], p[:, 1], marks))
+    print("S = start; E = end, hidden under S when both fall in one cell")
+    print(f"final displacement {np.linalg.norm(res.final_displacement):.3f} m, distance {res.distance_m:.1f} m")
+
+
 if __name__ == "__main__":
-    studies = {"impacts": impacts, "height": height, "unmodelled": unmodelled, "strikes": strikes}
+    studies = {"impacts": impacts, "height": height, "unmodelled": unmodelled, "strikes": strikes,
+               "topview": topview}
     for name in sys.argv[1:] or list(studies):
         print(f"== {name}", flush=True)
         studies[name]()
