@@ -316,3 +316,24 @@ def test_broken_sensorlogger_json_named_in_one_line(tmp_path, text, problem):
     with pytest.raises(RecordingError) as ei:
         read_recording(path, fmt="sensorlogger")
     assert problem in str(ei.value) and "\n" not in str(ei.value)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 1e-4])
+def test_tilt_check_in_blocks_gives_the_whole_arrays_ratio(jitter, monkeypatch):
+    """The guessed-gyro-unit check (sensor_units.tilt_rate_ratio) runs in blocks of rows; with
+    margins wider than its kernel and stencil the ratio is bit-identical to one block, on uniform
+    and on jittered time stamps (the non-uniform gradient formula even where a block is uniform)."""
+    from phonenav.io import sensor_units
+
+    rng = np.random.default_rng(7)
+    n = 20_000
+    t = np.arange(n) / 400.0 + jitter * rng.random(n)
+    t[5000:] += 0.01 if jitter else 0.0
+    ang = np.cumsum(rng.standard_normal(n)) * 0.003
+    acc = np.column_stack([9.81 * np.sin(ang), 0.1 * rng.standard_normal(n), 9.81 * np.cos(ang)])
+    gyr = np.column_stack([np.zeros(n), np.gradient(ang, t), np.zeros(n)]) + 0.001 * rng.standard_normal((n, 3))
+    whole = sensor_units.tilt_rate_ratio(t, acc, t + 7e-4, gyr)
+    monkeypatch.setattr(sensor_units, "TILT_BLOCK", 1500)
+    blocked = sensor_units.tilt_rate_ratio(t, acc, t + 7e-4, gyr)
+    assert whole is not None and 0.5 < whole < 3.0  # rad/s read as rad/s: ~1, far from pi/180
+    assert blocked == whole

@@ -67,6 +67,8 @@ def _scaled(xyz: np.ndarray, scale: float) -> np.ndarray:
 
 
 TILT_MIN_RAD = 0.5
+TILT_BLOCK = 1 << 18
+"""Rows per block of :func:`tilt_rate_ratio`."""
 """Least tilting (integral of |d(f/|f|)/dt|, rad) for the gyro-unit check from the accelerometer."""
 
 
@@ -89,19 +91,57 @@ def tilt_rate_ratio(t: np.ndarray, accel: np.ndarray, t_gyro: np.ndarray, gyro: 
     dt = float(np.median(np.diff(t)))
     k = max(int(round(0.05 / dt)), 1)  # 50 ms moving average against vibration
     kernel = np.ones(k) / k
-    f = np.column_stack([np.convolve(accel[:, j], kernel, mode="same") for j in range(3)])
-    norm = np.linalg.norm(f, axis=1)
-    u = f / np.maximum(norm, 1e-9)[:, None]
-    del f  # (N, 3) temporaries freed as soon as used: a 2-hour 400 Hz recording has 2.9 M rows
+    n = t.size
+
+    def smooth(x):
+        return np.column_stack([np.convolve(x[:, j], kernel, mode="same") for j in range(3)])
+
+    # in blocks (with margins wider than the kernel and the gradient's stencil, so every kept value
+    # is the one the whole array gives): a 2-hour 400 Hz recording has 2.9 M rows of (N, 3) temporaries
+    blocks = [(lo, min(lo + TILT_BLOCK, n), max(lo - k - 2, 0), min(lo + TILT_BLOCK + k + 2, n))
+              for lo in range(0, n, TILT_BLOCK)]
+    dt_all = np.diff(t)
+    uniform = bool((dt_all == dt_all[0]).all())  # np.gradient's own test, on the whole time axis
+    del dt_all
+    norm = np.empty(n)
+    for lo, hi, a, b in blocks:
+        norm[lo:hi] = np.linalg.norm(smooth(accel[a:b]), axis=1)[lo - a:hi - a]
     ok = (np.abs(norm - np.median(norm)) < 0.1 * np.median(norm))  # no strong linear acceleration
     ok[: k] = ok[-k:] = False
-    seen = np.linalg.norm(np.gradient(u, t, axis=0), axis=1)[ok]
-    w = np.column_stack([np.interp(t, t_gyro, gyro[:, j]) for j in range(3)])
-    w = np.column_stack([np.convolve(w[:, j], kernel, mode="same") for j in range(3)])
-    said = np.linalg.norm(np.cross(w, u), axis=1)[ok]
-    del w, u
+    seen, said = np.empty(n), np.empty(n)
+    for lo, hi, a, b in blocks:
+        f = smooth(accel[a:b])
+        u = f / np.maximum(np.linalg.norm(f, axis=1), 1e-9)[:, None]
+        seen[lo:hi] = np.linalg.norm(_gradient_rows(u, t[a:b], uniform), axis=1)[lo - a:hi - a]
+        w = smooth(np.column_stack([np.interp(t[a:b], t_gyro, gyro[:, j]) for j in range(3)]))
+        said[lo:hi] = np.linalg.norm(np.cross(w, u), axis=1)[lo - a:hi - a]
+    seen, said = seen[ok], said[ok]
     step = np.gradient(t)[ok]
     tilt_seen, tilt_said = float(np.sum(seen * step)), float(np.sum(said * step))
     if max(tilt_seen, tilt_said) < TILT_MIN_RAD or tilt_said <= 0:
         return None
     return tilt_seen / tilt_said
+
+
+def _gradient_rows(u: np.ndarray, t: np.ndarray, uniform: bool) -> np.ndarray:
+    """``np.gradient(u, t, axis=0)`` of a block of a longer series whose spacing is ``uniform`` or
+    not: numpy's non-uniform formula even where the block's own spacing happens to be uniform, so
+    each value is the one the whole series gives.
+
+    Args:
+        u: (M, 3) values.
+        t: (M,) sample times, s.
+        uniform: the whole series' time steps are all equal.
+    """
+    if uniform:
+        return np.gradient(u, t, axis=0)
+    dx = np.diff(t)
+    dx1, dx2 = dx[:-1], dx[1:]
+    a = (-(dx2) / (dx1 * (dx1 + dx2)))[:, None]
+    b = ((dx2 - dx1) / (dx1 * dx2))[:, None]
+    c = (dx1 / (dx2 * (dx1 + dx2)))[:, None]
+    out = np.empty_like(u)
+    out[1:-1] = a * u[:-2] + b * u[1:-1] + c * u[2:]
+    out[0] = (u[1] - u[0]) / dx[0]
+    out[-1] = (u[-1] - u[-2]) / dx[-1]
+    return out
