@@ -333,7 +333,7 @@ def test_tilt_check_in_blocks_gives_the_whole_arrays_ratio(jitter, monkeypatch):
     acc = np.column_stack([9.81 * np.sin(ang), 0.1 * rng.standard_normal(n), 9.81 * np.cos(ang)])
     gyr = np.column_stack([np.zeros(n), np.gradient(ang, t), np.zeros(n)]) + 0.001 * rng.standard_normal((n, 3))
     whole = sensor_units.tilt_rate_ratio(t, acc, t + 7e-4, gyr)
-    monkeypatch.setattr(sensor_units, "TILT_BLOCK", 1500)
+    monkeypatch.setattr(sensor_units, "BLOCK_ROWS", 1500)
     blocked = sensor_units.tilt_rate_ratio(t, acc, t + 7e-4, gyr)
     assert whole is not None and 0.5 < whole < 3.0  # rad/s read as rad/s: ~1, far from pi/180
     assert blocked == whole

@@ -11,10 +11,14 @@ from .columns import _ACCEL_SCALE, _GYRO_SCALE
 from .streams import _Stream
 
 
+BLOCK_ROWS = 1 << 18
+"""Rows per block of the checks on (N, 3) arrays (a 2-hour 400 Hz recording has 2.9 M rows)."""
+
+
 def _accel_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     """Accelerometer in m/s^2, checked against gravity: median |f| must be ~9.8 m/s^2."""
     with np.errstate(over="ignore", invalid="ignore"):
-        nm = float(np.median(np.linalg.norm(s.xyz, axis=1)))
+        nm = float(np.median(_row_norms(s.xyz)))
     unit = s.unit
     if unit is None:
         if 0.7 <= nm <= 1.3:
@@ -61,14 +65,20 @@ def _gyro_si(s: _Stream, warnings: list) -> tuple[np.ndarray, str]:
     return _scaled(s.xyz, _GYRO_SCALE[unit]), unit
 
 
+def _row_norms(xyz: np.ndarray) -> np.ndarray:
+    """|row| of an (N, 3) array, in blocks of :data:`BLOCK_ROWS` rows (no (N, 3) temporary)."""
+    out = np.empty(xyz.shape[0])
+    for lo in range(0, xyz.shape[0], BLOCK_ROWS):
+        out[lo:lo + BLOCK_ROWS] = np.linalg.norm(xyz[lo:lo + BLOCK_ROWS], axis=1)
+    return out
+
+
 def _scaled(xyz: np.ndarray, scale: float) -> np.ndarray:
     """``xyz * scale``; ``xyz`` itself when the scale is 1 (SI already: no copy of millions of rows)."""
     return xyz if scale == 1.0 else xyz * scale
 
 
 TILT_MIN_RAD = 0.5
-TILT_BLOCK = 1 << 18
-"""Rows per block of :func:`tilt_rate_ratio`."""
 """Least tilting (integral of |d(f/|f|)/dt|, rad) for the gyro-unit check from the accelerometer."""
 
 
@@ -98,8 +108,8 @@ def tilt_rate_ratio(t: np.ndarray, accel: np.ndarray, t_gyro: np.ndarray, gyro: 
 
     # in blocks (with margins wider than the kernel and the gradient's stencil, so every kept value
     # is the one the whole array gives): a 2-hour 400 Hz recording has 2.9 M rows of (N, 3) temporaries
-    blocks = [(lo, min(lo + TILT_BLOCK, n), max(lo - k - 2, 0), min(lo + TILT_BLOCK + k + 2, n))
-              for lo in range(0, n, TILT_BLOCK)]
+    blocks = [(lo, min(lo + BLOCK_ROWS, n), max(lo - k - 2, 0), min(lo + BLOCK_ROWS + k + 2, n))
+              for lo in range(0, n, BLOCK_ROWS)]
     dt_all = np.diff(t)
     uniform = bool((dt_all == dt_all[0]).all())  # np.gradient's own test, on the whole time axis
     del dt_all

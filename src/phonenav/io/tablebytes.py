@@ -37,6 +37,7 @@ class _Parts:
         self.parts = [p for p in parts if p]
         self.offs = np.cumsum([0] + [len(p) for p in self.parts]).astype(np.int64)
         self.size = int(self.offs[-1])
+        self.index_dtype = np.int32 if self.size < 2**31 else np.int64  # offsets: half the memory
 
     def slice(self, a: int, b: int) -> bytes:
         """Bytes ``a:b`` (global offsets)."""
@@ -62,9 +63,10 @@ class _Parts:
 
     def positions(self, byte: int, start: int = 0) -> np.ndarray:
         """Sorted global offsets (>= start) of every occurrence of ``byte``."""
-        out = [np.flatnonzero(np.frombuffer(p, np.uint8)[k:k + _SCAN_BYTES] == byte) + (o + k)
+        kind = self.index_dtype
+        out = [(np.flatnonzero(np.frombuffer(p, np.uint8)[k:k + _SCAN_BYTES] == byte) + (o + k)).astype(kind)
                for p, o in zip(self.parts, self.offs) for k in range(0, len(p), _SCAN_BYTES)]
-        pos = np.concatenate(out) if out else np.empty(0, np.int64)
+        pos = np.concatenate(out) if out else np.empty(0, kind)
         return pos[pos >= start] if start else pos
 
     def count(self, sub: bytes) -> int:
@@ -148,12 +150,12 @@ def _prepared(source) -> tuple[_Parts, str] | None:
 def _line_bounds(data: _Parts, start: int) -> tuple[np.ndarray, np.ndarray]:
     """(start, end) byte offsets of each line from ``start`` (end excludes '\\r\\n' / '\\n')."""
     nl = data.positions(10, start)
-    starts = np.concatenate([[start], nl + 1])
-    ends = np.concatenate([nl, [data.size]])
-    cr = np.zeros(ends.size, bool)
-    nonempty = np.flatnonzero(ends > starts)
-    cr[nonempty] = data.at(ends[nonempty] - 1) == 13
-    return starts, ends - cr
+    starts = np.concatenate([np.array([start], nl.dtype), nl + 1])
+    ends = np.concatenate([nl, np.array([data.size], nl.dtype)])
+    del nl
+    cr = (ends > starts) & (data.at(np.maximum(ends - 1, 0)) == 13)
+    ends -= cr
+    return starts, ends
 
 
 def _parse_bytes(source, where: str, header: bool) -> _Table | None:
@@ -185,7 +187,7 @@ def _parse_bytes(source, where: str, header: bool) -> _Table | None:
     for k in np.flatnonzero(~empty & _WHITESPACE[first]):
         ln = line(k)
         keep[k] = bool(ln.strip()) and not ln.lstrip().startswith("#")
-    kept = np.flatnonzero(keep)
+    kept = np.flatnonzero(keep).astype(starts.dtype)
     del empty, first, keep
     if kept.size == 0:
         return None
