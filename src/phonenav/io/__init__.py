@@ -10,12 +10,14 @@ module              job
 ``registry``        the table of readers; detection, ``--format``, :func:`read_recording`
 ``phyphox``         phyphox zip/folder (Accelerometer.csv + Gyroscope.csv, five CSV variants)
 ``sensorlogger``    Sensor Logger CSVs, JSON and SQLite exports
+``sljson``          Sensor Logger's JSON export, read as a stream
 ``persensor``       one file per sensor: MATLAB Mobile, ms-epoch loggers, research-logger .txt
 ``tables``          one CSV with all channels: AndroSensor, Physics Toolbox, unit-labelled generic
 ``native``          phonenav's own CSV (JSON header line)
 ``files``           the input's files (folder/zip/paths) with the limits against hostile files
 ``options``         :class:`ReadOptions`
 ``table``           delimited text parsing (delimiter, decimal comma, preamble, truncated rows)
+``tablebytes``      the same tables parsed from the file's bytes in pieces (no list of lines)
 ``columns``         column names -> sensor role, axis, unit
 ``timebase``        time columns -> s (exact integer ticks, date text)
 ``streams``         one sensor stream and its cleaning (padding, duplicates, repeated stamps)
