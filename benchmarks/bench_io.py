@@ -3,7 +3,7 @@
 The same simulated-looking data (a still phone: gravity on z plus white noise) is written in each
 supported layout: phonenav's own CSV, a phyphox zip (comma variant, Java-style scientific notation)
 and a phyphox folder (semicolon, decimal comma), a Sensor Logger folder and zip (integer ns time,
-z,y,x columns) and its JSON export, one unit-labelled generic CSV, an AndroSensor CSV (preamble,
+z,y,x columns), its JSON and its SQLite export, one unit-labelled generic CSV, an AndroSensor CSV (preamble,
 semicolons, decimal comma, a date-text column) and ms-epoch files, one per sensor. The files are
 written chunk by chunk (generating does not hold the text in memory). Each file is read once in a
 fresh process (``measure_in_subprocess``); reported: wall seconds (``io_read_s``), CPU seconds
@@ -29,7 +29,7 @@ from common import measure_in_subprocess  # noqa: E402
 RATE_HZ = 400.0
 CHUNK = 200_000
 FORMATS = ("phonenav", "phyphox", "phyphox_semicolon", "sensorlogger", "sensorlogger_zip", "sensorlogger_json",
-           "generic", "androsensor", "persensor")
+           "sensorlogger_sqlite", "generic", "androsensor", "persensor")
 EPOCH_NS = 1_707_663_721_345_109_200
 
 
@@ -157,6 +157,26 @@ def _write_sensorlogger_json(path: str, n: int) -> None:
         fh.write("]")
 
 
+def _write_sensorlogger_sqlite(path: str, n: int) -> None:
+    """The SQLite export: one table per sensor (time INTEGER ns, the rest REAL), plus Metadata."""
+    import sqlite3
+
+    import numpy as np
+
+    con = sqlite3.connect(path)
+    for name, pick, off in _SL_SENSORS:
+        con.execute(f"CREATE TABLE {name} (time INTEGER, seconds_elapsed REAL, z REAL, y REAL, x REAL)")
+        for t, a, g in _chunks(n, 0):
+            ns = EPOCH_NS + off + np.round(t * 1e9).astype(np.int64)
+            xyz = pick(a, g)[:, ::-1]
+            con.executemany(f"INSERT INTO {name} VALUES (?, ?, ?, ?, ?)",
+                            [(k, s, *r) for k, s, r in zip(ns.tolist(), (t + off * 1e-9 + 0.011).tolist(), xyz.tolist())])
+    con.execute("CREATE TABLE Metadata (version TEXT, platform TEXT, standardisation TEXT)")
+    con.execute("INSERT INTO Metadata VALUES ('3', 'android', 'false')")
+    con.commit()
+    con.close()
+
+
 def _write_androsensor(path: str, n: int) -> None:
     import time as _t
 
@@ -189,6 +209,7 @@ def _write(folder: str, fmt: str, hours: float) -> str:
     n = int(hours * 3600 * RATE_HZ)
     path = os.path.join(folder, {"phonenav": "rec.csv", "phyphox": "phyphox.zip", "phyphox_semicolon": "phyphox_sc",
                                  "sensorlogger": "sl", "sensorlogger_zip": "sl.zip", "sensorlogger_json": "sl.json",
+                                 "sensorlogger_sqlite": "sl.sqlite",
                                  "generic": "generic.csv", "androsensor": "androsensor.csv",
                                  "persensor": "msepoch"}[fmt])
     if fmt == "phonenav":
@@ -197,6 +218,8 @@ def _write(folder: str, fmt: str, hours: float) -> str:
         _write_phyphox(path, n, fmt == "phyphox_semicolon")
     elif fmt == "sensorlogger_json":
         _write_sensorlogger_json(path, n)
+    elif fmt == "sensorlogger_sqlite":
+        _write_sensorlogger_sqlite(path, n)
     elif fmt.startswith("sensorlogger"):
         _write_sensorlogger(path, n, fmt.endswith("zip"))
     elif fmt == "androsensor":

@@ -337,3 +337,36 @@ def test_tilt_check_in_blocks_gives_the_whole_arrays_ratio(jitter, monkeypatch):
     blocked = sensor_units.tilt_rate_ratio(t, acc, t + 7e-4, gyr)
     assert whole is not None and 0.5 < whole < 3.0  # rad/s read as rad/s: ~1, far from pi/180
     assert blocked == whole
+
+
+def test_sensorlogger_sqlite_fetched_in_chunks_reads_as_all_strings(tmp_path, monkeypatch):
+    import sqlite3
+
+    from phonenav.io import sensorlogger, sljson
+
+    rows = _with_traps(still_rows(900, 100.0, seed=4))
+    base = 1_707_663_721_345_109_200
+    path = tmp_path / "export.sqlite"
+    con = sqlite3.connect(path)
+    for name, cols in (("TotalAcceleration", slice(1, 4)), ("Gyroscope", slice(4, 7))):
+        con.execute(f"CREATE TABLE {name} (time INTEGER, seconds_elapsed REAL, z REAL, y REAL, x REAL)")
+        con.executemany(f"INSERT INTO {name} VALUES (?, ?, ?, ?, ?)",
+                        [(base + int(round(t * 1e9)), t + 0.011, z, y, x)
+                         for t, (x, y, z) in zip(rows[:, 0].tolist(), rows[:, cols].tolist())])
+    con.execute("CREATE TABLE Metadata (version TEXT, platform TEXT)")
+    con.execute("INSERT INTO Metadata VALUES ('3', 'android')")
+    con.commit()
+    con.close()
+    monkeypatch.setattr(sljson, "CHUNK_ROWS", 64)
+    fast = read_recording(path)
+
+    class AllStrings(sljson._Group):
+        def add_values(self, line, vals):
+            raise sljson._Unusual
+
+    monkeypatch.setattr(sensorlogger, "_Group", AllStrings)
+    slow = read_recording(path)
+    for x, y in ((fast.t, slow.t), (fast.accel, slow.accel), (fast.gyro, slow.gyro)):
+        assert x.tobytes() == y.tobytes()
+    assert [(n.code, n.message) for n in fast.notices] == [(n.code, n.message) for n in slow.notices]
+    assert fast.has_notice("duplicate-rows") and len(fast) > 800

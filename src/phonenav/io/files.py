@@ -203,6 +203,14 @@ class Files:
                     return n
         return None
 
+    def local_path(self, name: str) -> str | None:
+        """The file's path on disk (a folder or explicit files), None inside a zip.
+
+        Args:
+            name: a relative name from :attr:`names`.
+        """
+        return None if self._zip is not None else self._paths[name]
+
     def size(self, name: str) -> int:
         """Uncompressed size of file ``name``, bytes.
 

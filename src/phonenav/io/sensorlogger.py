@@ -15,10 +15,10 @@ import numpy as np
 from ..data import ImuData, Notice, RecordingError
 from .align import _finish, _offset
 from .columns import _columns
-from .files import Files
+from .files import MAX_MEMBER_BYTES, Files
 from .options import ReadOptions
 from .streams import _clean, _stream, _Stream
-from .sljson import json_tables
+from .sljson import CHUNK_ROWS, _Group, _Unusual, json_tables
 from .table import _ints, _parse_file, _strings, _Table
 
 NAME = "sensorlogger"
@@ -74,28 +74,55 @@ def _quote(name: str) -> str:
 
 
 def _sqlite_tables(files: Files, name: str) -> dict:
-    """Sensor Logger SQLite export: one table per sensor -> _Table of strings (read in memory)."""
+    """Sensor Logger SQLite export: one table per sensor -> _Table (a file is read in place, a zip
+    member in memory)."""
+    import pathlib
     import sqlite3
 
     where = files.where(name)
     out = {}
+    local = files.local_path(name)
+    if local is not None and files.size(name) > MAX_MEMBER_BYTES:
+        raise RecordingError(where, f"larger than {MAX_MEMBER_BYTES / 2**20:.0f} MiB; refusing to read")
     try:
-        con = sqlite3.connect(":memory:")
+        if local is not None:  # read in place (read-only), not copied into memory
+            con = sqlite3.connect(pathlib.Path(local).resolve().as_uri() + "?mode=ro&immutable=1", uri=True)
+        else:
+            con = sqlite3.connect(":memory:")
         try:
-            con.deserialize(files.raw(name))
+            if local is None:
+                con.deserialize(files.raw(name))
             names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
             for tname in names:
-                cur = con.execute(f"SELECT * FROM {_quote(tname)}")
-                header = [str(c[0]) for c in cur.description]
-                rows = [[str(v) for v in r] for r in cur.fetchall()]
-                if rows:
-                    out[str(tname).lower()] = (None, _Table(f"{where} [{tname}]", header, np.array(rows, dtype=str),
-                                                            np.arange(1, len(rows) + 1), []))
+                tab = _sqlite_table(con, tname, where)
+                if tab is not None:
+                    out[str(tname).lower()] = (None, tab)
         finally:
             con.close()
     except (sqlite3.Error, OverflowError, MemoryError, ValueError) as exc:
         raise RecordingError(where, f"not a readable SQLite file ({exc})") from None
     return out
+
+
+def _sqlite_table(con, tname: str, where: str) -> _Table | None:
+    """One SQLite table as the _Table its cells as strings give (None when empty), fetched and
+    converted to float columns a chunk of rows at a time (:class:`~phonenav.io.sljson._Group`)."""
+    cur = con.execute(f"SELECT * FROM {_quote(tname)}")
+    header = [str(c[0]) for c in cur.description]
+    group = _Group(f"{where} [{tname}]", header)
+    line = 0
+    try:
+        while True:
+            batch = cur.fetchmany(CHUNK_ROWS)
+            if not batch:
+                break
+            for r in batch:
+                line += 1
+                group.add_values(line, [str(v) for v in r])
+    except _Unusual:  # a non-numeric cell after the first chunk: all the strings, as they are
+        rows = [[str(v) for v in r] for r in con.execute(f"SELECT * FROM {_quote(tname)}").fetchall()]
+        return _Table(group.label, header, np.array(rows, dtype=str), np.arange(1, len(rows) + 1), [])
+    return group.table() if line else None
 
 
 def read(files: Files, opts: ReadOptions) -> ImuData:

@@ -143,7 +143,8 @@ def _loads(text: str) -> list:
 
 
 class _Group:
-    """One sensor's records: their strings until :data:`CHUNK_ROWS`, then float columns."""
+    """One sensor's records (JSON objects or SQLite rows): their strings until :data:`CHUNK_ROWS`,
+    then float columns; :meth:`table` is the table the strings would give."""
 
     def __init__(self, label: str, keys: list):
         self.label, self.keys = label, keys
@@ -156,6 +157,7 @@ class _Group:
         self.chunks = 0
 
     def add(self, line: int, r: dict) -> None:
+        """Add record ``r`` (a JSON object) found at element ``line``."""
         vals = []
         for k in self.keys:
             v = r.get(k, "")
@@ -164,6 +166,10 @@ class _Group:
                     raise _Unusual  # nested values: the whole-text path checks their depth
                 v = str(v)
             vals.append(v)
+        self.add_values(line, vals)
+
+    def add_values(self, line: int, vals: list) -> None:
+        """Add one row of strings (one per key) found at ``line``."""
         self.rows.append(vals)
         self.pending.append(line)
         if len(self.rows) >= CHUNK_ROWS:
