@@ -241,7 +241,7 @@ print(base, hwm(), len(imu), os.path.getsize(path))
 def test_reading_a_20_minute_400hz_file_stays_near_its_arrays(tmp_path):
     """Peak memory above the warm-up of reading a 20-minute 400 Hz unit-labelled CSV (480 000 rows,
     ~38 MB): the final arrays are 27 MB (7 columns of float64); the list-of-lines path needed
-    11x the file size, the byte path 3.6x."""
+    11x the file size, the byte path 3.2x."""
     n = 480_000
     path = tmp_path / "long.csv"
     with open(path, "w") as fh:
@@ -257,7 +257,7 @@ def test_reading_a_20_minute_400hz_file_stays_near_its_arrays(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     base, peak, rows, size = map(int, proc.stdout.split())
     assert rows == n
-    assert peak - base < 6 * size, (peak - base) / size  # list-of-lines path: 11x; byte path: 3.6x
+    assert peak - base < 6 * size, (peak - base) / size  # list-of-lines path: 11x; byte path: 3.2x
 
 
 def _sl_json(path, rows, dup_at=40):
@@ -358,10 +358,17 @@ def test_sensorlogger_sqlite_fetched_in_chunks_reads_as_all_strings(tmp_path, mo
     con.commit()
     con.close()
     monkeypatch.setattr(sljson, "CHUNK_ROWS", 64)
+    numbers = []
+    monkeypatch.setattr(sljson._Group, "add_numbers",
+                        lambda self, *a, f=sljson._Group.add_numbers: numbers.append(1) or f(self, *a))
     fast = read_recording(path)
+    assert len(numbers) >= 20  # full chunks of numbers skip the strings
 
     class AllStrings(sljson._Group):
         def add_values(self, line, vals):
+            raise sljson._Unusual
+
+        def add_numbers(self, first_line, cols):
             raise sljson._Unusual
 
     monkeypatch.setattr(sensorlogger, "_Group", AllStrings)

@@ -18,7 +18,8 @@ from .columns import _columns
 from .files import MAX_MEMBER_BYTES, Files
 from .options import ReadOptions
 from .streams import _clean, _stream, _Stream
-from .sljson import CHUNK_ROWS, _Group, _Unusual, json_tables
+from . import sljson
+from .sljson import _Group, _Unusual, json_tables
 from .table import _ints, _parse_file, _strings, _Table
 
 NAME = "sensorlogger"
@@ -113,9 +114,15 @@ def _sqlite_table(con, tname: str, where: str) -> _Table | None:
     line = 0
     try:
         while True:
-            batch = cur.fetchmany(CHUNK_ROWS)
+            batch = cur.fetchmany(sljson.CHUNK_ROWS)
             if not batch:
                 break
+            cols = list(zip(*batch))
+            if len(batch) == sljson.CHUNK_ROWS and not group.rows and not group.texts and \
+                    all(set(map(type, col)) <= {int, float} for col in cols):
+                group.add_numbers(line + 1, cols)  # numbers only: no strings made
+                line += len(batch)
+                continue
             for r in batch:
                 line += 1
                 group.add_values(line, [str(v) for v in r])

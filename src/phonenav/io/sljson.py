@@ -175,6 +175,23 @@ class _Group:
         if len(self.rows) >= CHUNK_ROWS:
             self.flush()
 
+    def add_numbers(self, first_line: int, cols: list) -> None:
+        """Add a chunk of rows whose every cell is a Python int or float (an SQLite row), one list
+        per column, found from ``first_line`` on: converted directly, as their strings would be
+        (``float(repr(x)) == x``; integers are exact)."""
+        self.flush()
+        out = np.empty((len(cols[0]), len(self.keys)))
+        for j, col in enumerate(cols):
+            out[:, j] = np.array(col, dtype=float)
+            if j in self.ints:
+                if all(type(v) is int for v in col):
+                    self.ints[j].append(np.array(col, dtype=np.int64))
+                else:
+                    del self.ints[j]
+        self.floats.append(out)
+        self.lines.append(np.arange(first_line, first_line + out.shape[0], dtype=np.int64))
+        self.chunks += 1
+
     def flush(self) -> None:
         """Convert the held rows to columns as the text path's _num/_ints would read them."""
         if not self.rows:
