@@ -118,6 +118,7 @@ def test_level_floor_aid_only_on_a_level_walk():
     truth, imu = simulate_walk(21, n_strides=5, rate_hz=100.0)
     res = track(imu, "foot")
     assert res.level_floor and "level-floor" in [w.code for w in res.warnings]
+    assert next(w for w in res.warnings if w.code == "level-floor").severity == "warning"
 
 
 def test_cli_reads_an_xio_style_csv_with_duplicated_rows_and_a_drop_out(tmp_path):

@@ -354,10 +354,11 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         aid = _level_aiding(pairs, cfg.level_floor_sigma, len(imu))
         sol = _run(imu, pairs, profile, sigma, zaru, cfg, aiding=aid)
         notices.append(Notice("level-floor",
-                              f"a level walk (no stance-to-stance height change above {LEVEL_STEP_M * 100:.0f} cm): "
-                              f"every stance held at the first one's height (sigma {cfg.level_floor_sigma * 100:.0f} cm); "
-                              f"without it the end is {np.linalg.norm(unaided):.2f} m from the start "
-                              f"({unaided[2]:+.2f} m in height)", "info"))
+                              f"assumed a level walk (no stance-to-stance height change above {LEVEL_STEP_M * 100:.0f} cm): "
+                              f"every stance held at the first one's height (sigma {cfg.level_floor_sigma * 100:.0f} cm), so "
+                              "the height is this assumption, not a measurement (a gentle ramp looks level; "
+                              f"--level-floor off measures it); without it the end is {np.linalg.norm(unaided):.2f} m "
+                              f"from the start ({unaided[2]:+.2f} m in height)", "warning"))
     gaps = np.diff(np.r_[[imu.t[0]], [x for a, b in pairs for x in (imu.t[a], imu.t[b - 1])], [imu.t[-1]]])[::2]
     if gaps.size and gaps.max() > MAX_SWING_S and mount == "foot":
         notices.append(Notice("long-swing", f"{gaps.max():.1f} s without a stance: the position drifts "
