@@ -11,6 +11,13 @@ minutes). Reads the x-io long walk in place (``bench_track._xio_path``) and says
   innovations against a gyro time shift (x-io, and a simulated walk with a 4 ms gyro delay),
   and the smartphone profile's scale/misalignment sigmas propagated to the end
   (``geometry.sensor_error_jacobian``).
+- ``heightcause``: candidate causes of the x-io unaided height (issue 12): the raw file's
+  duplicated rows, held samples and drop-outs (and the height with the drop-outs filled or
+  doubled, and on simulated walks with 1.1 % of the samples dropped), a flipped or swapped gyro
+  axis, clipping, the accelerometer's |f| at the stands and its scale, gyro scale (all axes and
+  per axis) against the ZUPT innovations and the horizontal closure, the foot's rotation during
+  stance, and the point the ZUPTs hold still (the specific force moved to another point of the
+  rigid foot; the stance pivot fitted from the stance accelerometer).
 - ``unmodelled``: the acceleration-proportional noise off/on, 20 ten-stride walks at 200 Hz.
 - ``topview``: the x-io loop as a text plot (the README's figure): path ``.``, stances ``o``,
   start ``S``, end ``E`` (under ``S`` when they share a cell), equal scale on both axes.
@@ -143,6 +150,144 @@ def height() -> None:
                   f"(m/s)^2, height {r.final_displacement[2]:+.3f} m")
 
 
+@contextlib.contextmanager
+def _fixed_stances(imu, cfg):
+    """Keep ``track``'s stances at the ones found on ``imu`` (transformed copies keep them)."""
+    import phonenav.track as tr
+
+    orig = tr._foot_rests
+    found = orig(imu, cfg)
+    tr._foot_rests = lambda im, c: found
+    try:
+        yield found[0]
+    finally:
+        tr._foot_rests = orig
+
+
+def _moved_point(imu, d_body):
+    """The specific force at the point ``d_body`` (m, body frame) of the rigid foot:
+    ``f_P = f + dw/dt x d + w x (w x d)``; the gyro is the same everywhere."""
+    import dataclasses
+
+    wd = np.gradient(imu.gyro, imu.t, axis=0)
+    return dataclasses.replace(imu, accel=imu.accel + np.cross(wd, d_body) + np.cross(imu.gyro, np.cross(imu.gyro, d_body)))
+
+
+def _foot_axes(imu, res):
+    """(3, 3) body-frame columns forward, left, up of the foot at stance: up from the stance
+    attitude, forward from the stride's horizontal direction seen from the stance before it."""
+    R, p, st = res.solution.R, res.p, res.rests
+    up = np.mean([R[s.i_start].T @ [0, 0, 1.0] for s in st[1:-1]], axis=0)
+    fwd = np.zeros(3)
+    for a, b in zip(st[1:-1], st[2:]):
+        d = p[b.i_start] - p[a.i_end - 1]
+        d[2] = 0
+        fwd += R[a.i_start].T @ (d / np.linalg.norm(d))
+    up /= np.linalg.norm(up)
+    fwd -= (fwd @ up) * up
+    fwd /= np.linalg.norm(fwd)
+    return np.column_stack([fwd, np.cross(up, fwd), up])
+
+
+def heightcause() -> None:
+    import dataclasses
+
+    from scipy.interpolate import CubicSpline
+    from scipy.signal import savgol_filter
+
+    from phonenav.track import TrackConfig, track
+    from phonenav.walk import simulate_walk
+
+    imu = _xio()
+    if imu is None:
+        return
+    off = TrackConfig(level_floor="off")
+    raw = np.loadtxt(_xio_path(), delimiter=",", skiprows=1)
+    dt_raw = np.diff(raw[:, 0])
+    same = lambda a, b: np.all(raw[1:, a:b] == raw[:-1, a:b], axis=1)
+    w_raw = np.radians(np.linalg.norm(raw[1:, 1:4], axis=1))
+    held = same(1, 4) & (dt_raw > 0)
+    print(f"raw: {len(raw)} rows, {np.sum(dt_raw == 0)} repeat the previous stamp ({np.sum((dt_raw == 0) & same(1, 7))} of them "
+          f"with all values equal); with a new stamp, gyro repeated {held.sum()} times (|w| <= {np.degrees(w_raw[held].max()):.1f} deg/s), "
+          f"accelerometer {np.sum(same(4, 7) & (dt_raw > 0))}; largest |w| {np.degrees(w_raw.max()):.0f} deg/s, |f| "
+          f"{np.abs(raw[:, 4:7]).max():.1f} g (NGIMU ranges 2000 deg/s, 16 g)")
+    dt = np.diff(imu.t)
+    gap = dt > 1.5 * np.median(dt)
+    n_miss = int(np.round(dt[gap] / np.median(dt)).sum() - gap.sum())
+    fast = np.sum(gap & (np.linalg.norm(imu.gyro[:-1], axis=1) > np.radians(100)))
+    r0 = track(imu, "foot", config=off)
+    print(f"as read: {len(imu.t)} samples, {gap.sum()} drop-outs ({n_miss} samples, {fast} at |w| > 100 deg/s): "
+          f"height {r0.final_displacement[2]:+.3f} m, horizontal {np.hypot(*r0.final_displacement[:2]):.3f} m")
+    tu = np.arange(imu.t[0], imu.t[-1], np.median(dt))
+    filled = dataclasses.replace(imu, t=tu, accel=CubicSpline(imu.t, imu.accel)(tu), gyro=CubicSpline(imu.t, imu.gyro)(tu))
+    keep = np.ones(len(imu.t), bool)
+    keep[np.where(gap)[0] + 1] = False
+    keep[-1] = True
+    doubled = dataclasses.replace(imu, t=imu.t[keep], accel=imu.accel[keep], gyro=imu.gyro[keep])
+    for label, im in (("drop-outs filled (cubic spline, uniform grid)", filled), ("one more sample dropped after each drop-out", doubled)):
+        r = track(im, "foot", config=off)
+        print(f"{label}: height {r.final_displacement[2]:+.3f} m")
+    rng = np.random.default_rng(0)
+    for seed in (3, 4):
+        tr, sim = simulate_walk(seed, n_strides=20, rate_hz=400.0)
+        k = np.ones(len(sim.t), bool)
+        k[rng.choice(np.arange(1, len(sim.t) - 1), int(0.011 * len(sim.t)), replace=False)] = False
+        e = [track(im, "foot", config=off).final_displacement[2] - (tr.p[-1, 2] - tr.p[0, 2])
+             for im in (sim, dataclasses.replace(sim, t=sim.t[k], accel=sim.accel[k], gyro=sim.gyro[k]))]
+        print(f"simulated walk {seed} (20 strides, 400 Hz): height error {e[0]:+.3f} m, with 1.1 % of samples dropped {e[1]:+.3f} m")
+    for label, g in (("gyro x negated", imu.gyro * [-1, 1, 1]), ("gyro y negated", imu.gyro * [1, -1, 1]),
+                     ("gyro x and y swapped", imu.gyro[:, [1, 0, 2]])):
+        r = track(dataclasses.replace(imu, gyro=g), "foot", config=off)
+        print(f"{label}: end {np.round(r.final_displacement, 2)} m")
+    i0, i1 = r0.rests[0].i_start, r0.rests[0].i_end
+    f_stand = np.linalg.norm(imu.accel[i0:i1].mean(0))
+    F = np.array([imu.accel[s.i_start:s.i_end].mean(0) for s in r0.rests])
+    u = F / np.linalg.norm(F, axis=1)[:, None]
+    um = u.mean(0) / np.linalg.norm(u.mean(0))
+    tilt = np.degrees(np.arccos(np.clip(u @ um, -1, 1)))
+    print(f"stances: |f| {np.linalg.norm(F, axis=1).mean():.3f} +- {np.linalg.norm(F, axis=1).std():.3f} m/s^2, attitude within "
+          f"{np.median(tilt):.1f} deg (median; max {tilt.max():.1f}) of their mean: too few poses for a multi-pose calibration; "
+          f"first stand |f| {f_stand:.3f} m/s^2; filter accelerometer bias at the end {np.round(r0.solution.ba[-1], 3)} m/s^2")
+    cfg = TrackConfig(level_floor="off", zupt_sigma=0.02)
+    axes = _foot_axes(imu, r0)
+    with _fixed_stances(imu, cfg) as stances:
+
+        def show(label, im):
+            r = track(im, "foot", config=cfg)
+            nu = np.asarray(r.solution.zupt_innovations)
+            print(f"{label}: height {r.final_displacement[2]:+.3f} m, horizontal {np.hypot(*r.final_displacement[:2]):.3f} m, "
+                  f"ZUPT innovations sum of squares {np.sum(nu ** 2):.3f} (m/s)^2 (stance sigma 2 cm/s, stances fixed)", flush=True)
+
+        show(f"accelerometer x {9.81 / f_stand:.4f} (first stand |f| to 9.81)", dataclasses.replace(imu, accel=imu.accel * 9.81 / f_stand))
+        for k in (0.98, 0.99, 1.0, 1.01, 1.02):
+            show(f"gyro x {k}", dataclasses.replace(imu, gyro=imu.gyro * k))
+        for j, name in enumerate(("forward", "left (pitch)", "up")):
+            S = np.eye(3) + 0.02 * np.outer(axes[:, j], axes[:, j])
+            show(f"gyro {name} axis x 1.02", dataclasses.replace(imu, gyro=imu.gyro @ S.T))
+        wn = np.linalg.norm(imu.gyro, axis=1)
+        quiet = [np.convolve(wn[s.i_start:s.i_end], np.ones(4) / 4, "valid").min() for s in stances[1:-1]]
+        mean_w = np.array([imu.gyro[s.i_start:s.i_end].mean(0) for s in stances[1:-1]]) @ axes
+        print(f"foot rotation in stance: |w| {np.degrees(np.median([wn[s.i_start:s.i_end].mean() for s in stances[1:-1]])):.1f} deg/s "
+              f"(median of stance means), {np.degrees(np.median(quiet)):.1f} deg/s in each stance's quietest 10 ms; mean rate "
+              f"(forward, left, up) {np.round(np.degrees(mean_w.mean(0)), 1)} deg/s")
+        for a in (-0.06, -0.03, 0.03):
+            show(f"ZUPT point {a * 100:+.0f} cm forward of the IMU", _moved_point(imu, axes @ [a, 0, 0]))
+        for name, j in (("left", 1), ("up", 2)):
+            show(f"ZUPT point 3 cm {name} of the IMU", _moved_point(imu, axes[:, j] * 0.03))
+        # rigid rotation about a still pivot: f - b_a - R^T g = dw/dt x r + w x (w x r), r = IMU - pivot
+        step = np.median(dt)
+        wd = savgol_filter(imu.gyro, 15, 2, deriv=1, delta=step, axis=0)
+        sk = lambda v: np.cross(v[:, None, :], -np.eye(3)[None])  # sk(v) @ x = v x x
+        M = sk(wd) + sk(imu.gyro) @ sk(imu.gyro)
+        e = imu.accel - r0.solution.ba - np.einsum("nji,j->ni", r0.solution.R, [0, 0, 9.81])
+        rows = np.concatenate([np.arange(s.i_start, s.i_end) for s in stances[1:-1]])
+        r_b, *_ = np.linalg.lstsq(M[rows].reshape(-1, 3), e[rows].reshape(-1), rcond=None)
+        resid = e[rows].reshape(-1) - M[rows].reshape(-1, 3) @ r_b
+        print(f"stance pivot fitted from the stance accelerometer: IMU minus pivot {np.round(axes.T @ r_b * 100, 1)} cm "
+              f"(forward, left, up); residual {resid.std():.2f} of {e[rows].std():.2f} m/s^2 rms")
+        show("ZUPT point at that pivot", _moved_point(imu, -r_b))
+
+
 def unmodelled() -> None:
     from phonenav.track import track
     from phonenav.walk import simulate_walk
@@ -231,7 +376,7 @@ def topview() -> None:
 
 if __name__ == "__main__":
     studies = {"impacts": impacts, "height": height, "unmodelled": unmodelled, "strikes": strikes,
-               "topview": topview}
+               "topview": topview, "heightcause": heightcause}
     for name in sys.argv[1:] or list(studies):
         print(f"== {name}", flush=True)
         studies[name]()
