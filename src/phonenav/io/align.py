@@ -25,6 +25,26 @@ def _gap_list(t: np.ndarray, max_gap: float | None) -> tuple[np.ndarray, float]:
     return np.flatnonzero(dt > lim), lim
 
 
+def _missing_samples_notice(t: np.ndarray, name: str, where: str) -> Notice | None:
+    """Steps of 1.5 to 5 sample intervals (too short to be gaps): samples the device skipped.
+
+    They are kept as longer steps, which the mechanisation integrates over their true length; the
+    notice says how many samples went missing, ``round(dt / median) - 1`` per step.
+    """
+    if t.size < 3:
+        return None
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    steps = dt[(dt > 1.5 * med) & (dt <= 5.0 * med)]
+    if not steps.size:
+        return None
+    lost = np.maximum(np.rint(steps / med) - 1.0, 1.0)
+    return Notice("samples-missing", f"{where}: {steps.size} step(s) of the {name} data skip 1-{int(lost.max())} "
+                                     f"sample(s) ({int(lost.sum())} samples, {100 * lost.sum() / t.size:.2g} % of "
+                                     f"{t.size}; longest {steps.max() * 1e3:.1f} ms at a {med * 1e3:.2f} ms interval): "
+                                     "integrated over their true length", "info")
+
+
 def _rate(t: np.ndarray) -> float:
     return float(1.0 / np.median(np.diff(t)))
 
@@ -113,6 +133,12 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, temp: _Stream | None =
             ta, a = bridge(ta, a, short["accelerometer"])
         if "gyroscope" in found:
             tg, w = bridge(tg, w, short["gyroscope"])
+    one_clock = ta.shape == tg.shape and np.array_equal(ta, tg)
+    for name, tt, src in ([("accelerometer and gyroscope", ta, acc.where)] if one_clock else
+                          [("accelerometer", ta, acc.where), ("gyroscope", tg, gyr.where)]):
+        note = _missing_samples_notice(tt, name, src)
+        if note is not None:
+            warnings.append(note)
     meta["rates_hz"] = {"accel": _rate(ta), "gyro": _rate(tg)}
     meta.setdefault("units", {}).update({"accel": au, "gyro": gu, "time": acc.time_unit})
     meta["units_source"] = {"accel": acc.unit_src if acc.unit else "guessed",
