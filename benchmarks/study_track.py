@@ -305,6 +305,7 @@ def unmodelled() -> None:
 
 
 def strikes() -> None:
+    from phonenav.eskf.events import unresolved_curvature
     from phonenav.frames import dcm_to_quat, gravity_n
     from phonenav.strapdown import nav_step
     from phonenav.walk import foot_walk
@@ -317,6 +318,7 @@ def strikes() -> None:
                 kw = {} if part == "heel strike" else {"impact_g": (1e-9, 2e-9)}
                 tr = foot_walk(np.random.default_rng(s), n_strides=4, rate_hz=rate, **kw)
                 f, w, q, dt = tr.specific_force(9.81), tr.w_b, dcm_to_quat(tr.R), 1.0 / rate
+                m = unresolved_curvature(f)
                 spans = (zip(tr.meta["heel_strike_s"], tr.rests[1:, 0]) if part == "heel strike"
                          else zip(tr.meta["toe_off_s"], tr.meta["heel_strike_s"]))
                 for a, b in spans:
@@ -325,9 +327,7 @@ def strikes() -> None:
                         qq, vv, pp = q[i].copy(), tr.v[i].copy(), tr.p[i].copy()
                         nav_step(qq, vv, pp, w[i], w[i + 1], f[i], f[i + 1], dt, g_n)
                         e += vv - tr.v[i + 1]
-                        dm, d0, dp = (f[i + k + 1] - 2 * f[i + k] + f[i + k - 1] for k in (0, 1, 2))
-                        u = d0 - 0.5 * (dm + dp)
-                        var += (dt / 12 * tr.R[i] @ np.where(np.abs(d0) < np.abs(u), d0, u)) ** 2
+                        var += (dt / 12 * tr.R[i] @ m[i + 1]) ** 2
                     err.append(e)
                     model.append(np.sqrt(var))
             err, model = np.array(err), np.array(model)

@@ -286,6 +286,7 @@ def _heel_strike_errors(rate_hz, seeds):
     """Per heel strike of noise-free simulated walks: the true integration error of the filter's
     mechanisation (one :func:`nav_step` per interval from the true state, summed from the heel
     strike to the stance) and the sampling-error sigma the filter models for it, m/s (n axes)."""
+    from phonenav.eskf.events import unresolved_curvature
     from phonenav.frames import dcm_to_quat, gravity_n
     from phonenav.strapdown import nav_step
     from phonenav.walk import foot_walk
@@ -294,16 +295,14 @@ def _heel_strike_errors(rate_hz, seeds):
     for s in seeds:
         tr = foot_walk(np.random.default_rng(s), n_strides=4, rate_hz=rate_hz)
         t, f, w, q = tr.t, tr.specific_force(9.81), tr.w_b, dcm_to_quat(tr.R)
-        dt = 1.0 / rate_hz
+        dt, m = 1.0 / rate_hz, unresolved_curvature(f)
         for hs, (st, _) in zip(tr.meta["heel_strike_s"], tr.rests[1:]):
             e, var = np.zeros(3), np.zeros(3)
             for i in range(int(np.floor(hs * rate_hz)), int(np.ceil(st * rate_hz))):
                 qq, vv, pp = q[i].copy(), tr.v[i].copy(), tr.p[i].copy()
                 nav_step(qq, vv, pp, w[i], w[i + 1], f[i], f[i + 1], dt, gravity_n(9.81))
                 e += vv - tr.v[i + 1]
-                dm, d0, dp = (f[i + k + 1] - 2 * f[i + k] + f[i + k - 1] for k in (0, 1, 2))
-                u = d0 - 0.5 * (dm + dp)
-                var += (dt / 12 * tr.R[i] @ np.where(np.abs(d0) < np.abs(u), d0, u)) ** 2
+                var += (dt / 12 * tr.R[i] @ m[i + 1]) ** 2
             err.append(e)
             model.append(np.sqrt(var))
     return np.array(err), np.array(model)
@@ -356,3 +355,14 @@ def test_sampling_error_of_white_noise_is_a_small_clipped_share():
         assert out[3] == pytest.approx(0.5 * expected, rel=1e-6, abs=1e-30)
         assert out[6] == pytest.approx(0.25 * expected, rel=1e-6, abs=1e-30)
         assert out[1] == 0.0 and out[9] == 0.0
+
+
+def test_the_kernels_unresolved_curvature_is_the_numpy_reference():
+    from phonenav.eskf.events import unresolved_curvature
+    from phonenav.eskf.forward import _unresolved
+
+    x = np.random.default_rng(5).normal(size=(40, 3)) + np.sin(np.arange(40) / 3.0)[:, None]
+    ref = unresolved_curvature(x)
+    kernel = np.array([[_unresolved(x, j, a) for a in range(3)] for j in range(2, 38)])
+    np.testing.assert_allclose(kernel, ref[2:-2], rtol=0, atol=1e-12)
+    assert not ref[:2].any() and not ref[-2:].any()

@@ -74,6 +74,26 @@ import numpy as np
 from .state import IP, IV, NX
 
 
+def unresolved_curvature(x) -> np.ndarray:
+    """The unresolved curvature ``m_k`` of every sample (the numpy reference of the kernel's
+    ``forward._unresolved``): of ``d_k = x_{k+1} - 2 x_k + x_{k-1}`` and
+    ``u_k = d_k - (d_{k-1} + d_{k+1})/2`` the smaller in magnitude, in the units of ``x``.
+
+    Args:
+        x: (N, k) samples (specific force, m/s^2, or rate, rad/s), one row per sample.
+
+    Returns:
+        (N, k); rows 0, 1, N-2 and N-1 (no neighbours for ``u``) are 0.
+    """
+    x = np.asarray(x, float)
+    m = np.zeros_like(x)
+    d = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    d0 = d[1:-1]
+    u = d0 - 0.5 * (d[:-2] + d[2:])
+    m[2:-2] = np.where(np.abs(d0) < np.abs(u), d0, u)
+    return m
+
+
 def impact_list(impacts, default_sigma: float):
     """``[(t, sigma)]`` from times, ``(t, sigma)`` pairs or objects with ``t`` (and optionally
     ``velocity_sigma``), e.g. :class:`phonenav.rests.Impact`.
