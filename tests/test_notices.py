@@ -48,9 +48,9 @@ def _text(p) -> str | None:
     return p.value if isinstance(p, ast.Constant) and isinstance(p.value, str) else None
 
 
-def _offenders() -> list[str]:
+def _offenders(root: pathlib.Path = SRC) -> list[str]:
     bad = []
-    for f in sorted(SRC.rglob("*.py")):
+    for f in sorted(root.rglob("*.py")):
         source = f.read_text()
         for node in ast.walk(ast.parse(source)):
             if not (isinstance(node, ast.Call) and getattr(node.func, "id", None) == "Notice" and len(node.args) >= 2):
@@ -68,7 +68,7 @@ def _offenders() -> list[str]:
                         and ast.get_source_segment(source, parts[i + 2].value) in UNIT_EXPRS) \
                     or (isinstance(nxt, ast.FormattedValue) and ast.get_source_segment(source, nxt.value) in UNIT_EXPRS)
                 if not ok:
-                    bad.append(f"{f.relative_to(SRC)}:{p.lineno}: {ast.get_source_segment(source, p)} "
+                    bad.append(f"{f.relative_to(root)}:{p.lineno}: {ast.get_source_segment(source, p)} "
                                f"followed by {after!r}")
     return bad
 
@@ -77,12 +77,11 @@ def test_every_formatted_number_in_a_notice_has_a_unit():
     assert _offenders() == []
 
 
-def test_the_check_catches_a_number_without_unit(tmp_path, monkeypatch):
+def test_the_check_catches_a_number_without_unit(tmp_path):
     pkg = tmp_path / "phonenav"
     pkg.mkdir()
     (pkg / "m.py").write_text('Notice("c", f"the offset is {d:.1f}; bad")\nNotice("c", f"took {t:.1f} s")\n')
-    monkeypatch.setattr(__import__(__name__), "SRC", pkg)
-    assert [b.split(":")[1] for b in _offenders()] == ["1"]
+    assert [b.split(":")[1] for b in _offenders(pkg)] == ["1"]
 
 
 def test_unique_notices_keeps_the_first_of_each_message_in_order():

@@ -60,6 +60,20 @@ def _split_rows(lines: list[str], d: str) -> list[list[str]]:
 _DECIMAL_COMMA = re.compile(r"^-?\d*,\d")
 
 
+def _header(first: list[list[str]], header: bool) -> tuple[list[str], int, int]:
+    """``(header cells, rows before the body, column count)`` from the first (up to) three rows:
+    the header is the row with the most text fields (AndroSensor writes one preamble line before
+    it), trailing empty cells dropped; without a header, the widest row's count."""
+    if not header:
+        return [], 0, max(len(r) for r in first)
+    words = [sum(1 for c in r if c and not _is_num(c)) for r in first]
+    start = int(np.argmax(words))
+    h = first[start]
+    while h and not h[-1]:
+        h = h[:-1]
+    return h, start + 1, len(h)
+
+
 def _parse_table(src: str | bytes, where: str, header: bool = True) -> _Table:
     """Parse delimited text: sniff the delimiter and decimal mark, skip a preamble and comment lines,
     drop a truncated final row (with a warning). All-numeric bodies take a fast path (pandas.read_csv).
@@ -109,20 +123,7 @@ def _parse_text(text: str, where: str, header: bool = True) -> _Table:
     d = _sniff(lines)
     first = _split_rows(lines[:3], d)
     warnings: list[str] = []
-    h: list[str] = []
-    start = 0
-    if header:
-        # the header is the line (of the first three) with the most text fields: AndroSensor writes
-        # one preamble line before it
-        words = [sum(1 for c in r if c and not _is_num(c)) for r in first]
-        start = int(np.argmax(words))
-        h = first[start]
-        start += 1
-        while h and not h[-1]:
-            h = h[:-1]
-        ncol = len(h)
-    else:
-        ncol = max(len(r) for r in first)
+    h, start, ncol = _header(first, header)
     body, bnums = lines[start:], nums[start:]
     if not body:
         raise RecordingError(where, "no data rows (header only)")

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..data import Notice
 from .files import _utf16, decode
-from .table import _DECIMAL_COMMA, _NAN_TEXT, _is_num, _sniff, _split_rows, _Table
+from .table import _DECIMAL_COMMA, _NAN_TEXT, _header, _is_num, _sniff, _split_rows, _Table
 
 KEEP_TEXT_BYTES = 1 << 20
 """Bodies up to this size parsed from bytes keep their text (for :func:`_strings`); larger ones do not."""
@@ -195,18 +195,7 @@ def _parse_bytes(source, where: str, header: bool) -> _Table | None:
     d = _sniff(lines)
     top = _split_rows(lines[:3], d)
     warnings: list = []
-    h: list[str] = []
-    skip = 0
-    if header:
-        words = [sum(1 for c in r if c and not _is_num(c)) for r in top]
-        skip = int(np.argmax(words))
-        h = top[skip]
-        skip += 1
-        while h and not h[-1]:
-            h = h[:-1]
-        ncol = len(h)
-    else:
-        ncol = max(len(r) for r in top)
+    h, skip, ncol = _header(top, header)
     body = kept[skip:]
     del kept
     if body.size == 0:
