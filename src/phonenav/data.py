@@ -45,17 +45,18 @@ class Notice:
         return {"code": self.code, "severity": self.severity, "message": self.message}
 
 
-def unique_notices(notices) -> list[Notice]:
-    """The notices in order, each message once (the first of equal ``(code, message)`` pairs, and a
-    plain string only if no Notice already says it).
+def unique_notices(notices, code: str = "recording", severity: str = "warning") -> list[Notice]:
+    """The notices in order, each message once (the first Notice or plain string that says it).
 
     Args:
-        notices: iterable of :class:`Notice` or plain strings (wrapped as code ``recording``).
+        notices: iterable of :class:`Notice` or plain strings.
+        code: the code a plain string is wrapped with.
+        severity: the severity a plain string is wrapped with.
     """
     out: list[Notice] = []
     seen: set[str] = set()
     for n in notices:
-        n = n if isinstance(n, Notice) else Notice("recording", str(n))
+        n = n if isinstance(n, Notice) else Notice(code, str(n), severity)
         if n.message not in seen:
             seen.add(n.message)
             out.append(n)

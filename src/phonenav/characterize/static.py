@@ -203,15 +203,10 @@ def _reader_notices(imu: ImuData) -> list[Notice]:
     """What the reader did, as Notices: its own (``imu.notices``: which file it took, rows dropped,
     units guessed, ...), then its plain-string warnings (code ``recording``) and notes
     (``recording-note``, info) that do not repeat them."""
-    out: list[Notice] = list(getattr(imu, "notices", []) or [])
-    seen = {n.message for n in out}
-    for key, code, sev in (("warnings", "recording", "warning"), ("notes", "recording-note", "info")):
-        for m in imu.meta.get(key, []) or []:
-            n = m if isinstance(m, Notice) else Notice(code, str(m), sev)
-            if n.message not in seen:
-                out.append(n)
-                seen.add(n.message)
-    return out
+    meta = [m if isinstance(m, Notice) else Notice(code, str(m), sev)
+            for key, code, sev in (("warnings", "recording", "warning"), ("notes", "recording-note", "info"))
+            for m in imu.meta.get(key, []) or []]
+    return unique_notices(list(getattr(imu, "notices", []) or []) + meta)
 
 
 def _spike_step_notices(imu: ImuData) -> list[Notice]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data import ImuData, Notice, RecordingError, align_streams
+from ..data import ImuData, Notice, RecordingError, align_streams, unique_notices
 from .sensor_units import _accel_si, _gyro_si, tilt_rate_ratio
 from .streams import _Stream, _clean
 from .timing import bridge
@@ -185,14 +185,8 @@ def _check_gyro_guess(acc, a, gyr, w, gu, warnings):
 
 
 def _notices(items: list) -> list[Notice]:
-    """Warnings (Notices or plain strings) as Notices, each (code, message) once."""
-    out, seen = [], set()
-    for x in items:
-        n = x if isinstance(x, Notice) else Notice("reader-warning", str(x))
-        if (n.code, n.message) not in seen:
-            seen.add((n.code, n.message))
-            out.append(n)
-    return out
+    """Warnings (Notices or plain strings) as Notices, each message once."""
+    return unique_notices(items, "reader-warning")
 
 
 def _merge(spans: list) -> list[tuple[float, float]]:
