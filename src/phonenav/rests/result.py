@@ -201,7 +201,7 @@ def _after_impacts(rests, impacts, st, cfg: RestConfig, fs: float) -> list:
     for k, r in enumerate(rests):
         prev_end = out[-1].i_end if out else 0
         hit = [x for x in impacts if r.i_start - reach <= x.i_settled <= r.i_start + reach
-               and prev_end <= x.i < x.i_settled < r.i_end - 2 * half]
+               and prev_end <= x.i <= x.i_settled < r.i_end - 2 * half]
         if hit and k > 0:
             a = max(x.i_settled for x in hit)
             seg = np.array([[min(a + half, r.i_end - 1), r.i_end]])
