@@ -42,6 +42,8 @@ class RestConfig:
         onset_move_p: ... and only where it fits better than where it was at this probability.
         onset_walk_s: a boundary found on the low-passed data moves at most this far, s.
         onset_walk_p: ... to an onset significant at this false-alarm probability.
+        onset_walk_back_s: ... starting this far inside the rest (a coarse boundary may be late), s.
+        onset_walk_tail_s: ... looking with this much of the move after the last candidate, s.
         onset_ar_order: order of the tremor's AR model (the whitening of a trembling rest).
         min_rest_s: shorter rests are dropped, s.
         noise_scale: multiplies both noise sigmas (>1 tolerates micro-motion of real rests).
@@ -56,6 +58,8 @@ class RestConfig:
             slowly, below the tremor band, during one rest: motion the accelerometer cannot tell
             from a bias, so a prior (a steadied hand: ~1 mm); it sets how well a hand-held
             rest's mean velocity is known (:meth:`.handheld.Tremor.velocity_reference`).
+        hand_drift_s: the time scale of that wander, s: the low-passed stream's rests allow an
+            acceleration of ``hand_drift_m (2 pi / hand_drift_s)^2`` (:mod:`.handheld`).
     """
 
     window_s: float = 0.1
@@ -85,6 +89,8 @@ class RestConfig:
     onset_move_p: float = 0.999
     onset_walk_s: float = 1.0
     onset_walk_p: float = 1e-15
+    onset_walk_back_s: float = 0.0
+    onset_walk_tail_s: float = 0.05
     onset_ar_order: int = 20
     min_rest_s: float = 0.4
     noise_scale: float = 1.0
@@ -93,11 +99,15 @@ class RestConfig:
     tremor_smooth_s: float = 0.12
     gyro_bias_wander: float = 3.0e-4
     hand_drift_m: float = 1.0e-3
+    hand_drift_s: float = 2.0
 
     def __post_init__(self):
         if not (np.isfinite(self.gyro_bias_wander) and self.gyro_bias_wander >= 0):
             raise ValueError(f"RestConfig.gyro_bias_wander: a rate >= 0 rad/s, got {self.gyro_bias_wander!r}")
-        for name in ("onset_reach_s", "onset_tail_s", "onset_core_s", "onset_max_shift_s", "onset_walk_s"):
+        if not (np.isfinite(self.hand_drift_s) and self.hand_drift_s > 0):
+            raise ValueError(f"RestConfig.hand_drift_s: a duration > 0 s, got {self.hand_drift_s!r}")
+        for name in ("onset_reach_s", "onset_tail_s", "onset_core_s", "onset_max_shift_s", "onset_walk_s",
+                     "onset_walk_back_s", "onset_walk_tail_s"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"RestConfig.{name}: a duration >= 0 s, got {v!r}")

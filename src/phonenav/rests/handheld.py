@@ -203,9 +203,13 @@ class Tremor:
                                        np.median(low.gyro, axis=0))
         else:
             noise = noise_from_data(low, cfg)
-        # the gyro's bias wanders between rests by more than the low band's noise: the window
-        # test compares the rate with one bias for the whole recording
-        noise = replace(noise, sigma_gyro=float(np.hypot(noise.sigma_gyro, config.gyro_bias_wander)))
+        # the gyro's bias wanders between rests by more than the low band's noise (the window test
+        # compares the rate with one bias for the whole recording), and a hand holding the phone
+        # on a corner wanders too: hand_drift_m over hand_drift_s is an acceleration of
+        # hand_drift_m (2 pi / hand_drift_s)^2 in the low band, part of the rest
+        drift = config.hand_drift_m * (2.0 * np.pi / config.hand_drift_s) ** 2
+        noise = replace(noise, sigma_gyro=float(np.hypot(noise.sigma_gyro, config.gyro_bias_wander)),
+                        sigma_accel=float(np.hypot(noise.sigma_accel, drift)))
         hit = np.searchsorted(low.t, np.asarray(impacts, float))
         st = rest_statistic(low, cfg, noise=scaled(noise, config.noise_scale), compensated=F2, impacts=hit)
         t = self.imu.t

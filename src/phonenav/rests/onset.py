@@ -238,25 +238,33 @@ def refine_onset(E, t, b, end, rest, fs, cfg, order=0, walk=False, limit=None):
         x = min(max(x, b - most), b + most)
         return int(min(x, lim) if end else max(x, lim))
 
-    def fit(x, r):
-        return fit_onset(E, t, x, end, r, reach, tail, core, cfg.onset_degree, order, NO_SWING)
+    def fit(x, r, tl=tail):
+        return fit_onset(E, t, x, end, r, reach, tl, core, cfg.onset_degree, order, NO_SWING)
 
+    # a walk looks with a long tail of the move: once the onset is in the window, the evidence is
+    # far above anything a trembling rest makes; the re-centring then uses the short one
+    wtail = max(tail, int(round(cfg.onset_walk_tail_s * fs))) if walk else tail
+    thr_fine = float(stats.chi2.isf(cfg.onset_p, dof))
     move = float(stats.chi2.isf(cfg.onset_move_p, 1))
-    if walk:  # the null as this rest shows it: windows further inside (a hand's tremor, whitened, is
+    bb = b
+    if walk:
+        # a coarse boundary may lie past the onset too: start the walk further inside
+        back = int(round(cfg.onset_walk_back_s * fs))
+        bb = min(b, max(rest[0] + reach + 8, b - back)) if end else max(b, min(rest[1] - reach - 8, b + back))
+        # the null as this rest shows it: windows further inside (a hand's tremor, whitened, is
         # only close to white; its drift and fade leave more than chi2 allows)
-        inner = [b - sgn * reach * (j + 1) for j in range(3)]
-        null = [fit(x, rest)[1] for x in inner if rest[0] + reach < x < rest[1] - reach]
+        inner = [bb - sgn * (reach + wtail + j * reach) for j in range(3)]  # windows short of bb
+        null = [fit(x, rest, wtail)[1] for x in inner if rest[0] + reach + 8 <= x <= rest[1] - reach - 8]
         if null:
             thr = max(thr, NULL_FACTOR * max(null))
-    bb = b
     while True:
-        nb, lam, at_b = fit(bb, rest)
+        nb, lam, at_b = fit(bb, rest, wtail)
         if lam > thr:
             break
         if walk and (lim == n if end else lim == 0) and abs(lim - b) <= most and (
-                abs(bb - lim) <= reach + tail or not (0 < bb + sgn * reach < n)):
+                abs(bb - lim) <= reach + wtail or not (0 < bb + sgn * reach < n)):
             return lim, True  # no move before the recording's edge: the rest reaches it
-        if not walk or abs(bb - b) + reach > most or not (0 < bb + sgn * reach < n):
+        if not walk or sgn * (bb - b) + reach > most or not (0 < bb + sgn * reach < n):
             return b, False
         bb = bb + sgn * reach
     if not walk and lam - at_b < move:  # the detector's boundary fits as well: keep it
@@ -268,9 +276,14 @@ def refine_onset(E, t, b, end, rest, fs, cfg, order=0, walk=False, limit=None):
         bb = nb
         r = (rest[0], max(rest[1], bb)) if end else (min(rest[0], bb), rest[1])
         nb2, lam2, at2 = fit(bb, r)
-        if lam2 <= thr or lam2 - at2 < move:
+        if lam2 <= (thr_fine if walk else thr) or lam2 - at2 < move:
             break
         nb = clip(nb2)
+    if walk:  # once more with the short tail, centred on what the walk found
+        r = (rest[0], max(rest[1], nb)) if end else (min(rest[0], nb), rest[1])
+        nb2, lam2, _ = fit(nb, r)
+        if lam2 > thr_fine:
+            nb = clip(nb2)
     return nb, True
 
 
