@@ -57,6 +57,13 @@ TREMOR_VARIANCE_RATIO = 4.0
 #: rest of the low-passed data that the full-rate detector missed is taken (a gentle hand).
 TREMOR_PRESENT_RATIO = 1.3
 
+#: A hand's tremor lies in this band (Hz; physiological tremor 4-12 Hz, with margin).
+TREMOR_BAND_HZ = (2.0, 15.0)
+
+#: ... and a rest's high band shows it when its power per hertz there is this many times that above
+#: the band (white noise: ~1, a 2-3 times noisier sensor than the profile says too).
+TREMOR_BAND_CONTRAST = 3.0
+
 #: A data noise estimate over this many times its low-passed band's is tremor, not sensor noise.
 TREMOR_BAND_RATIO = 3.0
 
@@ -255,7 +262,8 @@ class Tremor:
             inside = [j for j, r in enumerate(found) if r.i_start < L.i_end and r.i_end > L.i_start]
             if not inside:
                 if (not any(L.i_start < b and L.i_end > a for a, b in blocked)
-                        and L.i_end - L.i_start >= 8 and self.variance_ratio(L, sa) > TREMOR_PRESENT_RATIO):
+                        and L.i_end - L.i_start >= 8 and self.variance_ratio(L, sa) > TREMOR_PRESENT_RATIO
+                        and self.band_contrast(L) > TREMOR_BAND_CONTRAST):
                     new.append(L)
                 continue
             a = min(L.i_start, found[inside[0]].i_start)
@@ -312,6 +320,29 @@ class Tremor:
         v = hp[:m * w].reshape(m, w, 3).var(axis=1).mean(axis=1)
         share = max(1.0 - 1.0 / (2.0 * np.sqrt(np.pi) * self.smooth_s * self.fs), 0.05)
         return bool(np.median(v) / (sigma_accel**2 * share) > TREMOR_VARIANCE_RATIO)
+
+    def band_contrast(self, rest) -> float:
+        """Power per hertz of the high-passed specific force in the tremor band (``TREMOR_BAND_HZ``)
+        over that above it, up to 0.8 times the Nyquist frequency: ~1 for white noise, whatever
+        its level; a hand's tremor lives in the band. ``inf`` when there is no band above (a
+        rate under ~40 Hz) or the rest is too short to tell.
+
+        Args:
+            rest: a rest on the full-rate samples.
+        """
+        lo, hi = TREMOR_BAND_HZ
+        top = 0.8 * 0.5 * self.fs
+        n = rest.i_end - rest.i_start
+        if top <= hi * 1.25 or n < 32:
+            return float("inf")
+        seg = self.F[rest.i_start:rest.i_end]
+        hp = seg - local_linear_lowpass(seg, self.smooth_s * self.fs)[0]
+        P = (np.abs(np.fft.rfft(hp * np.hanning(n)[:, None], axis=0)) ** 2).sum(axis=1)
+        f = np.fft.rfftfreq(n, 1.0 / self.fs)
+        band, above = P[(f >= lo) & (f <= hi)], P[(f > hi) & (f <= top)]
+        if band.size < 2 or above.size < 2:
+            return float("inf")
+        return float(band.mean() / max(above.mean(), 1e-300))
 
     def variance_ratio(self, rest, sigma_accel: float) -> float:
         """High-passed accelerometer variance over ``rest`` / the white noise's share above ``f_c``.
