@@ -24,8 +24,10 @@ degree :data:`POLY_DEGREE` in ``u`` (zero outside the move, where the phone rest
 is left - the wobble of the hand, which such a polynomial cannot follow. Gauss-Newton on ``d``
 (re-propagating the attitude each step) after a coarse grid over +-:data:`SEARCH_S`.
 
-Sigma: the spread of the per-move estimates (weighted by their information), ``/ sqrt(M)``, with the
-formal white-noise sigma as a floor. It is returned whatever its size: little tilt rotation (moves
+Sigma: the spread of the per-move estimates (weighted by their information), ``/ sqrt(M)``, scaled by
+``t_{0.975, M-1} / z_{0.975}`` (the spread of a few moves is itself uncertain), with the formal
+white-noise sigma as a floor. A hand whose translation the polynomial does not follow (a turn of the
+phone during the move, a hand that pivots) biases the per-move values; their spread is what says so. It is returned whatever its size: little tilt rotation (moves
 without wobble, one smooth hump that the polynomial mostly absorbs, pure heading turns) gives a
 large sigma, none an infinite one. :func:`phonenav.measure.measure` multiplies this likelihood by the
 profile's prior and refines it with the shape's redundancy (:mod:`phonenav.uncertainty`), so the
@@ -57,6 +59,7 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
+from scipy import stats
 
 from .data import ImuData, RecordingError
 
@@ -306,7 +309,10 @@ def estimate_time_offset(imu: ImuData, moves: list[tuple[int, int]] | None = Non
     formal = math.sqrt(res2.sum() / max(n_samp - M * (POLY_DEGREE + 2), 1) * corr / D) if D > 0 else math.inf
     if M >= 3:
         d_hat = d + num.sum() / D
-        spread = math.sqrt(M / (M - 1) * np.sum(den**2 * (per - d_hat) ** 2)) / D
+        # the spread of M per-move values is known to M - 1 degrees of freedom: scaled by the ratio of
+        # Student's t to the normal quantile (97.5 %), so that a few moves do not give a sigma too small
+        t_ratio = float(stats.t.ppf(0.975, M - 1) / stats.norm.ppf(0.975))
+        spread = t_ratio * math.sqrt(M / (M - 1) * np.sum(den**2 * (per - d_hat) ** 2)) / D
     else:
         spread = 0.0
     sigma = max(formal, spread)

@@ -127,6 +127,8 @@ class OffsetPosterior:
         measured: whether the recording pinned it down (``sigma_s`` at most the config's
             ``offset_measured_sigma_s``); otherwise it was marginalised over the prior.
         side_cost_m: the largest share of a side's sigma the remaining offset uncertainty makes, m.
+        moves_rejected: the shape fit disagreed with the moves' estimate (beyond the chi2 quantile),
+            which was then set aside for the profile's prior.
     """
 
     prior_s: float
@@ -141,6 +143,7 @@ class OffsetPosterior:
     fit_used: bool = False
     measured: bool = False
     side_cost_m: float = 0.0
+    moves_rejected: bool = False
 
     @property
     def observable(self) -> bool:
@@ -161,6 +164,7 @@ class OffsetPosterior:
                 "prior_s": float(self.prior_s), "prior_sigma_s": float(self.prior_sigma_s),
                 "moves_s": f(self.moves_s), "moves_sigma_s": f(self.moves_sigma_s), "n_moves": int(self.n_moves),
                 "applied_before_filter_s": float(self.applied_s), "fit_used": bool(self.fit_used),
+                "moves_rejected": bool(self.moves_rejected),
                 "max_side_sigma_m": float(self.side_cost_m),
             },
         }
@@ -176,7 +180,8 @@ class OffsetPosterior:
         what = "gyro stamped late" if d > 0 else "accelerometer delayed (late stamps or its low-pass filter's group delay)"
         sources = []
         if self.moves_s is not None and self.moves_sigma_s is not None and math.isfinite(self.moves_sigma_s):
-            sources.append(f"the moves' tilts {self.moves_s * 1e3:+.1f} +- {self.moves_sigma_s * 1e3:.1f} ms")
+            moves = f"the moves' tilts {self.moves_s * 1e3:+.1f} +- {self.moves_sigma_s * 1e3:.1f} ms"
+            sources.append(f"not {moves}, which the shape contradicts" if self.moves_rejected else moves)
         if self.fit_used:
             sources.append("the shape's redundancy")
         sources.append(f"the prior of profile '{profile_name}' {self.prior_s * 1e3:+.1f} +- {self.prior_sigma_s * 1e3:.1f} ms")
@@ -321,16 +326,18 @@ def fit_with_nuisances(corners, fixed: dict, nuisances: list, shape, use_redunda
         corners: (K, 3) corners, m (already corrected by the nuisances' prior means).
         fixed: term name -> (3K, 3K) covariance: ``filter`` and ``placement`` weight the fit, the
             others (``scale_misalignment``) only widen its uncertainty.
-        nuisances: ``[(name, B (3K, q), prior_sigma (q,)), ...]`` (zero-mean deviations).
+        nuisances: ``[(name, B (3K, q), prior_sigma (q,)[, prior_mean (q,)]), ...]``: deviations from
+            the values the corners were computed with (prior mean 0 unless given).
         shape: the shape name or :class:`~phonenav.shapes.Shape`.
         use_redundancy: estimate the nuisances from the fit (False: their priors are used as they are).
         quantile: the first fit's chi2 must be below this quantile of chi2(dof) for its residual
             to be trusted (a missed corner would otherwise be read as a time offset).
 
     Returns:
-        ``(fit, CornerErrors, mean (q,), cov (q, q), used)``: the final
+        ``(fit, CornerErrors, mean (q,), cov (q, q), state)``: the final
         :class:`~phonenav.geometry.ShapeFit` on the corrected corners, its terms, the nuisances'
-        posterior (zero-mean deviations from the priors) and whether the fit refined them.
+        posterior and ``"used"`` (the fit refined them), ``"implausible"`` (the first fit's chi2 was
+        beyond ``quantile``: the priors kept) or ``"prior"`` (no redundancy, or not asked).
     """
     from scipy import stats
 
@@ -339,27 +346,38 @@ def fit_with_nuisances(corners, fixed: dict, nuisances: list, shape, use_redunda
     P = np.asarray(corners, float)
     weight = sum(fixed[n] for n in ("filter", "placement") if n in fixed)
     other = weight + sum(v for n, v in fixed.items() if n not in ("filter", "placement"))
-    blocks = [np.asarray(B, float).reshape(3 * P.shape[0], -1) for _, B, _ in nuisances]
-    sig = np.concatenate([np.broadcast_to(np.asarray(s, float), (b.shape[1],)) for (_, _, s), b in zip(nuisances, blocks)]) \
+    nuisances = [tuple(n) + (None,) * (4 - len(n)) for n in nuisances]
+    blocks = [np.asarray(B, float).reshape(3 * P.shape[0], -1) for _, B, _, _ in nuisances]
+    sig = np.concatenate([np.broadcast_to(np.asarray(n[2], float), (b.shape[1],)) for n, b in zip(nuisances, blocks)]) \
         if nuisances else np.zeros(0)
+    m0 = np.concatenate([np.broadcast_to(np.asarray(0.0 if n[3] is None else n[3], float), (b.shape[1],))
+                         for n, b in zip(nuisances, blocks)]) if nuisances else np.zeros(0)
     Ball = np.hstack(blocks) if blocks else np.zeros((3 * P.shape[0], 0))
+
+    def moved(nu):
+        shift = (Ball @ nu).reshape(P.shape) if blocks else np.zeros_like(P)
+        return P - (shift - shift[0])  # relative to the first corner, the n frame's origin
+
     prior = (Ball * sig**2) @ Ball.T if blocks else 0.0
-    fit0 = measure_corners(P, weight, shape, extra_cov=other - weight + prior)
-    mean, cov, used = np.zeros(sig.size), np.diag(sig**2), False
+    P0 = moved(m0)
+    fit0 = measure_corners(P0, weight, shape, extra_cov=other - weight + prior)
+    mean, cov, state = m0, np.diag(sig**2), "prior"
     plausible = fit0.chi2 is None or fit0.dof is None or fit0.dof <= 0 or fit0.chi2 <= stats.chi2.ppf(quantile, fit0.dof)
-    if use_redundancy and fit0.design is not None and fit0.fitted_corners is not None and plausible and np.any(sig > 0):
-        r = (P - fit0.fitted_corners).reshape(-1)
-        mean, cov = nuisance_update(r, fit0.design, other, Ball, sig)
-        used = True
-    shift = (Ball @ mean).reshape(P.shape) if blocks else np.zeros_like(P)
-    Pc = P - (shift - shift[0])  # relative to the first corner, the n frame's origin
+    if not use_redundancy or fit0.design is None or fit0.fitted_corners is None or not np.any(sig > 0):
+        state = "prior"
+    elif not plausible:
+        state = "implausible"
+    else:
+        r = (P0 - fit0.fitted_corners).reshape(-1)
+        dm, cov = nuisance_update(r, fit0.design, other, Ball, sig)
+        mean, state = m0 + dm, "used"
     terms = dict(fixed)
-    for (name, _, _), T in zip(nuisances, split_nuisance(blocks, cov)):
-        terms[name] = T
-    sens = {name: b for (name, _, _), b in zip(nuisances, blocks)}
+    for n, T in zip(nuisances, split_nuisance(blocks, cov)):
+        terms[n[0]] = T
+    sens = {n[0]: b for n, b in zip(nuisances, blocks)}
     extra = sum(v for n, v in terms.items() if n not in ("filter", "placement"))
-    fit = measure_corners(Pc, weight, shape, extra_cov=None if isinstance(extra, int) else extra)
-    return fit, CornerErrors(terms, sens), mean, cov, used
+    fit = measure_corners(moved(mean), weight, shape, extra_cov=None if isinstance(extra, int) else extra)
+    return fit, CornerErrors(terms, sens), mean, cov, state
 
 
 def offset_before_filter(imu, profile, estimate: bool, estimator) -> OffsetPosterior:
@@ -411,8 +429,9 @@ def _if_calibrated(corners, fixed, nuisances, sh, config, B, profile, offset) ->
 
     cal = calibrated_counterpart(profile)
     fixed = dict(fixed, scale_misalignment=(B * sensor_sigma_vector(cal) ** 2) @ B.T)
-    sd = combine(0.0, cal.accel_gyro_offset_sigma, offset.moves_s, offset.moves_sigma_s)[1]
-    nuisances = [(n, b, [sd] if n == "time_offset" else s) for n, b, s in nuisances]
+    sd = cal.accel_gyro_offset_sigma if offset.moves_rejected else \
+        combine(0.0, cal.accel_gyro_offset_sigma, offset.moves_s, offset.moves_sigma_s)[1]
+    nuisances = [(n[0], n[1], [sd] if n[0] == "time_offset" else n[2]) + tuple(n[3:]) for n in nuisances]
     fit, *_ = fit_with_nuisances(corners, fixed, nuisances, sh, use_redundancy=config.time_align)
     out = {"profile": cal.name, "sides_sigma_m": [float(x) for x in fit.sides_sigma]}
     for q in ("length", "width", "height", "area", "volume"):
@@ -478,12 +497,20 @@ def corners_fit(imu, sh, config, found, sol, pick, R_corner, profile, original_p
         if np.any(arm != 0):
             corners = corners - np.einsum("kij,j->ki", R_corner, arm)
         nuisances.append(("lever_arm", lever_arm_jacobian(R_corner), [arm_sigma] * 3))
-    fit, errors, mean, cov, used = fit_with_nuisances(corners, fixed, nuisances, sh, use_redundancy=config.time_align)
+    fit, errors, mean, cov, state = fit_with_nuisances(corners, fixed, nuisances, sh, use_redundancy=config.time_align)
+    if state == "implausible" and offset.applied_sigma_s < offset.prior_sigma_s:
+        # the shape disagrees with the moves' estimate (a hand whose translation the moves' polynomial
+        # does not follow biases it): set it aside and let the shape speak under the profile's prior
+        alt = [("time_offset", J[:, None], [offset.prior_sigma_s], [offset.prior_s - offset.applied_s])] + nuisances[1:]
+        again = fit_with_nuisances(corners, fixed, alt, sh, use_redundancy=config.time_align)
+        if again[4] == "used":
+            fit, errors, mean, cov, state = again
+            nuisances, offset.moves_rejected = alt, True
     if B is not None:
         errors.sensitivity["scale_misalignment"], errors.refined = B, refined
         if not original_profile.calibration:
             errors.if_calibrated = _if_calibrated(corners, fixed, nuisances, sh, config, B, profile, offset)
-    offset.fit_used = used and offset.applied_sigma_s > 0
+    offset.fit_used = state == "used" and offset.applied_sigma_s > 0
     offset.offset_s = offset.applied_s + float(mean[0])
     offset.sigma_s = float(np.sqrt(max(cov[0, 0], 0.0)))
     offset.measured = offset.sigma_s <= config.offset_measured_sigma_s
