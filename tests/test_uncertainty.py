@@ -196,3 +196,56 @@ def test_calibrate_recovers_a_known_offset_and_writes_it_into_the_profile(tmp_pa
     assert np.all(np.abs(z) < 3.0)
     write_profile(tmp_path / "cal.json", prof)
     assert read_profile(tmp_path / "cal.json").accel_gyro_offset == pytest.approx(prof.accel_gyro_offset)
+
+
+@pytest.mark.parametrize("order", [1, 4])
+@pytest.mark.parametrize("cutoff_hz, tol_ms", [(50.0, 2.0), (20.0, 2.0), (5.0, 5.0)])
+def test_lowpass_group_delay_is_measured_as_an_offset(order, cutoff_hz, tol_ms):
+    """A Butterworth low-pass on either stream acts at the hand's frequencies (0.2-2 Hz) as a delay
+    of its DC group delay (3-83 ms for order 1-4 at 50-5 Hz): measure's posterior offset matches it
+    within 2 ms down to a 20 Hz cut-off, within 5 ms at 5 Hz where the wobble reaches a fifth of the
+    cut-off and the delay there falls short of the DC value (the approximation's limit)."""
+    sm = preset("smartphone")
+    wide = dataclasses.replace(sm, accel_gyro_offset_sigma=0.05)
+    for k, which in enumerate(("accel", "gyro")):
+        rng = np.random.default_rng([71, order, int(cutoff_hz), k])
+        mot = motion.realistic("box", (0.4, 0.3, 0.2), rng=rng, style="cycles")
+        art = imu_mod.StreamArtefacts(**{f"{which}_lowpass_hz": cutoff_hz, f"{which}_lowpass_order": order},
+                                      accel_rate_hz=200.0, gyro_rate_hz=200.0)
+        sim = imu_mod.simulate(mot, sm, rng, artefacts=art)
+        true = sim.truth.accel_gyro_offset
+        assert abs(true) == pytest.approx(imu_mod.lowpass_group_delay(cutoff_hz, order))
+        m = measure(sim.imu, "box", MeasureConfig(profile=wide))
+        assert abs(m.time_offset.offset_s - true) < tol_ms * 1e-3
+
+
+def test_sigma_honest_both_ways_on_a_held_out_hand():
+    """40 boxes of the held-out `wander` hand, gyro stamps U(-60, 60) ms off and the prior that
+    range implies (sigma 34.6 ms): 2-sigma coverage of the sides within [0.85, 0.995] and median
+    |err|/sigma within [0.45, 0.95] (0.67 for an honest Gaussian); the offset's posterior holds the
+    truth within 3 of its sigmas in >= 95 % of the boxes; where it counts as measured (posterior
+    sigma <= 1.5 ms) it is within 3 ms, elsewhere the notice says it was marginalised. Nothing
+    here was tuned on `wander`."""
+    from phonenav.accuracy.study import true_values
+
+    prof = dataclasses.replace(preset("smartphone"), accel_gyro_offset_sigma=0.0346)
+    z, hits, marg_ok, zd = [], [], [], []
+    for k in range(40):
+        rng = np.random.default_rng([1777, k])
+        size = tuple(rng.uniform(0.1, 0.6, 3))
+        mot = motion.realistic("box", size, rng=rng, style="wander")
+        d = float(rng.uniform(-0.06, 0.06))
+        sim = imu_mod.simulate(mot, preset("smartphone"), rng, artefacts=imu_mod.StreamArtefacts(gyro_delay=d))
+        m = measure(sim.imu, "box", MeasureConfig(profile=prof))
+        tv = true_values("box", size)
+        z += [abs(getattr(m, q) - tv[q]) / getattr(m, f"{q}_sigma") for q in ("length", "width", "height")]
+        zd.append(abs(m.time_offset.offset_s - d) / m.time_offset.sigma_s)
+        if m.time_offset.measured:
+            hits.append(abs(m.time_offset.offset_s - d) < 0.003)
+        else:
+            marg_ok.append("time-offset-marginalised" in m.codes)
+    z = np.asarray(z)
+    assert 0.85 <= np.mean(z < 2) <= 0.995
+    assert 0.45 <= np.median(z) <= 0.95
+    assert np.mean(np.asarray(zd) < 3) >= 0.95
+    assert all(hits) and all(marg_ok)
