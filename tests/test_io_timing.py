@@ -51,6 +51,17 @@ def test_clumped_stamps_retimed_on_a_uniform_clock(tmp_path):
     np.testing.assert_allclose(d.accel, rows[:, 1:4], atol=1e-9)
 
 
+@pytest.mark.parametrize("size,rate", [(6, 100.0), (10, 50.0)])
+def test_long_clumps_at_a_low_rate_are_retimed(tmp_path, size, rate):
+    """A clump of 10 samples at 50 Hz spans 180 ms: the re-timing moves its first sample that far."""
+    rows = moving(1500, rate)
+    true_t = rows[:, 0].copy()
+    rows[:, 0] = clump(true_t, size)
+    d = read_recording(write(tmp_path / "clumps.csv", rows))
+    assert d.has_notice("timestamps-clumped") and not d.bridged
+    np.testing.assert_allclose(d.t, true_t, atol=1e-5)  # the first clump's head runs back at the fitted period
+
+
 def test_clumps_measure_like_the_unclumped_recording(tmp_path):
     rows = moving()
     ref = read_recording(write(tmp_path / "ref.csv", rows))

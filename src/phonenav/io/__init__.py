@@ -25,6 +25,7 @@ module              job
 ``counters``        sample/packet counters as a time base (wrap-around, lost packets, interleaved counters)
 ``streams``         one sensor stream and its cleaning (padding, duplicates, repeated stamps)
 ``sensor_units``    accelerometer/gyro units -> SI, checked against gravity
+``consistency``     accelerometer vs gyro: axes and gyro unit from the rests, time units of the streams
 ``align``           gaps, bridging, re-timing, one clock for both streams, the ImuData
 ``writers``         :func:`write_recording` (phonenav, phyphox, Sensor Logger layouts)
 ``profile``         :func:`jsonable`, :func:`write_json`, profiles, truth

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..data import ImuData, Notice, RecordingError, align_streams, fmt_time, unique_notices
+from .consistency import SCALES, axis_fit, time_unit_factor
 from .sensor_units import _accel_si, _gyro_si, tilt_rate_ratio
 from .streams import _Stream, _clean
 from .timing import bridge
@@ -62,6 +63,7 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, found: list, temp: _St
     notes[:] = list(dict.fromkeys(notes))
     acc = _clean(acc, "accelerometer", warnings)
     gyr = _clean(gyr, "gyroscope", warnings)
+    acc, gyr = _check_time_units(acc, gyr, warnings)
     with np.errstate(over="ignore", invalid="ignore"):  # a corrupt 1e308 cell is refused just below
         a, au = _accel_si(acc, warnings)
         w, gu = _gyro_si(gyr, warnings)
@@ -136,6 +138,7 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, found: list, temp: _St
             ta, a = bridge(ta, a, short["accelerometer"])
         if "gyroscope" in found:
             tg, w = bridge(tg, w, short["gyroscope"])
+    w, gu = _check_axes(acc, gyr, ta, a, tg, w, gu, warnings)
     one_clock = ta.shape == tg.shape and np.array_equal(ta, tg)
     for name, tt, src in ([("accelerometer and gyroscope", ta, acc.where)] if one_clock else
                           [("accelerometer", ta, acc.where), ("gyroscope", tg, gyr.where)]):
@@ -184,6 +187,44 @@ def _check_gyro_guess(acc, a, gyr, w, gu, warnings):
                                      f"(a guess: give it with --units gyro={other})")
         return w * factor, other
     return w, gu
+
+
+def _check_time_units(acc: _Stream, gyr: _Stream, warnings: list) -> tuple[_Stream, _Stream]:
+    """Streams whose time spans differ by ~1e3, 1e6 or 1e9: the one in the wrong unit rescaled, with
+    a ``units-corrected`` notice (see :func:`~phonenav.io.consistency.time_unit_factor`)."""
+    spans = [float(s.t[-1] - s.t[0]) for s in (acc, gyr)]
+    rates = [(s.t.size - 1) / d if d > 0 else 0.0 for s, d in zip((acc, gyr), spans)]
+    hit = time_unit_factor(spans[0], rates[0], spans[1], rates[1])
+    if hit is None:
+        return acc, gyr
+    name, factor = hit
+    s = acc if name == "accelerometer" else gyr
+    start = (s.origin[0] * 1e-9 + s.origin[1]) * factor
+    ns = int(np.floor(start * 1e9))
+    fixed = _Stream(s.t * factor, s.xyz, s.where, s.unit, s.unit_src, s.lines, (ns, start - ns * 1e-9), s.time_unit)
+    other = "gyroscope" if name == "accelerometer" else "accelerometer"
+    unit = {1e-3: "ms", 1e-6: "us", 1e-9: "ns", 1e3: "ks", 1e6: "Ms", 1e9: "Gs"}.get(factor, f"{factor:g} s")
+    warnings.append(Notice("units-corrected", f"{s.where}: the {name} time spans {fmt_time(spans[name == 'gyroscope'], 3)} s, "
+                                              f"the {other}'s {fmt_time(spans[name != 'gyroscope'], 3)} s ({1 / factor:g} "
+                                              f"times as long): its time is in {unit}, not {s.time_unit}; converted"))
+    return (fixed, gyr) if name == "accelerometer" else (acc, fixed)
+
+
+def _check_axes(acc: _Stream, gyr: _Stream, ta, a, tg, w, gu: str, warnings: list):
+    """The gyro against the accelerometer's rests (:func:`~phonenav.io.consistency.axis_fit`): a
+    gyro unit the rests contradict is corrected (``units-corrected``); axes they contradict are
+    refused, naming the permutation that fits."""
+    fit = axis_fit(ta, a, tg, w)
+    if fit is None or not fit.inconsistent:
+        return w, gu
+    if fit.unit_inconsistent:
+        new = {"deg/s read as rad/s": "deg/s", "rad/s read as deg/s": "rad/s"}[fit.unit]
+        warnings.append(Notice("units-corrected", f"{gyr.where}: the gyroscope reads as {gu}, but {fit.describe()}: "
+                                                  f"read as {new}"))
+        return w * SCALES[fit.unit], new
+    raise RecordingError(acc.where if acc.where == gyr.where else f"{acc.where} + {gyr.where}",
+                         f"the accelerometer and the gyroscope disagree: {fit.describe()}; a swapped, relabelled or "
+                         "sign-flipped axis column? (check the headers, or name the columns with --columns)")
 
 
 def _notices(items: list) -> list[Notice]:

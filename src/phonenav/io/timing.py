@@ -26,7 +26,11 @@ from ..data import Notice
 CLUMP_MEDIAN_RATIO = 0.3
 """Stamps are clumped when the median interval is below this fraction of the mean interval."""
 CLUMP_MAX_RESIDUAL_S = 0.05
-"""Largest |stamp - uniform clock| accepted when re-timing, s (more: not clumps of one clock)."""
+"""Largest |stamp - uniform clock| accepted when re-timing, s, or :data:`CLUMP_RESIDUAL_JUMPS`
+median jumps when that is more (more: not clumps of one clock)."""
+CLUMP_RESIDUAL_JUMPS = 1.5
+"""The re-timing moves a clump's first sample by up to its clump's duration (about one jump
+between clumps: 10 samples at 50 Hz is 180 ms), so the residual limit grows with the jump."""
 CLUMP_MIN_SAMPLES = 20
 
 
@@ -76,7 +80,7 @@ def retime_clumps(t: np.ndarray, where: str, name: str) -> tuple[np.ndarray, Not
     for a, b in zip(bounds[:-1], bounds[1:]):
         out[a:b] = _anchored_clock(t[a:b], jump[a:b - 1], period)
     resid = float(np.max(np.abs(out - t)))
-    if resid > CLUMP_MAX_RESIDUAL_S or (np.diff(out) <= 0).any():
+    if resid > max(CLUMP_MAX_RESIDUAL_S, CLUMP_RESIDUAL_JUMPS * jm) or (np.diff(out) <= 0).any():
         return t, None
     per = (n - 1) / max(int(jump.sum()), 1)
     return out, Notice("timestamps-clumped",
