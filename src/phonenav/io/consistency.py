@@ -46,6 +46,9 @@ STILL_RATE = 0.3
 STILL_DEVIATION = 0.05
 """Largest ||f| - median |f|| / median |f| of a still block."""
 MIN_REST_S = 0.1
+STILL_BLOCKS = 1
+"""Blocks averaged once more for telling still from moving (1: the blocks themselves; coarser
+blocks take slow parts of moves for rests)."""
 """Shortest run of still blocks taken as a rest, s."""
 MIN_PAIRS = 1
 """Fewest rest pairs that the labelled hypothesis misses and the best one predicts, for a decision
@@ -61,6 +64,8 @@ MIN_RATIO = 4.0
 MAX_SEGMENT_S = 30.0
 """Longest span between two rests compared, s (a box's slow moves take 3-5 s, a walk's U-turn a
 few; a 0.01 rad/s gyro bias turns 0.1 rad in it)."""
+BATCH_VALUES = 1_000_000
+"""Numbers held at once while the segments are integrated (8 MB)."""
 MAX_RESTS = 1000
 """Most rests compared (the longest), so a long recording's check stays small."""
 RATE_RANGE_HZ = (1.0, 20_000.0)
@@ -76,45 +81,49 @@ SCALES = {"as read": 1.0, "deg/s read as rad/s": np.pi / 180.0, "rad/s read as d
 @dataclass(frozen=True)
 class AxisFit:
     """How well the axis and gyro unit hypotheses predict the gravity direction at each rest from the
-    one before (angles between predicted and seen directions, rms over the pairs of consecutive rests).
+    one before (angles between predicted and seen directions, rms over the pairs of consecutive
+    rests).
 
     Attributes:
         axes: the best signed permutation other than the labelled one, with the gyro as read, as
-            gyro columns with signs, e.g.
-            ``("+z", "+y", "+x")``: the accelerometer's x turns with the gyro's z, ...
+            gyro columns with signs, e.g. ``("+z", "+y", "+x")``: the accelerometer's x turns with
+            the gyro's z, ...
         rms_axes: its rms angle error, rad.
-        unit: the best gyro unit other than "as read" for the axes as labelled (a key of :data:`SCALES`).
-        rms_unit: its rms angle error, rad.
-        rms_labelled: the rms angle error of the axes and unit as labelled, rad.
-        wrong_axes: pairs the labelled axes miss by more than :data:`MIN_WRONG_RAD` that the best
+        labelled_axes: the labelled axes' rms angle error, rad.
+        wrong_axes: pairs the labelled axes miss by more than :data:`MIN_WRONG_RAD` and the best
             axes predict within :data:`MAX_BEST_RAD`.
-        wrong_unit: the same for the best unit, with :data:`MIN_WRONG_UNIT_RAD`.
-        pairs: pairs of consecutive rests.
+        unit: the best gyro unit other than "as read" for the axes as labelled (a key of :data:`SCALES`).
+        rms_unit, labelled_unit, wrong_unit: the same for the unit (misses by more than
+            :data:`MIN_WRONG_UNIT_RAD`).
+        pairs: pairs of consecutive rests compared.
     """
 
     axes: tuple
     rms_axes: float
+    labelled_axes: float
+    wrong_axes: int
     unit: str
     rms_unit: float
-    rms_labelled: float
-    wrong_axes: int
+    labelled_unit: float
     wrong_unit: int
     pairs: int
 
-    def _beats(self, rms: float, wrong: int, miss: float) -> bool:
-        return wrong >= MIN_PAIRS and rms <= MAX_BEST_RAD and self.rms_labelled >= max(miss, MIN_RATIO * rms)
+    @staticmethod
+    def _beats(rms: float, labelled: float, wrong: int, miss: float) -> bool:
+        return wrong >= MIN_PAIRS and rms <= MAX_BEST_RAD and labelled >= max(miss, MIN_RATIO * rms)
 
     @property
     def axes_inconsistent(self) -> bool:
         """The axes as labelled do not describe the accelerometer's motion; another signed
         permutation of the gyro axes does."""
-        return self._beats(self.rms_axes, self.wrong_axes, MIN_WRONG_RAD)
+        return self._beats(self.rms_axes, self.labelled_axes, self.wrong_axes, MIN_WRONG_RAD)
 
     @property
     def unit_inconsistent(self) -> bool:
         """The gyro unit as read does not describe the accelerometer's motion (by more than
         :data:`MIN_WRONG_UNIT_RAD`); another unit does, and no permutation of the axes does."""
-        return self._beats(self.rms_unit, self.wrong_unit, MIN_WRONG_UNIT_RAD) and not self.axes_inconsistent
+        return (self._beats(self.rms_unit, self.labelled_unit, self.wrong_unit, MIN_WRONG_UNIT_RAD)
+                and not self.axes_inconsistent)
 
     @property
     def inconsistent(self) -> bool:
@@ -124,24 +133,24 @@ class AxisFit:
     def describe(self) -> str:
         """One phrase for a message: what the rests agree with, and how far the labelled axes are off."""
         if self.axes_inconsistent:
-            what, rms = f"the gyro read as ({', '.join(self.axes)})", self.rms_axes
+            what, rms, lab = f"the gyro read as ({', '.join(self.axes)})", self.rms_axes, self.labelled_axes
         else:
-            what, rms = f"the gyro with {self.unit}", self.rms_unit
+            what, rms, lab = f"the gyro with {self.unit}", self.rms_unit, self.labelled_unit
         return (f"between {self.pairs + 1} rests the gravity direction turns as {what} says "
-                f"({np.degrees(rms):.1f} deg rms); as labelled it is off by {np.degrees(self.rms_labelled):.0f} deg rms")
+                f"({np.degrees(rms):.1f} deg rms); as labelled it is off by {np.degrees(lab):.0f} deg rms")
 
 
 def _name(p: tuple, s: tuple) -> tuple:
     return tuple(("+" if sj > 0 else "-") + "xyz"[pj] for pj, sj in zip(p, s))
 
 
-def _block_means(t: np.ndarray, x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Means of ``k`` consecutive samples."""
-    m = t.size // k
+def _block_means(t: np.ndarray | None, x: np.ndarray, k: int) -> tuple[np.ndarray | None, np.ndarray]:
+    """Means of ``k`` consecutive samples of ``t`` (None: not needed) and ``x``."""
+    m = x.shape[0] // k
     if k == 1:
-        return t[:m].copy(), x[:m].copy()
+        return (None if t is None else t[:m].copy()), x[:m].copy()
     at = np.arange(0, m * k, k)
-    return np.add.reduceat(t[: m * k], at) / k, np.add.reduceat(x[: m * k], at, axis=0) / k
+    return (None if t is None else np.add.reduceat(t[: m * k], at) / k), np.add.reduceat(x[: m * k], at, axis=0) / k
 
 
 def _still(tb: np.ndarray, fb: np.ndarray) -> np.ndarray:
@@ -149,47 +158,59 @@ def _still(tb: np.ndarray, fb: np.ndarray) -> np.ndarray:
     slower than :data:`STILL_RATE` (central differences; one-sided at the ends)."""
     norm = np.sqrt(np.einsum("ij,ij->i", fb, fb))
     med = float(np.median(norm))
-    u = fb / np.maximum(norm, 1e-12)[:, None]
-    turn = np.empty(norm.size)
-    d = u[2:] - u[:-2]
-    turn[1:-1] = np.sqrt(np.einsum("ij,ij->i", d, d)) / np.maximum(tb[2:] - tb[:-2], 1e-12)
-    del d, u
-    turn[0], turn[-1] = turn[min(1, norm.size - 1)], turn[max(norm.size - 2, 0)]
+    turn = np.zeros(norm.size)
+    if norm.size > 2:  # |u_(i+1) - u_(i-1)|^2 = 2 - 2 cos(angle), from the dot product (no (N, 3) temporaries)
+        cos = np.einsum("ij,ij->i", fb[2:], fb[:-2]) / np.maximum(norm[2:] * norm[:-2], 1e-300)
+        turn[1:-1] = np.sqrt(np.maximum(2.0 - 2.0 * cos, 0.0)) / np.maximum(tb[2:] - tb[:-2], 1e-12)
+        turn[0], turn[-1] = turn[1], turn[-2]
     return (turn < STILL_RATE) & (np.abs(norm - med) < STILL_DEVIATION * med)
 
 
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``a b`` of quaternion arrays (..., 4), scalar first."""
+    return np.stack([
+        a[..., 0] * b[..., 0] - a[..., 1] * b[..., 1] - a[..., 2] * b[..., 2] - a[..., 3] * b[..., 3],
+        a[..., 0] * b[..., 1] + a[..., 1] * b[..., 0] + a[..., 2] * b[..., 3] - a[..., 3] * b[..., 2],
+        a[..., 0] * b[..., 2] - a[..., 1] * b[..., 3] + a[..., 2] * b[..., 0] + a[..., 3] * b[..., 1],
+        a[..., 0] * b[..., 3] + a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1] + a[..., 3] * b[..., 0]], axis=-1)
+
+
 def _segment_rotations(tb: np.ndarray, wb: np.ndarray, starts: np.ndarray, ends: np.ndarray,
-                       scales: np.ndarray) -> np.ndarray:
+                       scales: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``R_AB`` (body B in body A) of each segment ``[starts[i], ends[i]]`` of blocks, for each rate
     scale: the rates ``scale * w`` integrated with each step's mean rate (quaternion exponential).
 
-    The segments are integrated side by side, one step of all of them at a time, so the loop runs
-    over the longest segment's steps (bounded by :data:`MAX_SEGMENT_S`), not over the recording.
+    Each segment's steps are laid side by side (padded with identity steps) and multiplied in a
+    tree, adjacent pairs first, keeping their order: log2(steps) vectorised passes instead of one
+    per step; segments go in batches of about :data:`BATCH_VALUES` numbers.
 
     Returns:
-        (rotations (scales, segments, 3, 3), the angle turned along the way (scales, segments), rad).
+        (the angle turned along the way (scales, segments), rad; rotations (scales, segments, 3, 3)).
     """
     length = ends - starts
-    q = np.zeros((scales.size, starts.size, 4))
-    q[..., 0] = 1.0
-    turned = np.zeros((scales.size, starts.size))
-    for j in range(int(length.max()) if length.size else 0):
-        act = np.flatnonzero(length > j)
-        k = starts[act] + j
-        step = 0.5 * (wb[k] + wb[k + 1]) * (tb[k + 1] - tb[k])[:, None]  # the step's rotation vector, rad
-        phi = scales[:, None, None] * step[None]  # (scales, active, 3)
-        ang = np.linalg.norm(phi, axis=2)
-        turned[:, act] += ang
+    n_seg, top = starts.size, max(int(length.max()) if length.size else 1, 1)
+    turned = np.zeros((scales.size, n_seg))
+    q_all = np.zeros((scales.size, n_seg, 4))
+    batch = max(int(BATCH_VALUES // (scales.size * top * 4)), 1)
+    for lo in range(0, n_seg, batch):
+        sl = slice(lo, min(lo + batch, n_seg))
+        k = starts[sl, None] + np.arange(top)[None]  # (batch, top) step indices
+        live = np.arange(top)[None] < length[sl, None]
+        k = np.where(live, k, 0)
+        step = 0.5 * (wb[k] + wb[k + 1]) * (tb[k + 1] - tb[k])[..., None]  # rotation vectors, rad
+        step[~live] = 0.0
+        ang1 = np.linalg.norm(step, axis=2)
+        turned[:, sl] = np.abs(scales)[:, None] * ang1.sum(axis=1)[None]
+        ang = np.abs(scales)[:, None, None] * ang1[None]  # (scales, batch, top)
         half = 0.5 * ang
-        sinc = np.where(ang > 1e-12, np.sin(half) / np.maximum(ang, 1e-300), 0.5)
-        d = np.concatenate([np.cos(half)[..., None], phi * sinc[..., None]], axis=2)
-        a = q[:, act]
-        q[:, act] = np.stack([
-            a[..., 0] * d[..., 0] - a[..., 1] * d[..., 1] - a[..., 2] * d[..., 2] - a[..., 3] * d[..., 3],
-            a[..., 0] * d[..., 1] + a[..., 1] * d[..., 0] + a[..., 2] * d[..., 3] - a[..., 3] * d[..., 2],
-            a[..., 0] * d[..., 2] - a[..., 1] * d[..., 3] + a[..., 2] * d[..., 0] + a[..., 3] * d[..., 1],
-            a[..., 0] * d[..., 3] + a[..., 1] * d[..., 2] - a[..., 2] * d[..., 1] + a[..., 3] * d[..., 0]], axis=2)
-    q /= np.linalg.norm(q, axis=2, keepdims=True)
+        sinc = np.where(ang1[None] > 1e-12, np.sin(half) / np.maximum(ang, 1e-300), 0.5) * scales[:, None, None]
+        q = np.concatenate([np.cos(half)[..., None], step[None] * sinc[..., None]], axis=3)
+        while q.shape[2] > 1:  # pairwise products, order kept
+            if q.shape[2] % 2:
+                q = np.concatenate([q, np.broadcast_to(np.array([1.0, 0.0, 0.0, 0.0]), q.shape[:2] + (1, 4))], axis=2)
+            q = _qmul(q[:, :, 0::2], q[:, :, 1::2])
+        q_all[:, sl] = q[:, :, 0]
+    q = q_all / np.linalg.norm(q_all, axis=2, keepdims=True)
     w0, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return turned, np.stack([
         np.stack([w0 * w0 + x * x - y * y - z * z, 2 * (x * y - w0 * z), 2 * (x * z + w0 * y)], axis=-1),
@@ -198,11 +219,15 @@ def _segment_rotations(tb: np.ndarray, wb: np.ndarray, starts: np.ndarray, ends:
 
 
 def _rests(tb: np.ndarray, fb: np.ndarray) -> list[tuple[int, int]]:
-    """Runs ``[i0, i1)`` of still blocks (:func:`_still`) at least :data:`MIN_REST_S` long, told by
-    the accelerometer alone (so that every hypothesis about the gyro is tested on the same rests)."""
-    still = _still(tb, fb)
+    """Runs ``[i0, i1)`` of still blocks (:func:`_still`, judged on blocks of :data:`STILL_BLOCKS`)
+    at least :data:`MIN_REST_S` long, told by the accelerometer alone (so that every hypothesis
+    about the gyro is tested on the same rests)."""
+    c = STILL_BLOCKS if tb.size >= 4 * STILL_BLOCKS else 1
+    tc, fc = _block_means(tb, fb, c)
+    still = _still(tc, fc)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(np.int8), [0]])))
-    runs = [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2])]
+    # the coarse blocks at a run's ends may hold the start or end of a move: left out
+    runs = [(int(a + (c > 1)) * c, int(b - (c > 1)) * c) for a, b in zip(edges[::2], edges[1::2]) if b - a > 2 * (c > 1)]
     return [(a, b) for a, b in runs if tb[b - 1] - tb[a] >= MIN_REST_S]
 
 
@@ -231,7 +256,7 @@ def axis_fit(t: np.ndarray, accel: np.ndarray, t_gyro: np.ndarray, gyro: np.ndar
     if len(rests) < 2:
         return None
     if t_gyro is t or (t_gyro.shape == t.shape and np.array_equal(t_gyro, t)):
-        wb = _block_means(t, np.ascontiguousarray(gyro, float), k)[1]
+        wb = _block_means(None, np.ascontiguousarray(gyro, float), k)[1]
     else:
         kg = max(int(round(BLOCK_S * (t_gyro.size - 1) / (t_gyro[-1] - t_gyro[0]))), 1)
         tgb, wgb = _block_means(t_gyro, np.ascontiguousarray(gyro, float), kg)
@@ -271,11 +296,13 @@ def axis_fit(t: np.ndarray, accel: np.ndarray, t_gyro: np.ndarray, gyro: np.ndar
     other = [j for j, key in enumerate(keys) if key[0] != "as read" and key[1:] == keys[labelled][1:]]
     ju = other[int(np.argmin(rms[other]))]
 
-    def wrong(j, miss):
-        return int(np.sum((err[labelled] > miss) & (err[j] < MAX_BEST_RAD)))
+    def compare(j, miss):
+        """(rms of j, rms of the labelled, pairs the labelled misses by ``miss`` and j predicts)."""
+        return (float(rms[j]), float(rms[labelled]),
+                int(np.sum((err[labelled] > miss) & (err[j] < MAX_BEST_RAD))))
 
-    return AxisFit(_name(*keys[ja][1:]), float(rms[ja]), keys[ju][0], float(rms[ju]), float(rms[labelled]),
-                   wrong(ja, MIN_WRONG_RAD), wrong(ju, MIN_WRONG_UNIT_RAD), int(err.shape[1]))
+    return AxisFit(_name(*keys[ja][1:]), *compare(ja, MIN_WRONG_RAD), keys[ju][0], *compare(ju, MIN_WRONG_UNIT_RAD),
+                   int(err.shape[1]))
 
 
 def time_unit_factor(span_a: float, rate_a: float, span_g: float, rate_g: float) -> tuple[str, float] | None:
