@@ -151,9 +151,9 @@ class MeasureConfig:
             arm = tuple(float(x) for x in np.asarray(self.lever_arm, float).reshape(-1))
             if len(arm) != 3 or not all(math.isfinite(x) for x in arm):
                 raise ValueError(f"lever arm {self.lever_arm}: give 3 finite numbers, m")
-            if max(abs(x) for x in arm) > 0.5:
-                raise ValueError(f"lever arm {' '.join(f'{x:g}' for x in arm)} m: a phone's IMU is within "
-                                 "0.5 m of its corner (give metres, not mm)")
+            if math.hypot(*arm) > 0.5:
+                raise ValueError(f"lever arm {' '.join(f'{x:g}' for x in arm)} m (length {math.hypot(*arm):.3g} m): "
+                                 "a phone's IMU is within 0.5 m of its corner (give metres, not mm)")
             object.__setattr__(self, "lever_arm", arm)
         if not (math.isfinite(self.placement_sigma) and 0.0 <= self.placement_sigma < 0.1):
             raise ValueError(f"placement sigma {self.placement_sigma:g}: give metres, from 0 to 0.1")
@@ -422,6 +422,9 @@ def measure(source, shape: str | None = None, config: MeasureConfig | None = Non
     sh = get_shape(config.shape)
     if isinstance(source, ImuData):
         return _measure_imu(source, sh, config, rests, progress)
+    from .io.outputs import as_path
+
+    source = as_path(source)  # str, bytes or os.PathLike
     imu = _read(source, config.read)
     try:
         return _measure_imu(imu, sh, config, rests, progress, name=str(source))

@@ -317,7 +317,7 @@ def calibrate_multiposition(imu: ImuData, g: float | None = None, min_rest_s: fl
     common scale error the calibration is meant to find.
 
     Args:
-        imu: the recording (SI units, the phone's axes).
+        imu: the recording (SI units, the phone's axes), or its path (str, bytes or PathLike).
         g: local gravity, m/s^2, or None (latitude unknown, see above).
         min_rest_s: shortest rest counted, s (> 0).
         model: 'diag' (bias + scale, 6 unknowns, needs >= 6 poses covering +- each axis), 'full'
@@ -332,6 +332,10 @@ def calibrate_multiposition(imu: ImuData, g: float | None = None, min_rest_s: fl
         RecordingError: fewer than 6 orientations, or an axis never pointed both up and down.
         ValueError: a parameter out of range.
     """
+    if not isinstance(imu, ImuData):
+        from ..io import read_recording
+
+        imu = read_recording(imu)
     if not (isinstance(min_rest_s, (int, float)) and math.isfinite(min_rest_s) and 0.0 < min_rest_s <= 600.0):
         raise ValueError(f"min_rest_s must be a number of seconds in (0, 600], got {min_rest_s!r}")
     if model not in ("auto", "diag", "full"):

@@ -149,7 +149,7 @@ def characterize(imu: ImuData, g: float | None = None, taus: np.ndarray | None =
     (``gauss-markov-not-estimated``).
 
     Args:
-        imu: the record.
+        imu: the record (an :class:`~phonenav.data.ImuData`, or a recording's path: str, bytes or PathLike).
         g: local gravity, m/s^2 (:func:`phonenav.frames.local_gravity`); None: the mid value of
             normal gravity, 9.8062 +- 0.026 m/s^2, which leaves the accelerometer bias on the
             gravity axis uncertain by that much (a note says so).
@@ -162,6 +162,10 @@ def characterize(imu: ImuData, g: float | None = None, taus: np.ndarray | None =
             (< 8 s or fewer than 4 octaves of tau).
     """
     cfg = config or CharacterizeConfig()
+    if not isinstance(imu, ImuData):
+        from ..io import read_recording
+
+        imu = read_recording(imu)
     src = imu.source
     warnings: list[Notice] = _reader_notices(imu)
     notes: list[str] = []

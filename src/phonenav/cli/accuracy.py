@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import numpy as np
@@ -80,13 +81,49 @@ def _profile(spec, option: str = "--profile"):
     return None if spec is None else load_profile(spec, option)
 
 
-def _range(name, v, lo_ok=0.0):
+def _range(name, v, lo_ok=0.0, hi_ok=60.0, unit="s"):
     from .main import UsageError
 
     lo, hi = float(v[0]), float(v[1])
-    if not (lo_ok <= lo <= hi):
-        raise UsageError(f"{name}: expected {lo_ok:g} <= LO <= HI, got {lo:g} {hi:g}")
+    if not (lo_ok <= lo <= hi <= hi_ok):
+        raise UsageError(f"{name}: expected {lo_ok:g} <= LO <= HI <= {hi_ok:g} {unit}, got {lo:g} {hi:g}")
     return (lo, hi)
+
+
+#: Largest simulated side, m; most worker processes.
+MAX_SIZE_M, MAX_WORKERS = 50.0, 256
+
+
+#: Memory a simulated run's result and its job take while the study runs, bytes (a generous bound:
+#: its result pickles to ~0.6 kB).
+BYTES_PER_RUN = 8192
+
+
+def _available_memory() -> float:
+    """Memory the system has free for this process, bytes (Linux MemAvailable; else physical memory)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 8e9
+
+
+def _check_memory(n_runs: int) -> None:
+    """UsageError when ``n_runs`` simulated runs would hold more than half the free memory."""
+    from .main import UsageError
+
+    free = _available_memory()
+    need = float(n_runs) * BYTES_PER_RUN
+    if need > 0.5 * free:
+        most = int(0.5 * free / BYTES_PER_RUN)
+        raise UsageError(f"--runs {n_runs}: the results would need {need / 1e9:.3g} GB, over half the "
+                         f"{free / 1e9:.1f} GB of free memory; give at most {most} runs")
 
 
 def build_config(args):
@@ -96,6 +133,7 @@ def build_config(args):
         args: the parsed ``argparse`` namespace of ``accuracy``.
     """
     from ..accuracy import StudyConfig
+    from ..accuracy.budget import BUDGET_MOTION_SOURCES, BUDGET_SENSOR_SOURCES
     from ..artefacts import parse_artefacts
     from .main import UsageError
 
@@ -104,25 +142,27 @@ def build_config(args):
     if args.size is not None and args.size_range is not None:
         raise UsageError("give --size or --size-range, not both")
     size = (0.40, 0.30, 0.20)[:need] if args.size is None else tuple(args.size)
-    if len(size) != need or any(s <= 0 for s in size):
-        raise UsageError(f"--size: the {shape} needs {need} positive lengths in m, got {' '.join(map(str, size))}")
+    if len(size) != need or not all(0 < s <= MAX_SIZE_M for s in size):
+        raise UsageError(f"--size: the {shape} needs {need} lengths in (0, {MAX_SIZE_M:g}] m, got "
+                         f"{' '.join(f'{s:g}' for s in size)}")
     size_range = None
     if args.size_range is not None:
-        size_range = _range("--size-range", args.size_range)
+        size_range = _range("--size-range", args.size_range, hi_ok=MAX_SIZE_M, unit="m")
         if size_range[0] <= 0:
             raise UsageError("--size-range: LO must be > 0 m")
     if args.runs < 1:
         raise UsageError(f"--runs must be >= 1, got {args.runs}")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    _check_memory(args.runs * (len(BUDGET_SENSOR_SOURCES) + len(BUDGET_MOTION_SOURCES) + 1 if args.budget else args.runs))
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise UsageError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
     move = _range("--move-time", args.move_time)
     if move[0] <= 0:
         raise UsageError("--move-time: moves must last > 0 s")
     rest = _range("--rest-time", args.rest_time)
     if rest[0] < 0.5:
         raise UsageError("--rest-time: rests shorter than 0.5 s are not detected as rests; give LO >= 0.5 s")
-    wob = _range("--wobble", args.wobble)
-    if args.tilt < 0 or args.tilt >= 45:
+    wob = _range("--wobble", args.wobble, hi_ok=45.0, unit="deg")
+    if not 0 <= args.tilt < 45:
         raise UsageError(f"--tilt must be in [0, 45) deg, got {args.tilt:g}")
     motion = {"move_range": move, "rest_range": rest, "wobble_deg": wob, "tilt_deg": float(args.tilt)}
     try:
@@ -161,10 +201,14 @@ def _write(args, result, budget=None, extra=None):
         write_json(args.json, d)
         print(f"wrote {args.json}")
     if args.report:
+        from ..io.outputs import staged_folder
         from ..plots.accuracy import save_report
+        from .common import in_final
 
-        for path in save_report(result, args.report, budget=budget):
-            print(f"wrote {path}")
+        with staged_folder(args.report) as tmp:
+            paths = save_report(result, tmp, budget=budget)
+        for path in paths:
+            print(f"wrote {in_final(path, tmp, args.report)}")
 
 
 def _title(cfg) -> str:
@@ -190,7 +234,7 @@ def run(args) -> int:
     from .common import protect_outputs
     from .main import UsageError
 
-    protect_outputs(args, ("recordings", "truth"), ("json", "report"))
+    protect_outputs(args, ("recordings", "truth"), ("json", "report"), folder_files={"report": ("*.png",)})
     if args.truth is not None:
         args.truth, more = _split_truth(args.truth)
         args.recordings = more + list(args.recordings)
@@ -200,7 +244,7 @@ def run(args) -> int:
             raise UsageError("--artefact is a simulation option; it does not combine with --truth")
         if not args.recordings:
             raise UsageError("--truth L W [H] needs one or more RECORDINGs of the object")
-        if len(args.truth) not in (2, 3) or any(s <= 0 for s in args.truth):
+        if len(args.truth) not in (2, 3) or not all(0 < s <= MAX_SIZE_M for s in args.truth):
             raise UsageError("--truth: give 2 (rectangle) or 3 (box) positive lengths in m")
         shape = args.shape or ("box" if len(args.truth) == 3 else "rectangle")
         if (shape == "box") != (len(args.truth) == 3):

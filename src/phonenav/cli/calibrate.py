@@ -87,8 +87,9 @@ def run(args) -> int:
     """
     check_number(args.min_rest, "--min-rest", 0.0, 600.0, "s", lo_open=True)
     g, g_sigma = gravity_from_args(args)
+    protect_outputs(args, ("recording", "base"), ("json", "profile", "corrected"), recordings=("corrected",),
+                    folders=())
     base = load_profile(args.base, "--base")
-    protect_outputs(args, ("recording", "base"), ("json", "profile", "corrected"), recordings=("corrected",))
     imu = read_recording(args.recording, reader_options(args))
     cal = calibrate_multiposition(imu, g=g, min_rest_s=args.min_rest, model=args.model, g_sigma=g_sigma)
     print(summary(cal, args.recording))

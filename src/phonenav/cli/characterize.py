@@ -168,26 +168,29 @@ def run(args) -> int:
     Args:
         args: the parsed arguments.
     """
+    from ..io.outputs import staged_folder
+    from .common import in_final
+
     check_number(args.window, "--window", 0.0, 3600.0, "s", lo_open=True)
     g, _ = gravity_from_args(args)
-    protect_outputs(args, ("recording", "base"), ("json", "profile", "report"))
+    report_files = ("characterization.json", "*.png") + (() if args.profile else ("profile.json",))
+    protect_outputs(args, ("recording", "base"), ("json", "profile", "report"), folder_files={"report": report_files})
+    base = load_profile(args.base, "--base")
     opts = reader_options(args)
     imu = read_recording(args.recording, opts if args.gyro else opts.with_(gyro="raw"))
     char = characterize(imu, g=g)
     print(summary(char, args.recording, imu.meta.get("start_time_unix")))
-    base = load_profile(args.base, "--base")
     profile = char.to_profile(base, name=args.name)
     if args.json:
         write_json(args.json, char.to_json_dict())
         print(f"\n  wrote {args.json}")
-    prof_path = args.profile or (os.path.join(args.report, "profile.json") if args.report else None)
+    prof_path = args.profile
     if prof_path:
         write_profile(prof_path, profile)
         print(f"  wrote sensor profile {prof_path} (use with --profile)")
     if args.report:
         from ..plots.characterize import save_all
 
-        os.makedirs(args.report, exist_ok=True)
         labels = None if char.cleaning is None else {k: c.labels for k, c in char.cleaning.items()}
         try:
             spread = integrated_spread(char.analysed, window_s=args.window, compensation=char.temperature_compensation,
@@ -200,9 +203,16 @@ def run(args) -> int:
             detail["integrated_spread"] = {"t_s": spread["t"].tolist(), "velocity_spread_mps": spread["vel_spread"].tolist(),
                                            "angle_spread_rad": spread["ang_spread"].tolist(),
                                            "n_windows": spread["n_windows"], "window_s": spread["window_s"]}
-        write_json(os.path.join(args.report, "characterization.json"), detail)
-        paths = save_all(char.analysed, char, spread, args.report)
-        print(f"  wrote {len(paths) + 1} files into {args.report}")
+        with staged_folder(args.report) as tmp:
+            if not args.profile:
+                prof_path = os.path.join(args.report, "profile.json")
+                write_profile(os.path.join(tmp, "profile.json"), profile)
+            write_json(os.path.join(tmp, "characterization.json"), detail)
+            paths = save_all(char.analysed, char, spread, tmp)
+        if not args.profile:
+            print(f"  wrote sensor profile {in_final(os.path.join(tmp, 'profile.json'), tmp, args.report)} "
+                  "(use with --profile)")
+        print(f"  wrote {len(paths) + 1 + (0 if args.profile else 1)} files into {args.report}")
     if not prof_path:
         print("  (add --profile OUT.json to save the measured sensor profile)")
     return 0

@@ -60,9 +60,19 @@ def load_profile(spec: str, option: str = "--profile"):
     raise UsageError(f"{option} {spec}: no such file, and not a preset ({', '.join(PRESETS)})")
 
 
+#: The outputs locked by :func:`protect_outputs` in this run (released by ``main`` at the end).
+LOCKS = None
+
+
 def protect_outputs(args, inputs=("recording",), outputs=("json", "report", "profile"), *, recordings=(),
-                    folders=("report",)) -> None:
-    """Refuse (one line, exit 2) any output option of ``args`` that would write over an input.
+                    folders=("report",), folder_files=None, lock: bool = True, labels: dict | None = None) -> None:
+    """Check every output of ``args`` before any work starts, and lock them for this run.
+
+    Refused (one line, exit 2): an output that would write over an input (by identity: a hard
+    link or symlink to it counts), lies inside an input, is an existing recording (for
+    ``recordings``), cannot be written (read-only folder, a folder where a file goes), two
+    outputs on one path, a file output that a folder output writes itself, or an output that
+    another phonenav run is writing now (an advisory lock, held until the command ends).
 
     Args:
         args: the parsed command line.
@@ -71,13 +81,38 @@ def protect_outputs(args, inputs=("recording",), outputs=("json", "report", "pro
         outputs: names of the ``args`` attributes holding output paths.
         recordings: output attributes that are recordings (never overwrite an existing one).
         folders: output attributes that are folders.
+        folder_files: output attribute -> file name patterns that folder output writes inside it
+            (default for a folder: every name).
+        lock: take the outputs' locks.
+        labels: attribute -> how the user wrote the option, where it is not ``--attr-name``.
     """
+    global LOCKS
+    from ..io.outputs import OutputLocks
     from ..io.paths import check_outputs
+
+    def label(n):
+        return (labels or {}).get(n) or _label(n)
 
     paths = [getattr(args, n, None) for n in inputs]
     paths = [p for p in paths if p is not None and (not isinstance(p, str) or os.path.exists(p) or n_is_data(p))]
-    named = {_label(n): getattr(args, n, None) for n in outputs}
-    check_outputs(paths, named, recordings={_label(n) for n in recordings}, folders={_label(n) for n in folders})
+    named = {label(n): getattr(args, n, None) for n in outputs}
+    files = {label(k): v for k, v in (folder_files or {}).items()}
+    check_outputs(paths, named, recordings={label(n) for n in recordings}, folders={label(n) for n in folders},
+                  folder_files=files)
+    if not lock:
+        return
+    if LOCKS is None:
+        LOCKS = OutputLocks()
+    for n in outputs:
+        path = getattr(args, n, None)
+        if path is not None:
+            LOCKS.acquire(path, label(n), folder=n in folders)
+
+
+def release_outputs() -> None:
+    """Release the locks :func:`protect_outputs` took (``main`` calls it when a command ends)."""
+    if LOCKS is not None:
+        LOCKS.release()
 
 
 def _label(attr: str) -> str:
@@ -92,3 +127,18 @@ def n_is_data(path: str) -> bool:
         path: a path.
     """
     return path.lower().endswith((".csv", ".zip", ".txt", ".json", ".sqlite", ".db"))
+
+
+#: File names a measurement report writes into its folder.
+MEASURE_REPORT_FILES = ("index.html", "*.png")
+
+
+def in_final(path: str, tmp: str, final: str) -> str:
+    """Where ``path``, written into the staging folder ``tmp``, ends up in ``final``.
+
+    Args:
+        path: a file written inside ``tmp``.
+        tmp: the staging folder (:func:`phonenav.io.outputs.staged_folder`).
+        final: the folder it becomes.
+    """
+    return os.path.join(final, os.path.relpath(path, tmp))

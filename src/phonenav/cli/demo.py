@@ -37,25 +37,34 @@ def run(args) -> int:
     """
     from ..imu import preset
     from ..io import write_json
+    from ..io.outputs import staged_folder
+    from .common import protect_outputs
+    from .main import UsageError
     from .measure import measure_file
-    from .simulate import simulate_run, truth_dict, write_run
+    from .simulate import MAX_SIZE_M, simulate_run, truth_dict, write_run
 
-    os.makedirs(args.out, exist_ok=True)
+    if not all(0.05 <= v <= MAX_SIZE_M for v in args.size):
+        raise UsageError(f"--size {' '.join(f'{v:g}' for v in args.size)}: give sides from 0.05 to {MAX_SIZE_M:g} m")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    protect_outputs(args, (), ("out",), folders=("out",), labels={"out": "--out"})
     profile = preset("smartphone")
     motion, sim = simulate_run("box", args.size, profile, args.seed, lever_arm=LEVER_ARM)
     imu = sim.imu
-    rec = os.path.join(args.out, "box.zip")
-    truth_path = write_run(rec, "phyphox", motion, sim, "box", profile, args.seed,
-                           os.path.join(args.out, "truth.json"))
+    final = {name: os.path.join(args.out, name) for name in ("box.zip", "truth.json", "measurement.json", "report")}
     L, W, H = args.size
-    print(f"simulated a {L * 100:g} x {W * 100:g} x {H * 100:g} cm box, smartphone IMU, seed {args.seed}: "
-          f"{imu.duration:.1f} s -> {rec}")
-    print(f"IMU {LEVER_ARM[0] * 100:g} cm right and {LEVER_ARM[1] * 100:g} cm up the screen from the phone's "
-          f"corner that touches the box (measured with --lever-arm {' '.join(f'{x:g}' for x in LEVER_ARM)})")
-    m = measure_file(rec, "box", profile, lever_arm=LEVER_ARM)
-    truth = truth_dict(motion, "box")
-    print(m.summary(truth))
-    write_json(os.path.join(args.out, "measurement.json"), m.to_json())
-    index = m.report(os.path.join(args.out, "report"), title="phonenav demo: a simulated box", truth=truth)
-    print(f"wrote {truth_path}, {os.path.join(args.out, 'measurement.json')} and {index}")
+    with staged_folder(args.out) as tmp:
+        rec = os.path.join(tmp, "box.zip")
+        write_run(rec, "phyphox", motion, sim, "box", profile, args.seed, os.path.join(tmp, "truth.json"))
+        print(f"simulated a {L * 100:g} x {W * 100:g} x {H * 100:g} cm box, smartphone IMU, seed {args.seed}: "
+              f"{imu.duration:.1f} s -> {final['box.zip']}")
+        print(f"IMU {LEVER_ARM[0] * 100:g} cm right and {LEVER_ARM[1] * 100:g} cm up the screen from the phone's "
+              f"corner that touches the box (measured with --lever-arm {' '.join(f'{x:g}' for x in LEVER_ARM)})")
+        m = measure_file(rec, "box", profile, lever_arm=LEVER_ARM)
+        m.source = final["box.zip"]
+        truth = truth_dict(motion, "box")
+        print(m.summary(truth))
+        write_json(os.path.join(tmp, "measurement.json"), m.to_json())
+        m.report(os.path.join(tmp, "report"), title="phonenav demo: a simulated box", truth=truth)
+    print(f"wrote {final['truth.json']}, {final['measurement.json']} and {os.path.join(final['report'], 'index.html')}")
     return 0

@@ -5,13 +5,19 @@ Every sub-command module defines ``register(subparsers)`` (adds its parser and s
 Bad input surfaces as a one-line ``phonenav: error: ...`` message and exit code 2; a readable
 recording that fails a plausibility gate as ``phonenav: refused: ...`` and exit code 3; no tracebacks.
 Figures are drawn off-screen (matplotlib's Agg backend, chosen here, not by the plot modules).
+SIGTERM is turned into :class:`Terminated` (a KeyboardInterrupt), so that a terminated command
+cleans up as after Ctrl-C: temporary files removed, ``record`` saves what it received (exit 143;
+Ctrl-C: 130). Output locks taken by a command are released when it ends.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import signal
 import sys
+import threading
 
 from ..data import RecordingError
 from ..measure import NotAMeasurement
@@ -23,6 +29,21 @@ COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate",
 
 class UsageError(Exception):
     """A problem with what the user asked for (not with the data)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: stop as after Ctrl-C (clean up, save what must be saved)."""
+
+
+_HANDLER_PID = None
+
+
+def _on_sigterm(signum, frame):
+    if os.getpid() != _HANDLER_PID:  # a forked worker (e.g. accuracy's pool) dies as SIGTERM means
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return
+    raise Terminated()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -54,6 +75,12 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from .common import release_outputs
+
+    global _HANDLER_PID
+    main_thread = threading.current_thread() is threading.main_thread()
+    _HANDLER_PID = os.getpid()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         return int(args.func(args) or 0)
     except NotAMeasurement as exc:
@@ -65,15 +92,26 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         sys.stderr.close()
         return 0
+    except MemoryError:
+        print("phonenav: error: out of memory (a smaller recording, --rate or --runs needs less)", file=sys.stderr)
+        return 2
     except OSError as exc:
         name = getattr(exc, "filename", None)
         where = f"{name}: " if name else ""
         print(f"phonenav: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("phonenav: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("phonenav: interrupted", file=sys.stderr)
         return 130
+    finally:
+        release_outputs()
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
+if __name__ == "__main__":  # python -m phonenav.cli.main: run the imported module, whose exception classes
+    from phonenav.cli.main import main as _main  # the sub-commands raise
 
-if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(_main())

@@ -131,11 +131,12 @@ def run(args) -> int:
         args: the parsed arguments.
     """
     from ..io import write_json
-
-    protect_outputs(args, ("recording", "profile"), ("json", "report"))
-    profile = load_profile(args.profile)
+    from ..io.outputs import staged_folder
+    from .common import MEASURE_REPORT_FILES, in_final
     from .numbers import gravity_from_args
 
+    protect_outputs(args, ("recording", "profile"), ("json", "report"), folder_files={"report": MEASURE_REPORT_FILES})
+    profile = load_profile(args.profile)
     gravity, _ = gravity_from_args(args)
     m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args),
                      lever_arm=args.lever_arm, placement_sigma=args.placement_sigma, gravity=gravity)
@@ -144,8 +145,9 @@ def run(args) -> int:
         write_json(args.json, m.to_json())
         print(f"wrote {args.json}")
     if args.report:
-        index = m.report(args.report, title=f"phonenav measure: {os.path.basename(args.recording)}")
-        print(f"wrote {index}")
+        with staged_folder(args.report) as tmp:
+            index = m.report(tmp, title=f"phonenav measure: {os.path.basename(os.fsdecode(args.recording))}")
+        print(f"wrote {in_final(index, tmp, args.report)}")
     return 0
 
 

@@ -82,15 +82,20 @@ def run(args) -> int:
         raise UsageError(f"{args.out}: the experiment file must end in .phyphox")
     if not 0 < args.port < 65536:
         raise UsageError(f"--port {args.port}: give 1 to 65535")
+    from ..io.outputs import write_text
+    from .common import protect_outputs
+
     name = os.path.basename(args.out)
+    args.page = args.html or os.path.splitext(args.out)[0] + ".html"
+    protect_outputs(args, (), ("out", "page"), folders=(), labels={"out": "OUT.phyphox", "page": "--html"})
     url = args.url or f"http://{lan_address()}:{args.port}/{name}"
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(xml)
-    qr = segno.make(url, error="m")
-    page = args.html or os.path.splitext(args.out)[0] + ".html"
-    with open(page, "w", encoding="utf-8") as fh:
-        fh.write(qr_page(url, qr.svg_inline(scale=6), args.rate, name))
+    try:
+        qr = segno.make(url, error="m")
+    except (segno.DataOverflowError, ValueError) as exc:
+        raise UsageError(f"--url: {len(url)} characters do not fit a QR code ({exc})") from None
+    page = args.page
+    write_text(args.out, xml, newline="\n")
+    write_text(page, qr_page(url, qr.svg_inline(scale=6), args.rate, name))
     print(f"wrote {args.out} (accelerometer with g + gyroscope at {args.rate:g} Hz) and {page}")
     print(f"QR code of {url}  (phyphox: + > Add experiment from QR code)")
     qr.terminal(out=sys.stdout, compact=True)

@@ -199,17 +199,17 @@ def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
     """
     import matplotlib.pyplot as plt
 
-    os.makedirs(out, exist_ok=True)
+    from ..io.outputs import staged_folder, write_text
+
     summary, files = {}, []
-    for name, experiment in EXPERIMENTS:
-        summary[name], figures = experiment(seed)
-        for fname, make in figures:
-            path = os.path.join(out, fname)
-            plt.close(make(path))
-            files.append(fname)
-    summary["figures"] = files
-    with open(os.path.join(out, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
+    with staged_folder(out) as tmp:
+        for name, experiment in EXPERIMENTS:
+            summary[name], figures = experiment(seed)
+            for fname, make in figures:
+                plt.close(make(os.path.join(tmp, fname)))
+                files.append(fname)
+        summary["figures"] = files
+        write_text(os.path.join(tmp, "summary.json"), json.dumps(summary, indent=2))
     return summary
 
 
@@ -237,6 +237,12 @@ def run(args) -> int:
     Returns:
         The exit code, 0.
     """
+    from .common import protect_outputs
+    from .main import UsageError
+
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    protect_outputs(args, (), ("out",), folders=("out",), labels={"out": "--out"})
     summary = run_experiments(args.out, args.seed)
     print(format_summary(summary))
     print(f"wrote {len(summary['figures'])} figures and summary.json to {args.out}/")

@@ -12,6 +12,7 @@ calibration recording (for ``calibrate``).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 
 import numpy as np
@@ -93,6 +94,8 @@ def parse_points(text: str) -> np.ndarray:
         raise UsageError(f"--points {text!r}: want 'x,y[,z];x,y[,z];...' in metres") from None
     if P.ndim != 2 or P.shape[1] != 3:
         raise UsageError(f"--points {text!r}: each point needs 2 or 3 coordinates")
+    if not np.isfinite(P).all() or np.abs(P).max() > MAX_SIZE_M:
+        raise UsageError(f"--points {text!r}: give finite coordinates within {MAX_SIZE_M:g} m")
     return P
 
 
@@ -200,6 +203,10 @@ def write_run(out: str, fmt: str, motion, sim, shape: str, profile, seed: int, t
     return truth_path
 
 
+#: Largest side simulated, m (a room; a hand carries the phone between corners).
+MAX_SIZE_M = 50.0
+
+
 def _size_for(shape: str, size):
     from .main import UsageError
 
@@ -209,8 +216,8 @@ def _size_for(shape: str, size):
     need = 3 if shape == "box" else 2
     if len(size) < need:
         raise UsageError(f"--size: the {shape} needs {need} numbers (L W{' H' if need == 3 else ''}), got {len(size)}")
-    if any(v <= 0 for v in size[:need]):
-        raise UsageError("--size: sizes must be positive (metres)")
+    if not all(math.isfinite(v) and 0 < v <= MAX_SIZE_M for v in size[:need]):
+        raise UsageError(f"--size {' '.join(f'{v:g}' for v in size[:need])}: give finite sizes in (0, {MAX_SIZE_M:g}] m")
     return size[:need]
 
 
@@ -247,9 +254,9 @@ def _walk_run(args) -> int:
 
     if not 1 <= args.walk <= 10000 or not 50.0 <= args.walk_rate <= 2000.0:
         raise UsageError(f"--walk {args.walk} at --walk-rate {args.walk_rate:g} Hz: want 1-10000 strides at 50-2000 Hz")
-    truth, imu = simulate_walk(args.seed, n_strides=args.walk, rate_hz=args.walk_rate)
     args.truth_out = args.truth or default_truth_path(args.out)
     protect_outputs(args, ("profile",), ("out", "truth_out"), recordings=("out",), folders=())
+    truth, imu = simulate_walk(args.seed, n_strides=args.walk, rate_hz=args.walk_rate)
     write_recording(args.out, imu, "phonenav")
     h = np.hypot(*(truth.p[:, :2] - truth.p[0, :2]).T)
     write_json(args.truth_out, {"shape": "foot walk", "n_strides": args.walk, "seed": int(args.seed), "format": "phonenav",
@@ -282,32 +289,48 @@ def run(args) -> int:
         args.out = trailing
     if args.out is None:
         raise UsageError("OUT is missing: the recording to write (e.g. box.zip)")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    if args.walk is not None:
+        return _walk_run(args)
+    if args.format == "phonenav" and args.out.lower().endswith(".zip"):
+        raise UsageError(f"{args.out}: the phonenav format is a .csv file or a folder, not a .zip")
+    if args.lever_arm is not None and not (np.isfinite(args.lever_arm).all() and np.linalg.norm(args.lever_arm) <= 0.5):
+        raise UsageError(f"--lever-arm {' '.join(f'{x:g}' for x in args.lever_arm)}: give a lever arm of at most "
+                         "0.5 m (metres, not mm)")
+    if args.still is not None and not (0 < args.still <= MAX_STILL_MINUTES):
+        raise UsageError(f"--still: minutes must be in (0, {MAX_STILL_MINUTES:g}], got {args.still:g}")
+    calibration = args.still is not None or args.poses is not None
+    size = points = None
+    if not calibration:
+        size = _size_for(args.shape, args.size)
+        if args.shape in ("polygon", "path"):
+            if not args.points:
+                raise UsageError(f"the {args.shape} needs --points 'x,y;x,y;...'")
+            points = parse_points(args.points)
+            from ..shapes import get_shape
+
+            least = get_shape(args.shape).n_rests - (1 if args.shape == "polygon" else 0)
+            if len(points) < least:
+                raise UsageError(f"--points: the {args.shape} needs at least {least} points, got {len(points)}")
+            if (np.linalg.norm(np.diff(points, axis=0), axis=1) < 0.01).any():
+                raise UsageError("--points: consecutive points closer than 1 cm (a move needs somewhere to go)")
+    args.truth_out = args.truth or default_truth_path(args.out)
+    protect_outputs(args, ("profile",), ("out", "truth_out"), recordings=("out",) + (() if args.truth_out.lower()
+                    .endswith(".json") else ("truth_out",)), folders=())
     profile = load_profile(args.profile)
     try:
         artefacts = parse_artefacts(args.artefact)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.seed < 0:
-        raise UsageError(f"--seed must be >= 0, got {args.seed}")
-    if args.walk is not None:
-        return _walk_run(args)
     try:
-        if args.still is not None or args.poses is not None:
+        if calibration:
             shape, motion, sim = _calibration_run(args, profile, artefacts)
         else:
             shape = args.shape
-            size = _size_for(args.shape, args.size)
-            points = None
-            if args.shape in ("polygon", "path"):
-                if not args.points:
-                    raise UsageError(f"the {args.shape} needs --points 'x,y;x,y;...'")
-                points = parse_points(args.points)
             motion, sim = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm, artefacts)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    args.truth_out = args.truth or default_truth_path(args.out)
-    protect_outputs(args, ("profile",), ("out", "truth_out"), recordings=("out",) + (() if args.truth_out.lower()
-                    .endswith(".json") else ("truth_out",)), folders=())
     truth_path = write_run(args.out, args.format, motion, sim, shape, profile, args.seed, args.truth, artefacts)
     extra = f", artefacts {' '.join(artefacts.describe())}" if artefacts else ""
     print(f"wrote {args.out} ({args.format}, {sim.imu.duration:.1f} s, {len(motion.rests)} rests, "

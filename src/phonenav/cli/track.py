@@ -18,6 +18,9 @@ from .common import add_reader_options, load_profile, protect_outputs, reader_op
 #: (an 18 ms drop-out moves a foot by < 3 cm, within the stride's own uncertainty).
 TRACK_MAX_GAP_S = 0.05
 
+#: Largest --zupt-speed, m/s (a foot at stance moves far slower; a walk is ~1.4 m/s).
+MAX_ZUPT_SPEED = 10.0
+
 CSV_COLUMNS = [("t", "s"), ("x", "m"), ("y", "m"), ("z", "m"), ("vx", "m/s"), ("vy", "m/s"), ("vz", "m/s"),
                ("roll", "deg"), ("pitch", "deg"), ("yaw", "deg"),
                ("sigma_x", "m"), ("sigma_y", "m"), ("sigma_z", "m"),
@@ -72,9 +75,11 @@ def write_csv(path: str, res) -> None:
         path: output file.
         res: a :class:`~phonenav.track.TrackResult`.
     """
-    os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
+    from ..io.outputs import atomic_file
+
     header = ",".join(f"{n} ({u})" for n, u in CSV_COLUMNS)
-    np.savetxt(path, trajectory_table(res), delimiter=",", header=header, comments="", fmt="%.6f")
+    with atomic_file(path, "w", newline="") as fh:
+        np.savetxt(fh, trajectory_table(res), delimiter=",", header=header, comments="", fmt="%.6f")
 
 
 def summary_lines(res, source: str = "") -> list[str]:
@@ -119,10 +124,17 @@ def run(args) -> int:
     from ..io import read_recording, write_json
     from ..track import TrackConfig, track
 
-    protect_outputs(args, ("recording", "profile"), ("json", "csv", "report"))
+    from .main import UsageError
+    from .measure import MAX_RATE_HZ, MIN_RATE_HZ
+
+    if args.rate is not None and not (MIN_RATE_HZ <= args.rate <= MAX_RATE_HZ):
+        raise UsageError(f"--rate {args.rate:g}: give a sample rate from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz")
+    if args.zupt_speed is not None and not 0 < args.zupt_speed <= MAX_ZUPT_SPEED:
+        raise UsageError(f"--zupt-speed {args.zupt_speed:g}: must be > 0 and at most {MAX_ZUPT_SPEED:g} m/s")
+    protect_outputs(args, ("recording", "profile"), ("json", "csv", "report"), folder_files={"report": ("index.html", "*.png")})
     profile = load_profile(args.profile) if args.profile else None
     opts = reader_options(args)
-    if args.rate:
+    if args.rate is not None:
         opts = opts.with_(rate_hz=args.rate)
     if opts.max_gap is None:
         opts = opts.with_(max_gap=TRACK_MAX_GAP_S)
@@ -131,10 +143,6 @@ def run(args) -> int:
     if args.zupt_speed is not None:
         from dataclasses import replace
 
-        if not args.zupt_speed > 0:
-            from .main import UsageError
-
-            raise UsageError(f"--zupt-speed {args.zupt_speed:g}: must be > 0 m/s")
         cfg = replace(cfg, stance=replace(cfg.stance, zupt_speed=float(args.zupt_speed)))
     try:
         res = track(imu, args.mount, profile, cfg)
@@ -148,9 +156,13 @@ def run(args) -> int:
         write_csv(args.csv, res)
         print(f"wrote {args.csv}")
     if args.report:
+        from ..io.outputs import staged_folder
         from ..report_track import write_report
+        from .common import in_final
 
-        print(f"wrote {write_report(args.report, res, f'phonenav track: {os.path.basename(args.recording)}')}")
+        with staged_folder(args.report) as tmp:
+            index = write_report(tmp, res, f"phonenav track: {os.path.basename(os.fsdecode(args.recording))}")
+        print(f"wrote {in_final(index, tmp, args.report)}")
     return 0
 
 

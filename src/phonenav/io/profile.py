@@ -46,18 +46,19 @@ def jsonable(obj):
 
 
 def write_json(path, obj) -> None:
-    """Write ``obj`` as indented JSON (see :func:`jsonable`); RecordingError naming the file on failure.
+    """Write ``obj`` as indented JSON (see :func:`jsonable`), atomically (:func:`phonenav.io.outputs.atomic_file`);
+    RecordingError naming the file on failure.
 
     Args:
         path: the output file.
         obj: what to write.
     """
-    path = os.fspath(path)
+    from .outputs import as_path, write_text
+
+    path = as_path(path)
     text = json.dumps(jsonable(obj), indent=2) + "\n"
     try:
-        os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-        with open(path, "w") as fh:
-            fh.write(text)
+        write_text(path, text)
     except OSError as exc:
         raise RecordingError(path, f"cannot write ({exc.strerror or exc})") from None
 
@@ -169,9 +170,11 @@ def write_truth(path, truth) -> None:
     else:
         d = dict(truth)
     if path.lower().endswith(".npz"):
+        from .outputs import atomic_file
+
         arrays = {k: np.asarray(v) for k, v in d.items() if k != "meta"}
-        os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-        np.savez(path, meta=np.array(json.dumps(jsonable(d.get("meta", {})))), **arrays)
+        with atomic_file(path, "wb") as fh:
+            np.savez(fh, meta=np.array(json.dumps(jsonable(d.get("meta", {})))), **arrays)
     else:
         write_json(path, d)
 

@@ -90,7 +90,10 @@ def read_recording(path, options: ReadOptions | None = None, **fields) -> ImuDat
     Raises:
         RecordingError: naming the file and the problem, in one line.
     """
-    where = " + ".join(map(os.fspath, path)) if isinstance(path, (list, tuple)) else os.fspath(path)
+    from .outputs import as_path
+
+    path = [as_path(p) for p in path] if isinstance(path, (list, tuple)) else as_path(path)  # str, bytes, PathLike
+    where = " + ".join(path) if isinstance(path, list) else path
     opts = options or ReadOptions()
     if fields:
         try:
