@@ -102,22 +102,78 @@ def plausibility(imu: ImuData, sh: Shape, config: MeasureConfig, found, sol, R_c
         names = sh.corner_labels(fit.n_rests)
         out.append(Notice("heading-turn", f"the phone turned {turns[k]:.0f} deg between {names[k]} and {names[k + 1]} "
                           f"(over {config.max_heading_turn_deg:g} deg: keep it pointing the same way)", "unreliable"))
+    out += fit_gate(sh, config, fit)
     if sh.name == "path":
-        names = sh.corner_labels(fit.n_rests)
-        P = np.asarray(sol.p, float)
-        ends = np.asarray(sol.corners, float)[list(found.corners)]
-        for k in range(len(corners) - 1):
-            a, b = corners[k].i_end, corners[k + 1].i_start
-            if b <= a:
-                continue
-            u = ends[k + 1] - ends[k]
-            n = np.linalg.norm(u)
-            if n < 1e-9:
-                continue
-            rel = P[a:b] - ends[k]
-            off = np.linalg.norm(rel - np.outer(rel @ (u / n), u / n), axis=1).max()
-            if off > config.path_bend_m:
-                out.append(Notice("path-bends", f"the path from {names[k]} to {names[k + 1]} bends {off * 100:.0f} cm "
-                                  f"away from straight: {names[k]}->{names[k + 1]} is the straight distance between the "
-                                  "rests; rest at the corner to measure each leg"))
+        out += path_leg_gates(sh, config, found, sol, fit)
     return refuse, out
+
+
+def fit_gate(sh: Shape, config: MeasureConfig, fit) -> list[Notice]:
+    """A shape fit far outside its own model: the corners are not of this shape (unreliable).
+
+    Under the fit's model (corners = the shape + Gaussian errors of the joint covariance) its
+    chi-square follows chi2(dof). A chi-square whose upper tail probability is below
+    ``config.fit_refuse_p`` (5.7e-7: as rare as a 5-sigma Gaussian deviation, either side) is
+    not a measurement with large errors but no measurement of the shape at all: a missed or
+    extra corner, corners out of order, an object that is not the shape, or a recording that
+    is no measuring run. The limit comes from the distribution, so it holds for any shape and
+    degrees of freedom.
+
+    Args:
+        sh: the shape.
+        config: holds ``fit_refuse_p``.
+        fit: the :class:`~phonenav.geometry.ShapeFit` (shapes without a fit model have ``chi2`` None).
+    """
+    if fit.chi2 is None or not fit.dof or not np.isfinite(fit.chi2):
+        return []
+    from scipy import stats
+
+    limit = float(stats.chi2.isf(config.fit_refuse_p, fit.dof))
+    if fit.chi2 <= limit:
+        return []
+    return [Notice("fit-far-outside-model", f"the corners are not those of a {sh.name}: the fit's chi2 = "
+                   f"{fit.chi2:.0f} for {fit.dof} degrees of freedom is beyond the fit's 5-sigma limit {limit:.1f}: "
+                   f"a corner missed, added or out of order ({sh.order}), "
+                   f"or the object is not a {sh.name}", "unreliable")]
+
+
+def path_leg_gates(sh: Shape, config: MeasureConfig, found, sol, fit) -> list[Notice]:
+    """Path legs whose smoothed track strays from the straight segment between their rests.
+
+    The path's leg is the straight distance between two rests; where the track between them goes
+    further than ``config.path_bend_m`` from that segment - sideways (a bend) or along it (beyond
+    an end: out and back) - the leg is not the way the phone went (a warning).
+
+    Args:
+        sh: the shape (a path).
+        config: holds ``path_bend_m``.
+        found: the :class:`phonenav.rests.RestResult`.
+        sol: the filter's Solution.
+        fit: the :class:`~phonenav.geometry.ShapeFit`.
+    """
+    out = []
+    names = sh.corner_labels(fit.n_rests)
+    rests = found.rests
+    corners = [rests[k] for k in found.corners]
+    P = np.asarray(sol.p, float)
+    ends = np.asarray(sol.corners, float)[list(found.corners)]
+    for k in range(len(corners) - 1):
+        a, b = corners[k].i_end, corners[k + 1].i_start
+        if b <= a:
+            continue
+        u = ends[k + 1] - ends[k]
+        n = float(np.linalg.norm(u))
+        rel = P[a:b] - ends[k]
+        along = np.clip(rel @ (u / n), 0.0, n) if n > 1e-9 else np.zeros(len(rel))
+        near = np.outer(along, u / n) if n > 1e-9 else np.zeros_like(rel)
+        dist = np.linalg.norm(rel - near, axis=1)
+        j = int(np.argmax(dist))
+        if dist[j] > config.path_bend_m:
+            leg = f"{names[k]}->{names[k + 1]}"
+            past = n > 1e-9 and (along[j] <= 0.0 or along[j] >= n)
+            how = "beyond an end of" if past else "away from"
+            out.append(Notice("path-bends", f"the path from {names[k]} to {names[k + 1]} goes {dist[j] * 100:.0f} cm "
+                              f"{how} the straight line between them: {leg} ({n * 1e3:.0f} mm) is the straight "
+                              "distance between the rests, not the way the phone went; rest at the corner to "
+                              "measure each leg"))
+    return out

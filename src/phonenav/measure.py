@@ -84,7 +84,11 @@ class MeasureConfig:
             further than its uncertainty allows (chi2(3), 99.9 %), does not close: unreliable.
         max_noise_ratio: rests noisier than this many times the profile: unreliable.
         max_heading_turn_deg: a heading change above this (deg) between consecutive corners: unreliable.
-        path_bend_m: a path leg bending further than this (m) from the straight line gets a notice.
+        path_bend_m: a path leg whose track goes further than this (m) from the straight segment
+            between its rests (sideways, or out beyond an end and back) gets a notice.
+        fit_refuse_p: a shape fit whose chi-square has an upper tail probability below this under
+            its own model (chi2(dof)) is no measurement of the shape: unreliable (5.7e-7: a
+            5-sigma event).
         time_align: estimate the accelerometer-gyro time offset from the recording (the moves'
             tilts, :mod:`phonenav.timealign`, and the shape's redundancy, :mod:`phonenav.uncertainty`).
             Either way the profile's prior on it is used: the gyro is shifted by the posterior mean
@@ -129,6 +133,7 @@ class MeasureConfig:
     max_noise_ratio: float = 5.0
     max_heading_turn_deg: float = 90.0
     path_bend_m: float = 0.05
+    fit_refuse_p: float = 5.7e-7
     time_align: bool = True
     gravity: float | None = None
     offset_warn_s: float = 0.003
@@ -147,6 +152,8 @@ class MeasureConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} {value!r}: give a finite number >= 0")
+        if not (isinstance(self.fit_refuse_p, float) and 0.0 < self.fit_refuse_p < 1.0):
+            raise ValueError(f"fit_refuse_p {self.fit_refuse_p!r}: give a probability in (0, 1)")
         if self.lever_arm is not None:
             arm = tuple(float(x) for x in np.asarray(self.lever_arm, float).reshape(-1))
             if len(arm) != 3 or not all(math.isfinite(x) for x in arm):
