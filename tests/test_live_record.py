@@ -84,7 +84,7 @@ def test_record_box_guides_saves_everything_and_measures_as_offline(box, tmp_pat
 def test_restart_on_the_phone_starts_over_and_keeps_the_first_part(box, tmp_path, capsys):
     streams, _ = box
     junk = {r: (t[t < 6.0], x[t < 6.0]) for r, (t, x) in streams.items()}
-    phone = FakePhone(junk, step_s=0.25, restart_at=16, after_restart=streams)
+    phone = FakePhone(junk, step_s=0.25, restart_at=16, after_restart=streams, start_delay_s=0)
     out = tmp_path / "rec.zip"
     code, text, err = run_record(capsys, phone, out, "--shape", "box", "--no-measure")
     assert code == 0, err
@@ -104,8 +104,11 @@ def test_path_ends_with_ctrl_c_saves_and_measures(box, tmp_path, capsys, monkeyp
     phone = FakePhone(streams, step_s=0.2)
     real_sleep = time.sleep
 
+    pressed = []
+
     def sleep(s):
-        if phone.phone_time > 12.0 and phone.measuring:
+        if phone.phone_time > 12.0 and phone.measuring and not pressed:
+            pressed.append(1)  # Ctrl-C, once
             raise KeyboardInterrupt
         real_sleep(min(s, 0.01))
 
@@ -133,7 +136,7 @@ def test_experiment_without_gyroscope_is_refused(box, tmp_path, capsys):
 
 def test_lost_phone_saves_what_was_received(box, tmp_path, capsys):
     streams, _ = box
-    phone = FakePhone(streams, step_s=0.2, drop=set(range(12, 10**5)))
+    phone = FakePhone(streams, step_s=0.2, drop=set(range(12, 10**5)), start_delay_s=0)
     out = tmp_path / "rec.zip"
     code, text, err = run_record(capsys, phone, out, "--shape", "rectangle", "--give-up", "0.5")
     assert code == 2 and "lost the phone" in err and str(out) in err and err.count("\n") == 1

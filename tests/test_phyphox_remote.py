@@ -92,7 +92,7 @@ def read_all(phone, polls=None, **client_kw):
 
 def test_incremental_reads_at_8_digits_never_repeat_or_skip():
     streams = streams_from(t0=999.0)  # times ~1000 s: 8 digits leave 1e-5 s, thresholds must still work
-    phone = FakePhone(streams, step_s=0.37)
+    phone = FakePhone(streams, step_s=0.37, start_delay_s=0)
     phone.phone_time = 998.9  # the phone has been measuring for a while
     reader, phone, errors = read_all(phone)
     want = as_received(streams)
@@ -107,7 +107,7 @@ def test_incremental_reads_at_8_digits_never_repeat_or_skip():
 
 def test_dropped_and_stalled_answers_lose_nothing():
     streams = streams_from()
-    phone = FakePhone(streams, step_s=0.5, drop={3, 4, 9}, stall={6}, stall_s=0.6)
+    phone = FakePhone(streams, step_s=0.5, drop={3, 4, 9}, stall={6}, stall_s=0.6, start_delay_s=0)
     reader, phone, errors = read_all(phone, timeout=0.3)
     assert errors == 4
     want = as_received(streams)
@@ -119,7 +119,7 @@ def test_dropped_and_stalled_answers_lose_nothing():
 
 def test_reload_keeps_the_first_run_as_a_finished_segment():
     before, after = streams_from(n=300, seed=2), streams_from(n=500, seed=3)
-    phone = FakePhone(before, step_s=0.5, restart_at=5, after_restart=after)
+    phone = FakePhone(before, step_s=0.5, restart_at=5, after_restart=after, start_delay_s=0)
     reader, phone, errors = read_all(phone)
     assert len(reader.finished) == 1
     t_old, _ = reader.finished[0].streams["accel"].arrays()
@@ -132,7 +132,7 @@ def test_reload_keeps_the_first_run_as_a_finished_segment():
 
 def test_clear_is_a_restart_and_a_full_answer_that_continues_is_not():
     streams = streams_from(n=400)
-    with FakePhyphoxServer(FakePhone(streams, step_s=0.5)) as srv:
+    with FakePhyphoxServer(FakePhone(streams, step_s=0.5, start_delay_s=0, on_clear=streams_from(n=400, seed=7))) as srv:
         client = PhyphoxClient("127.0.0.1", srv.port)
         reader = StreamReader(client, find_streams(client.config(), client.label))
         client.control("start")
@@ -143,7 +143,7 @@ def test_clear_is_a_restart_and_a_full_answer_that_continues_is_not():
         assert not poll.restarted and reader.current.streams["accel"].count == 200
         np.testing.assert_array_equal(reader.current.streams["accel"].arrays()[0],
                                       as_received(streams)["accel"][0][:200])
-        client.control("clear")  # the data are gone and time starts again
+        client.control("clear")  # the data are gone and time starts again (Android: the next answer is full)
         client.control("start")
         poll = reader.poll()
         assert poll.restarted and len(reader.finished) == 1

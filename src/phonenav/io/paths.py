@@ -154,7 +154,9 @@ def check_output(out_path, inputs, option: str = "output", *, recording: bool = 
         raise RecordingError(shown, f"{option}: a recording already exists there; remove it or choose another path "
                                     "(recordings are never overwritten)")
     if must_exist_folder and not os.path.isdir(os.path.dirname(out)):
-        raise RecordingError(shown, f"{option}: the folder {os.path.dirname(shown) or '.'} does not exist")
+        where = os.path.dirname(shown) or "."
+        raise RecordingError(shown, f"{option}: {where} is not a folder" if os.path.exists(os.path.dirname(out))
+                             else f"{option}: the folder {where} does not exist")
     _writable_place(out, shown, option, folder)
 
 
