@@ -104,6 +104,7 @@ class FakePhone:
         meta: the /meta answer (default: the platform's).
         seed: seed of the shrink lags.
         on_clear: the streams after a ``/control?cmd=clear`` (default: the same streams).
+        unannounced: paths whose ``huge`` answer has no Content-Length (its end is the closed connection).
     """
 
     BUFFERS = {"accel": ("acc_time", "accX", "accY", "accZ"), "gyro": ("gyr_time", "gyrX", "gyrY", "gyrZ")}
@@ -111,7 +112,7 @@ class FakePhone:
     def __init__(self, streams, platform="android", step_s=None, speed=1.0, drop=(), stall=(), stall_s=3.0,
                  restart_at=None, clear_at=None, after_restart=None, sensors=("accelerometer", "gyroscope"),
                  start_delay_s=None, trickle=None, huge=None, invalid=None, shrink=0, clock_back=None, meta=None,
-                 seed=0, on_clear=None):
+                 seed=0, on_clear=None, unannounced=()):
         assert platform in ("android", "ios")
         self.platform = platform
         self.ios = platform == "ios"
@@ -121,6 +122,7 @@ class FakePhone:
         self.restart_at, self.clear_at = restart_at, clear_at
         self.after_restart = after_restart if after_restart is not None else streams
         self.on_clear = on_clear
+        self.unannounced = set(unannounced)
         self.sensors = sensors
         self.start_delay_s = (0.0 if self.ios else 0.4) if start_delay_s is None else start_delay_s
         self.trickle, self.huge, self.invalid = dict(trickle or {}), dict(huge or {}), dict(invalid or {})
@@ -303,11 +305,12 @@ class _Handler(BaseHTTPRequestHandler):
             return
         self.wfile.write(body)
 
-    def _send_huge(self, n: int) -> None:
+    def _send_huge(self, n: int, announce: bool = True) -> None:
         head = b'{"buffer":{"acc_time":{"size":0,"updateMode":"full","buffer":['
         self.send_response(200)
         self.send_header("Content-Type", "application/json")
-        self.send_header("Content-Length", str(n))
+        if announce:
+            self.send_header("Content-Length", str(n))
         self.send_header("Connection", "close")
         self.end_headers()
         self.wfile.write(head)
@@ -340,7 +343,7 @@ class _Handler(BaseHTTPRequestHandler):
                         self.connection.shutdown(2)
                         return None
             if n is not None:
-                return self._send_huge(n)
+                return self._send_huge(n, url.path not in ph.unannounced)
             code, text = text if isinstance(text, tuple) else (200, text)
             stall = url.path == "/get" and ph.gets in ph.stall
             if stall:

@@ -234,7 +234,9 @@ def run(args) -> int:
     from .common import protect_outputs
     from .main import UsageError
 
-    protect_outputs(args, ("recordings", "truth"), ("json", "report"), folder_files={"report": ("*.png",)})
+    def protect():  # after the options are checked, before any work
+        protect_outputs(args, ("recordings",), ("json", "report"), folder_files={"report": ("*.png",)})
+
     if args.truth is not None:
         args.truth, more = _split_truth(args.truth)
         args.recordings = more + list(args.recordings)
@@ -254,6 +256,7 @@ def run(args) -> int:
         from .common import reader_options
 
         opts = reader_options(args)
+        protect()
         imus = [read_recording(p, opts) for p in args.recordings]
         prof = _profile(args.filter_profile, "--filter-profile") if args.filter_profile else _profile(args.profile)
         res = accuracy.measure_known(imus, args.truth, shape, prof, names=args.recordings)
@@ -269,6 +272,7 @@ def run(args) -> int:
     if args.recordings:
         raise UsageError("recordings given without --truth L W [H]; add --truth, or drop them to simulate")
     cfg = build_config(args)
+    protect()
     if args.budget:
         b = accuracy.run_budget(cfg, args.workers, _progress(args))
         print(f"{_title(cfg)}\n")

@@ -65,7 +65,8 @@ LOCKS = None
 
 
 def protect_outputs(args, inputs=("recording",), outputs=("json", "report", "profile"), *, recordings=(),
-                    folders=("report",), folder_files=None, lock: bool = True, labels: dict | None = None) -> None:
+                    folders=("report",), folder_files=None, lock: bool = True, labels: dict | None = None,
+                    kinds: dict | None = None) -> None:
     """Check every output of ``args`` before any work starts, and lock them for this run.
 
     Refused (one line, exit 2): an output that would write over an input (by identity: a hard
@@ -85,6 +86,7 @@ def protect_outputs(args, inputs=("recording",), outputs=("json", "report", "pro
             (default for a folder: every name).
         lock: take the outputs' locks.
         labels: attribute -> how the user wrote the option, where it is not ``--attr-name``.
+        kinds: attribute -> the extension it writes, where :data:`phonenav.io.paths.KINDS` does not say.
     """
     global LOCKS
     from ..io.outputs import OutputLocks
@@ -98,7 +100,7 @@ def protect_outputs(args, inputs=("recording",), outputs=("json", "report", "pro
     named = {label(n): getattr(args, n, None) for n in outputs}
     files = {label(k): v for k, v in (folder_files or {}).items()}
     check_outputs(paths, named, recordings={label(n) for n in recordings}, folders={label(n) for n in folders},
-                  folder_files=files)
+                  folder_files=files, kinds={label(k): v for k, v in (kinds or {}).items()})
     if not lock:
         return
     if LOCKS is None:

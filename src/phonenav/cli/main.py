@@ -19,9 +19,6 @@ import signal
 import sys
 import threading
 
-from ..data import RecordingError
-from ..measure import NotAMeasurement
-
 #: The sub-commands, each a module phonenav.cli.<name> with register() and run().
 COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo",
             "record", "phyphox_experiment"]
@@ -67,7 +64,29 @@ def main(argv: list[str] | None = None) -> int:
     Args:
         argv: the arguments (default: ``sys.argv[1:]``).
     """
+    global _HANDLER_PID
+    main_thread = threading.current_thread() is threading.main_thread()
+    _HANDLER_PID = os.getpid()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    try:
+        return _main(argv)
+    except Terminated:  # before the command's own handling (while importing)
+        print("phonenav: terminated", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("phonenav: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
+def _main(argv) -> int:
     import matplotlib
+
+    from ..data import RecordingError
+    from ..measure import NotAMeasurement
+    from .common import release_outputs
 
     matplotlib.use("Agg")
     parser = build_parser()
@@ -75,12 +94,6 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from .common import release_outputs
-
-    global _HANDLER_PID
-    main_thread = threading.current_thread() is threading.main_thread()
-    _HANDLER_PID = os.getpid()
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         return int(args.func(args) or 0)
     except NotAMeasurement as exc:
@@ -100,18 +113,10 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{name}: " if name else ""
         print(f"phonenav: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
-    except Terminated:
-        print("phonenav: terminated", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        print("phonenav: interrupted", file=sys.stderr)
-        return 130
     finally:
         release_outputs()
-        if main_thread:
-            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 if __name__ == "__main__":  # python -m phonenav.cli.main: run the imported module, whose exception classes
-    from phonenav.cli.main import main as _main  # the sub-commands raise
+    from phonenav.cli.main import main as _entry  # the sub-commands raise
 
-    sys.exit(_main())
+    sys.exit(_entry())

@@ -87,7 +87,8 @@ def run(args) -> int:
 
     name = os.path.basename(args.out)
     args.page = args.html or os.path.splitext(args.out)[0] + ".html"
-    protect_outputs(args, (), ("out", "page"), folders=(), labels={"out": "OUT.phyphox", "page": "--html"})
+    protect_outputs(args, (), ("out", "page"), folders=(), labels={"out": "OUT.phyphox", "page": "--html"},
+                    kinds={"out": ".phyphox"})
     url = args.url or f"http://{lan_address()}:{args.port}/{name}"
     try:
         qr = segno.make(url, error="m")

@@ -145,6 +145,7 @@ class Recorder:
         self._not_measuring_since = None
         self._last_data = None
         self.stop_requested: str | None = None  # "interrupted" or "terminated", set by the signal handler
+        self.last_problem = ""  # the last network trouble, for the final message
 
     # -- the phone ---------------------------------------------------------------------------
     def _kept(self) -> str:
@@ -163,6 +164,7 @@ class Recorder:
             try:
                 out = what()
             except PhoneUnreachable as exc:
+                self.last_problem = str(exc)
                 now = time.monotonic()
                 first = first or now
                 if now - first > limit:
@@ -544,7 +546,7 @@ def run(args) -> int:
     c = rec.client
     if why in ("gave-up", "ended"):
         where = f"what was received is saved in {', '.join(p for p, _ in saved)}" if saved else "nothing was received"
-        reason = "lost the phone" if why == "gave-up" else rec.ended
+        reason = f"lost the phone ({rec.last_problem})" if why == "gave-up" else rec.ended
         raise RecordingError(c.label, f"{reason}; {where}")
     if not saved:
         raise RecordingError(c.label, "nothing was received: is the experiment measuring on the phone?")

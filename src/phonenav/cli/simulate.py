@@ -295,7 +295,7 @@ def run(args) -> int:
         return _walk_run(args)
     if args.format == "phonenav" and args.out.lower().endswith(".zip"):
         raise UsageError(f"{args.out}: the phonenav format is a .csv file or a folder, not a .zip")
-    if args.lever_arm is not None and not (np.isfinite(args.lever_arm).all() and np.linalg.norm(args.lever_arm) <= 0.5):
+    if args.lever_arm is not None and not math.hypot(*args.lever_arm) <= 0.5:
         raise UsageError(f"--lever-arm {' '.join(f'{x:g}' for x in args.lever_arm)}: give a lever arm of at most "
                          "0.5 m (metres, not mm)")
     if args.still is not None and not (0 < args.still <= MAX_STILL_MINUTES):

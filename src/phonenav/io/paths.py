@@ -70,6 +70,26 @@ def _looks_like_recording(path: str) -> bool:
         (".csv", ".zip", ".txt", ".tsv", ".json", ".sqlite", ".sqlite3", ".db"))
 
 
+#: Extensions of files that hold data (recordings, exports, results).
+_DATA_EXTENSIONS = (".csv", ".zip", ".txt", ".tsv", ".json", ".sqlite", ".sqlite3", ".db", ".npz", ".html", ".phyphox")
+
+
+def _kind_clash(out: str, shown: str, option: str, want: str) -> None:
+    """An existing data file of another kind than the output (a zip, CSV or SQLite file where JSON or
+    HTML is to go) is not overwritten: the name is a slip, and the file may be a recording."""
+    if not os.path.isfile(out):
+        return
+    have = os.path.splitext(out)[1].lower()
+    if have in _DATA_EXTENSIONS and have != want:
+        raise RecordingError(shown, f"{option}: an existing {have} file is there (a recording?); it is not "
+                                    "overwritten with another kind of file; choose another path")
+    with open(out, "rb") as fh:
+        head = fh.read(16)
+    if (head.startswith(b"PK\x03\x04") or head.startswith(b"SQLite format 3")) and want not in (".zip", ".sqlite", ".db"):
+        raise RecordingError(shown, f"{option}: the file there is a zip or SQLite file (a recording?); it is not "
+                                    "overwritten; choose another path")
+
+
 def _writable_place(out: str, shown: str, option: str, folder: bool) -> None:
     """The output can be created: an existing output is a regular file (or folder, for a folder
     output), a device or a FIFO with a reader; otherwise its nearest existing ancestor is a
@@ -110,7 +130,7 @@ def _writable_place(out: str, shown: str, option: str, folder: bool) -> None:
 
 
 def check_output(out_path, inputs, option: str = "output", *, recording: bool = False, folder: bool = False,
-                 must_exist_folder: bool = False) -> None:
+                 must_exist_folder: bool = False, kind: str | None = None) -> None:
     """Refuse to write ``out_path`` where it would destroy an input, or an existing recording.
 
     Refused: ``out_path`` is an input (the same file by device and inode: a hard link, a
@@ -118,8 +138,9 @@ def check_output(out_path, inputs, option: str = "output", *, recording: bool = 
     ``rec/Accelerometer.csv``, or a link to a file in it), or an input lies inside ``out_path``
     (writing a folder over it); with ``recording=True``, any existing non-empty recording file or
     folder (a recording is never overwritten silently); with ``folder=True``, an existing file
-    where a folder is to be written; a place that cannot be written (a read-only folder, a file
-    where a folder is needed, a folder where a file is needed, a FIFO nobody reads).
+    where a folder is to be written; over an existing data file of another kind (JSON over a zip or a
+    CSV: a slip that would destroy a recording); a place that cannot be written (a read-only folder,
+    a file where a folder is needed, a folder where a file is needed, a FIFO nobody reads).
 
     Args:
         out_path: the path to write, or None (nothing to check).
@@ -129,6 +150,8 @@ def check_output(out_path, inputs, option: str = "output", *, recording: bool = 
         folder: ``out_path`` is a folder to write into (an existing plain file is refused).
         must_exist_folder: the folder that holds ``out_path`` must exist already (no folder is
             created for it).
+        kind: the extension of what is written (``".json"``, ``".html"``, ``".csv"``): an existing
+            data file with another extension is not overwritten (None: not checked).
 
     Raises:
         RecordingError: one line naming the output and the reason.
@@ -150,6 +173,8 @@ def check_output(out_path, inputs, option: str = "output", *, recording: bool = 
                 raise RecordingError(shown, f"{option} lies inside the input {name}; choose a path outside it")
             if _inside(inp, out):
                 raise RecordingError(shown, f"{option} would write over the folder holding the input {name}")
+    if kind is not None and not recording and not folder:
+        _kind_clash(out, shown, option, kind)
     if recording and _looks_like_recording(out):
         raise RecordingError(shown, f"{option}: a recording already exists there; remove it or choose another path "
                                     "(recordings are never overwritten)")
@@ -194,7 +219,12 @@ def check_pairs(outputs: dict, *, folders=(), folder_files: dict | None = None) 
                     raise RecordingError(sf, f"{kf} {sf} is a file {kd} {sd} writes itself; write it elsewhere")
 
 
-def check_outputs(inputs, outputs: dict, *, recordings=(), folders=(), folder_files: dict | None = None) -> None:
+#: What an output option writes, when its name does not say (the extension of its files).
+KINDS = {"--json": ".json", "--profile": ".json", "--csv": ".csv", "--html": ".html", "--truth": ".json"}
+
+
+def check_outputs(inputs, outputs: dict, *, recordings=(), folders=(), folder_files: dict | None = None,
+                  kinds: dict | None = None) -> None:
     """:func:`check_output` for each named output, then :func:`check_pairs`; the first problem raises.
 
     Args:
@@ -203,9 +233,14 @@ def check_outputs(inputs, outputs: dict, *, recordings=(), folders=(), folder_fi
         recordings: option names whose outputs are recordings (never overwrite an existing one).
         folders: option names whose outputs are folders.
         folder_files: file name patterns each folder output writes (see :func:`check_pairs`).
+        kinds: option name -> the extension it writes (default :data:`KINDS`).
     """
+    kinds = {**KINDS, **(kinds or {})}
     for option, path in outputs.items():
-        check_output(path, inputs, option, recording=option in recordings, folder=option in folders)
+        want = kinds.get(option)
+        if option == "--truth" and path is not None and str(path).lower().endswith(".npz"):
+            want = ".npz"
+        check_output(path, inputs, option, recording=option in recordings, folder=option in folders, kind=want)
     check_pairs(outputs, folders=folders, folder_files=folder_files)
 
 
