@@ -174,10 +174,11 @@ BAD_NUMBERS = ["0", "-1", "nan", "inf", "-inf", "1e308", "1e9"]
 NUMERIC_OPTIONS = {
     "measure": [("--rate", 1), ("--lever-arm", 3), ("--placement-sigma", 1), ("--latitude", 1), ("--height", 1),
                 ("--g", 1)],
-    "track": [("--rate", 1)],
+    "track": [("--rate", 1), ("--zupt-speed", 1)],
     "characterize": [("--window", 1), ("--latitude", 1), ("--height", 1), ("--g", 1)],
     "calibrate": [("--min-rest", 1), ("--latitude", 1), ("--height", 1), ("--g", 1)],
-    "simulate": [("--size", 3), ("--size", 1), ("--seed", 1), ("--lever-arm", 3), ("--still", 1), ("--poses", 1)],
+    "simulate": [("--size", 3), ("--size", 1), ("--seed", 1), ("--lever-arm", 3), ("--still", 1), ("--poses", 1),
+                 ("--walk", 1), ("--walk-rate", 1)],
     "accuracy": [("--runs", 1), ("--size", 3), ("--size-range", 2), ("--move-time", 2), ("--rest-time", 2),
                  ("--wobble", 2), ("--tilt", 1), ("--seed", 1), ("--workers", 1)],
     "record": [("--poll", 1), ("--timeout", 1), ("--give-up", 1), ("--rests", 1)],

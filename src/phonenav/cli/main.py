@@ -70,15 +70,28 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         return _main(argv)
-    except Terminated:  # before the command's own handling (while importing)
+    except Terminated:
         print("phonenav: terminated", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
         print("phonenav: interrupted", file=sys.stderr)
         return 130
     finally:
+        _release_for_sure()  # again: a signal may have cut the command's own release short
         if main_thread:
             signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
+def _release_for_sure() -> None:
+    """Release the outputs' locks even when Ctrl-C or SIGTERM lands while doing so (idempotent)."""
+    common = sys.modules.get("phonenav.cli.common")
+    for _ in range(3):
+        try:
+            if common is not None:
+                common.release_outputs()
+            return
+        except KeyboardInterrupt:
+            continue
 
 
 def _main(argv) -> int:

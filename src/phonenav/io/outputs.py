@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import stat
 import tempfile
 
@@ -69,6 +70,21 @@ def is_stream(path: str) -> bool:
     return stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)
 
 
+@contextlib.contextmanager
+def _signals_deferred():
+    """Hold SIGINT and SIGTERM back while a temporary file or lock is created or cleaned up, so that
+    neither is left behind by a Ctrl-C that lands in between (the signal is delivered right after)."""
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:  # pragma: no cover - Windows
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
+
+
 def _fsync_dir(folder: str) -> None:
     try:
         fd = os.open(folder, os.O_RDONLY)
@@ -107,21 +123,23 @@ def atomic_file(path, mode: str = "w", encoding: str | None = "utf-8", newline: 
             yield fh
         return
     folder = os.path.dirname(os.path.abspath(path))
+    tmp = None
     try:
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise RecordingError(path, f"cannot write ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, mode, **({} if binary else {"encoding": encoding, "newline": newline})) as fh:
+        with _signals_deferred():
+            os.makedirs(folder, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+            fh = os.fdopen(fd, mode, **({} if binary else {"encoding": encoding, "newline": newline}))
+        with fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+        with _signals_deferred():
+            if tmp is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
         if isinstance(exc, OSError) and not isinstance(exc, (BlockingIOError, InterruptedError)):
             raise RecordingError(path, f"cannot write ({exc.strerror or exc})") from None
         raise
@@ -183,10 +201,12 @@ def staged_folder(path):
     path = os.path.abspath(as_path(path))
     parent = os.path.dirname(path)
     existing = os.path.isdir(path) and bool(os.listdir(path))
+    tmp = None
     try:
-        os.makedirs(path if existing else parent, exist_ok=True)
-        tmp = tempfile.mkdtemp(prefix=".phonenav-" if existing else "." + os.path.basename(path) + ".",
-                               suffix=".tmp", dir=path if existing else parent)
+        with _signals_deferred():
+            os.makedirs(path if existing else parent, exist_ok=True)
+            tmp = tempfile.mkdtemp(prefix=".phonenav-" if existing else "." + os.path.basename(path) + ".",
+                                   suffix=".tmp", dir=path if existing else parent)
     except OSError as exc:
         raise RecordingError(path, f"cannot write ({exc.strerror or exc})") from None
     try:
@@ -200,7 +220,8 @@ def staged_folder(path):
                 os.rmdir(path)  # empty (perhaps created by the lock): replaced whole
             os.rename(tmp, path)
     except BaseException as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with _signals_deferred():
+            shutil.rmtree(tmp, ignore_errors=True)
         if isinstance(exc, OSError):
             raise RecordingError(path, f"cannot write ({exc.strerror or exc})") from None
         raise
@@ -251,6 +272,10 @@ class OutputLocks:
         if fcntl is None or is_stream(path):
             return
         lock = self._lock_path(path, folder)
+        with _signals_deferred():
+            self._acquire(path, option, lock)
+
+    def _acquire(self, path: str, option: str, lock: str) -> None:
         try:
             self._make_dirs(os.path.dirname(lock))
             for _ in range(5):
@@ -279,6 +304,10 @@ class OutputLocks:
 
     def release(self) -> None:
         """Remove the lock files, unlock, and remove the folders created for them that stayed empty."""
+        with _signals_deferred():
+            self._release()
+
+    def _release(self) -> None:
         for lock, fd in reversed(self.held):
             with contextlib.suppress(OSError):
                 os.unlink(lock)

@@ -77,6 +77,11 @@ class _Out:
 
     def abort(self, exc) -> None:
         """Drop what was written (the final path stays as it was)."""
+        if self.zip is not None:
+            try:
+                self.zip.close()  # before its file goes, or the ZipFile complains when collected
+            except Exception:  # noqa: BLE001 - a member cut in half: the temporary file is dropped anyway
+                self.zip.fp = None
         self._stack.__exit__(type(exc), exc, exc.__traceback__)
 
 
