@@ -234,5 +234,8 @@ def test_api_takes_str_bytes_and_pathlike_paths(tmp_path):
         assert cal.n_poses == 6
         imu = phonenav.read_recording(kind(str(tmp_path / "still.zip")))
         assert imu.source == str(tmp_path / "still.zip")
+        with pytest.raises(RecordingError) as err:  # read fine; a still phone has no box in it
+            phonenav.measure(kind(str(tmp_path / "still.zip")), "box")
+        assert str(err.value).startswith(str(tmp_path / "still.zip") + ": ")
     with pytest.raises(TypeError, match="not int"):
         phonenav.read_recording(3)
