@@ -21,6 +21,7 @@ def main(argv=None) -> int:
 
     from phonenav import accuracy
     from phonenav.accuracy import FAMILIES
+    from phonenav.accuracy.stats import SIDES
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--split", default="held_out", choices=("held_out", "dev"))
@@ -31,19 +32,28 @@ def main(argv=None) -> int:
     families = args.family.split(",")
     configs = [accuracy.family_config(f, args.split, args.runs) for f in families]
     results = accuracy.run_studies(configs, workers=args.workers, progress=sys.stderr.isatty(), desc="boxes")
-    print(f"fit gate on the {args.split} split, {args.runs} boxes per family (sides U(0.1, 0.6) m)")
-    print(f"{'family':<13}{'profile':<10}{'measured':>9}{'flagged':>9}{'min p':>11}")
-    total = flagged = 0
+    print(f"fit gate on the {args.split} split, {args.runs} boxes per family (sides U(0.1, 0.6) m);")
+    print("flagged: the gate fired; of those 'wrong': a side beyond 5 sigma (the gate was right); 'missed': a side")
+    print("beyond 5 sigma, the gate silent and no other reason given (still a confident wrong answer)")
+    print(f"{'family':<13}{'profile':<10}{'measured':>9}{'flagged':>8}{'wrong':>6}{'missed':>7}{'min p':>10}")
+    total = {"ok": 0, "flagged": 0, "wrong": 0, "missed": 0}
     for cfg, res in zip(configs, results):
         for prof in cfg.filter_profiles:
-            runs = [r["by_profile"][prof] for r in res.runs]
-            ok = [r for r in runs if r.get("ok")]
-            hit = sum("fit-far-outside-model" in (r.get("codes") or []) for r in ok)
+            ok = [r for r in (r["by_profile"][prof] for r in res.runs) if r.get("ok")]
+            row = {"ok": len(ok), "flagged": 0, "wrong": 0, "missed": 0}
+            for r in ok:
+                z = max((abs(r["value"][q] - r["truth"][q]) / r["sigma"][q] for q in SIDES if q in r["value"]),
+                        default=0.0)
+                hit = "fit-far-outside-model" in (r.get("codes") or [])
+                row["flagged"] += hit
+                row["wrong"] += hit and z > 5
+                row["missed"] += (not hit) and z > 5 and r.get("reliable", True)
             ps = [stats.chi2.sf(r["chi2"], r["dof"]) for r in ok if r.get("chi2") is not None and r.get("dof")]
-            total += len(ok)
-            flagged += hit
-            print(f"{cfg.family:<13}{prof:<10}{len(ok):>9}{hit:>9}{min(ps) if ps else float('nan'):>11.2g}")
-    print(f"all: {flagged} of {total} measured boxes flagged")
+            total = {k: total[k] + row[k] for k in total}
+            print(f"{cfg.family:<13}{prof:<10}{row['ok']:>9}{row['flagged']:>8}{row['wrong']:>6}{row['missed']:>7}"
+                  f"{min(ps) if ps else float('nan'):>10.2g}")
+    print(f"all: {total['flagged']} of {total['ok']} measured boxes flagged, {total['wrong']} of them with a side "
+          f"beyond 5 sigma; {total['missed']} boxes beyond 5 sigma not flagged and reliable")
     return 0
 
 
