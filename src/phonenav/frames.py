@@ -24,7 +24,6 @@ Conventions (the one place they are written down):
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 GRAVITY = 9.81
 """Default local gravity magnitude, m/s^2."""
@@ -40,6 +39,13 @@ WGS84_M = 0.00344978650684  # omega^2 a^2 b / GM
 #: unknown, the mid value and half the span as a 1-sigma-like bound.
 GRAVITY_UNKNOWN_LATITUDE = (9.8062, 0.026)
 
+
+
+def _rotation():
+    """scipy's ``Rotation`` (imported on first use: scipy.spatial takes a second to import)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
 
 def local_gravity(latitude_deg: float, height_m: float = 0.0) -> float:
     """Magnitude of normal gravity (m/s^2) at geodetic latitude and ellipsoidal height.
@@ -252,7 +258,7 @@ def so3_exp(phi: np.ndarray) -> np.ndarray:
         (3, 3) or (N, 3, 3) rotation matrices.
     """
     phi = np.asarray(phi, dtype=float)
-    return Rotation.from_rotvec(phi.reshape(-1, 3)).as_matrix().reshape(phi.shape[:-1] + (3, 3))
+    return _rotation().from_rotvec(phi.reshape(-1, 3)).as_matrix().reshape(phi.shape[:-1] + (3, 3))
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:
@@ -265,7 +271,7 @@ def so3_log(R: np.ndarray) -> np.ndarray:
         (3,) or (N, 3) rotation vectors ``phi`` with ``exp(S(phi)) = R``, rad.
     """
     R = np.asarray(R, dtype=float)
-    return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(R.shape[:-2] + (3,))
+    return _rotation().from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(R.shape[:-2] + (3,))
 
 
 def quat_to_dcm(q: np.ndarray) -> np.ndarray:
@@ -278,7 +284,7 @@ def quat_to_dcm(q: np.ndarray) -> np.ndarray:
         (3, 3) or (N, 3, 3) rotation matrices ``R_nb``, body to n.
     """
     q = np.asarray(q, dtype=float)
-    return Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(q.shape[:-1] + (3, 3))
+    return _rotation().from_quat(q.reshape(-1, 4)).as_matrix().reshape(q.shape[:-1] + (3, 3))
 
 
 def dcm_to_quat(R: np.ndarray) -> np.ndarray:
@@ -291,7 +297,7 @@ def dcm_to_quat(R: np.ndarray) -> np.ndarray:
         (4,) or (N, 4) unit quaternions, scalar-last, ``w >= 0``.
     """
     R = np.asarray(R, dtype=float)
-    q = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat(canonical=True)
+    q = _rotation().from_matrix(R.reshape(-1, 3, 3)).as_quat(canonical=True)
     return q.reshape(R.shape[:-2] + (4,))
 
 

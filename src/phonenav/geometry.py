@@ -461,9 +461,9 @@ def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra
         m.cuboid, m.fitted_corners, m.chi2, m.dof = fit, fit.fitted, float(fit.chi2), int(fit.dof)
         m.design = fit.design
         m.gradients.update(_cuboid_gradients(fit.dims, fit.gain[6:]))
-        from scipy import stats
+        from .quantiles import chi2_ppf
 
-        limit = stats.chi2.ppf(FIT_WARN_QUANTILE, m.dof)
+        limit = chi2_ppf(FIT_WARN_QUANTILE, m.dof)
         if m.chi2 > limit:
             m.notices.append(Notice(
                 "fit-chi2", f"the corners do not fit a {sh.name} within their uncertainty (chi2 = {m.chi2:.1f} "

@@ -339,9 +339,8 @@ def fit_with_nuisances(corners, fixed: dict, nuisances: list, shape, use_redunda
         posterior and ``"used"`` (the fit refined them), ``"implausible"`` (the first fit's chi2 was
         beyond ``quantile``: the priors kept) or ``"prior"`` (no redundancy, or not asked).
     """
-    from scipy import stats
-
     from .geometry import measure_corners
+    from .quantiles import chi2_ppf
 
     P = np.asarray(corners, float)
     weight = sum(fixed[n] for n in ("filter", "placement") if n in fixed)
@@ -362,7 +361,7 @@ def fit_with_nuisances(corners, fixed: dict, nuisances: list, shape, use_redunda
     P0 = moved(m0)
     fit0 = measure_corners(P0, weight, shape, extra_cov=other - weight + prior)
     mean, cov, state = m0, np.diag(sig**2), "prior"
-    plausible = fit0.chi2 is None or fit0.dof is None or fit0.dof <= 0 or fit0.chi2 <= stats.chi2.ppf(quantile, fit0.dof)
+    plausible = fit0.chi2 is None or fit0.dof is None or fit0.dof <= 0 or fit0.chi2 <= chi2_ppf(quantile, fit0.dof)
     if not use_redundancy or fit0.design is None or fit0.fitted_corners is None or not np.any(sig > 0):
         state = "prior"
     elif not plausible:

@@ -36,17 +36,20 @@ profile), :mod:`.calibration` (multi-position calibration, :func:`apply_calibrat
 
 from __future__ import annotations
 
-from ..units import G0
-from .allan import (BI_FACTOR, GM_PEAK, GM_PEAK_X, AllanResult, NoiseFit, allan_deviation, allan_deviation_pieces, allan_fit,
-                    gm_adev, model_adev, octave_taus)
-from .calibration import (OFFSET_SESSION_SIGMA_S, RESIDUAL_FLOORS, Calibration, StaticSegment, apply_calibration,
-                          calibrate_multiposition, calibrated_counterpart, find_static_segments, group_poses)
-from .clean import CharacterizeConfig, Cleaning, clean_record, locate_step
-from .result import CleaningSummary, Piece
-from .static import AXES, DEG, Characterization, SensorStats, characterize
-from .stillness import (check_static, disturbed_samples, find_spikes, find_steps, integrated_spread, predicted_spread,
-                        standard_error_of_mean, trim_handling, window_stats)
-from .temperature import TemperatureFit, temperature_regression
+import importlib
+
+#: Public name -> the module that defines it (imported on first use: allantools and scipy load only
+#: when the Allan deviation is asked for, not when a measurement needs a calibrated counterpart).
+_EXPORTS = {
+    **dict.fromkeys(['G0'], 'phonenav.units'),
+    **dict.fromkeys(['AllanResult', 'BI_FACTOR', 'GM_PEAK', 'GM_PEAK_X', 'NoiseFit', 'allan_deviation', 'allan_deviation_pieces', 'allan_fit', 'gm_adev', 'model_adev', 'octave_taus'], 'phonenav.characterize.allan'),
+    **dict.fromkeys(['Calibration', 'OFFSET_SESSION_SIGMA_S', 'RESIDUAL_FLOORS', 'StaticSegment', 'apply_calibration', 'calibrate_multiposition', 'calibrated_counterpart', 'find_static_segments', 'group_poses'], 'phonenav.characterize.calibration'),
+    **dict.fromkeys(['CharacterizeConfig', 'Cleaning', 'clean_record', 'locate_step'], 'phonenav.characterize.clean'),
+    **dict.fromkeys(['CleaningSummary', 'Piece'], 'phonenav.characterize.result'),
+    **dict.fromkeys(['AXES', 'Characterization', 'DEG', 'SensorStats', 'characterize'], 'phonenav.characterize.static'),
+    **dict.fromkeys(['check_static', 'disturbed_samples', 'find_spikes', 'find_steps', 'integrated_spread', 'predicted_spread', 'standard_error_of_mean', 'trim_handling', 'window_stats'], 'phonenav.characterize.stillness'),
+    **dict.fromkeys(['TemperatureFit', 'temperature_regression'], 'phonenav.characterize.temperature'),
+}
 
 __all__ = [
     "AXES", "BI_FACTOR", "CharacterizeConfig", "Cleaning", "CleaningSummary", "Piece", "allan_deviation_pieces",
@@ -56,3 +59,16 @@ __all__ = [
     "integrated_spread", "model_adev", "octave_taus", "predicted_spread", "standard_error_of_mean",
     "temperature_regression", "trim_handling", "window_stats",
 ]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'phonenav.characterize' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

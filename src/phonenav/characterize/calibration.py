@@ -8,13 +8,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
 
 from ..data import ImuData, RecordingError
 from ..frames import GRAVITY, GRAVITY_UNKNOWN_LATITUDE
 from ..imu import SensorProfile, preset
 from ..units import G0
-from .static import AXES
+from .result import AXES
 from .stillness import standard_error_of_mean, window_stats
 
 # ----------------------------------------------------------------------------- calibration
@@ -369,6 +368,8 @@ def calibrate_multiposition(imu: ImuData, g: float | None = None, min_rest_s: fl
         def res(p):
             b, T = _unpack(p, full)
             return (np.linalg.norm((F - b) @ T.T, axis=1) - g) / sig_r
+
+        from scipy import optimize  # measure imports this module for calibrated_counterpart alone
 
         sol = optimize.least_squares(res, p0, method="lm" if len(F) >= n else "trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
         return sol

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-import allantools
 import numpy as np
 
 from ..data import ImuData, RecordingError
@@ -36,6 +35,8 @@ def standard_error_of_mean(x: np.ndarray, rate_hz: float, n_batches: int = 10) -
     bm = x[: nb * L].reshape(nb, L).mean(axis=1)
     se_bm = float(np.std(bm, ddof=1) / math.sqrt(nb))
     m = 2 ** int(max(0, math.floor(math.log2(max(N // 8, 1)))))
+    import allantools  # a second to import; measure needs the rest of this module, not this
+
     _, ad, _, _ = allantools.oadev(x, rate=rate_hz, data_type="freq", taus=[m / rate_hz])
     se_al = float(ad[0] * math.sqrt((m / rate_hz) / T)) if len(ad) else naive
     return max(se_bm, se_al, naive), {"batch_means": se_bm, "allan": se_al, "naive": naive}

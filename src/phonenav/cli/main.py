@@ -1,13 +1,15 @@
 """The ``phonenav`` command: one sub-command per module in :mod:`phonenav.cli`.
 
 Every sub-command module defines ``register(subparsers)`` (adds its parser and sets
-``func``) and a ``run(args) -> int``; :data:`COMMANDS` lists them (add a line there for a new one).
+``func``) and a ``run(args) -> int``; :data:`COMMANDS` lists them with their one-line help (add a
+line there for a new one). Only the module of the command being run is imported: ``phonenav
+--help`` lists :data:`COMMANDS` without importing numpy, scipy or numba.
 Bad input surfaces as a one-line ``phonenav: error: ...`` message and exit code 2; a readable
 recording that fails a plausibility gate as ``phonenav: refused: ...`` and exit code 3; no tracebacks.
-Figures are drawn off-screen (matplotlib's Agg backend, chosen here, not by the plot modules).
 SIGTERM is turned into :class:`Terminated` (a KeyboardInterrupt), so that a terminated command
 cleans up as after Ctrl-C: temporary files removed, ``record`` saves what it received (exit 143;
 Ctrl-C: 130). Output locks taken by a command are released when it ends.
+Figures are drawn off-screen (matplotlib's Agg backend, chosen here, not by the plot modules).
 """
 
 from __future__ import annotations
@@ -19,9 +21,39 @@ import signal
 import sys
 import threading
 
-#: The sub-commands, each a module phonenav.cli.<name> with register() and run().
-COMMANDS = ["seed", "simulate", "measure", "track", "characterize", "calibrate", "accuracy", "demo",
-            "record", "phyphox_experiment"]
+#: Sub-command -> (its module phonenav.cli.<module> with register() and run(), its one-line help).
+COMMANDS = {
+    "seed": ("seed", "reproduce the seed thesis's figures 5.1-5.10 (fixed)"),
+    "simulate": ("simulate", "simulate a measuring run as a phone recording (+ truth.json)"),
+    "measure": ("measure", "measure an object from a recording (sides, area, volume +- sigma)"),
+    "track": ("track", "track a walk (IMU on a foot) or a path with stops (phone in hand / on a table)"),
+    "characterize": ("characterize", "characterise the sensors of a phone lying still (bias, noise, Allan deviation, "
+                                     "temperature)"),
+    "calibrate": ("calibrate", "multi-position calibration: accelerometer bias/scale/misalignment and gyro bias"),
+    "accuracy": ("accuracy", "accuracy of measuring a box: Monte Carlo, known-geometry logs, error budget"),
+    "demo": ("demo", "simulate a box, measure it, show truth vs measurement and a report"),
+    "record": ("record", "record live from phyphox's remote access, guided, then measure"),
+    "phyphox-experiment": ("phyphox_experiment", "write phonenav's phyphox experiment + its QR code (terminal, HTML)"),
+}
+
+
+class _NeverRaised(Exception):
+    """Stands in for an exception class whose module was never imported."""
+
+
+def _loaded(module: str, name: str) -> type:
+    """``module.name`` if ``module`` is imported, else a class no exception is an instance of: an
+    exception of a module can only have been raised once the module was imported."""
+    mod = sys.modules.get(module)
+    return getattr(mod, name) if mod is not None else _NeverRaised
+
+
+def _command_in(argv: list[str]) -> str | None:
+    """The sub-command ``argv`` names (its first word that is no option), or None."""
+    for a in argv:
+        if not a.startswith("-"):
+            return a if a in COMMANDS else None
+    return None
 
 
 class UsageError(Exception):
@@ -43,8 +75,13 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every sub-command of :data:`COMMANDS` registered."""
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser of every sub-command of :data:`COMMANDS`.
+
+    Args:
+        argv: the arguments to be parsed: only the sub-command they name is registered in full
+            (its module imported), the others by their one-line help. None: all in full.
+    """
     parser = argparse.ArgumentParser(
         prog="phonenav",
         description="Inertial navigation with a smartphone: simulate, filter and measure.",
@@ -53,8 +90,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"phonenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
-        importlib.import_module(f"phonenav.cli.{name}").register(sub)
+    chosen = None if argv is None else _command_in(argv)
+    for name, (module, summary) in COMMANDS.items():
+        if argv is None or name == chosen:
+            importlib.import_module(f"phonenav.cli.{module}").register(sub)
+        else:
+            sub.add_parser(name, help=summary)
     return parser
 
 
@@ -95,24 +136,22 @@ def _release_for_sure() -> None:
 
 
 def _main(argv) -> int:
-    import matplotlib
-
-    from ..data import RecordingError
-    from ..measure import NotAMeasurement
-    from .common import release_outputs
-
-    matplotlib.use("Agg")
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if "matplotlib" in sys.modules:
+        sys.modules["matplotlib"].use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"  # matplotlib reads it when (if) a command imports it
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
     try:
         return int(args.func(args) or 0)
-    except NotAMeasurement as exc:
+    except _loaded("phonenav.measure", "NotAMeasurement") as exc:
         print(f"phonenav: refused: {exc}", file=sys.stderr)
         return 3
-    except (RecordingError, UsageError) as exc:
+    except (_loaded("phonenav.data", "RecordingError"), UsageError) as exc:
         print(f"phonenav: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:
@@ -127,7 +166,8 @@ def _main(argv) -> int:
         print(f"phonenav: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     finally:
-        release_outputs()
+        _release_for_sure()
+
 
 if __name__ == "__main__":  # python -m phonenav.cli.main: run the imported module, whose exception classes
     from phonenav.cli.main import main as _entry  # the sub-commands raise

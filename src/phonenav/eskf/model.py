@@ -21,7 +21,6 @@ covariance ``dP/dt = F P + P F' + G Q G'``; discrete ``Phi = expm(F T)``,
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
 
 from ..frames import skew
 from .noise import bias_driving_density, profile_value, white_density
@@ -101,6 +100,8 @@ def discretize(F, G, Q, dt: float, method: str = "van_loan"):
     A[:n, :n] = -F
     A[:n, n:] = GQG
     A[n:, n:] = F.T
+    from scipy.linalg import expm  # the numpy reference only: the kernels need no scipy
+
     M = expm(A * dt)
     Phi = M[n:, n:].T
     Qd = Phi @ M[:n, n:]

@@ -6,13 +6,17 @@
 - :mod:`~phonenav.imu.simulate`: the measurement model, :func:`simulate` and :func:`simulate_imu`.
 """
 
-from .artefacts import (FRONTENDS, StreamArtefacts, butterworth, butterworth2, clump_stamps, dropout_windows, lowpass,
-                        lowpass_group_delay)
-from .errors import TrueErrors, draw_errors, gauss_markov, random_walk
-from .datasheet import deg_per_hr, deg_per_rthr, dps, dps_per_rthz, lsb, mg, mps_per_rthr, mrad, percent, ug, ug_per_rthz
-from .profiles import CALIBRATION_KEYS, MAX_TIMING_JITTER, PRESETS, SOURCES, UNITS, SensorProfile, preset
-from .simulate import (MIN_INTERVAL_FRACTION, RawStreams, SimTruth, Simulation, sample_times, simulate,
-                       simulate_imu)
+import importlib
+
+#: Public name -> the module that defines it (imported on first use: a profile needs neither
+#: numba nor scipy.signal, which the simulation modules import).
+_EXPORTS = {
+    **dict.fromkeys(['FRONTENDS', 'StreamArtefacts', 'butterworth', 'butterworth2', 'clump_stamps', 'dropout_windows', 'lowpass', 'lowpass_group_delay'], 'phonenav.imu.artefacts'),
+    **dict.fromkeys(['deg_per_hr', 'deg_per_rthr', 'dps', 'dps_per_rthz', 'lsb', 'mg', 'mps_per_rthr', 'mrad', 'percent', 'ug', 'ug_per_rthz'], 'phonenav.imu.datasheet'),
+    **dict.fromkeys(['TrueErrors', 'draw_errors', 'gauss_markov', 'random_walk'], 'phonenav.imu.errors'),
+    **dict.fromkeys(['CALIBRATION_KEYS', 'MAX_TIMING_JITTER', 'PRESETS', 'SOURCES', 'SensorProfile', 'UNITS', 'preset'], 'phonenav.imu.profiles'),
+    **dict.fromkeys(['MIN_INTERVAL_FRACTION', 'RawStreams', 'SimTruth', 'Simulation', 'sample_times', 'simulate', 'simulate_imu'], 'phonenav.imu.simulate'),
+}
 
 __all__ = [
     "CALIBRATION_KEYS", "MAX_TIMING_JITTER", "MIN_INTERVAL_FRACTION", "PRESETS", "SOURCES", "UNITS", "RawStreams", "SensorProfile",
@@ -21,3 +25,16 @@ __all__ = [
     "lowpass_group_delay", "lsb", "mg", "mps_per_rthr", "mrad", "percent", "preset", "random_walk",
     "sample_times", "simulate", "simulate_imu", "ug", "ug_per_rthz",
 ]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'phonenav.imu' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

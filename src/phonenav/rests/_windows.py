@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
+
+from ..quantiles import chi2_isf
 
 
 def _window_bounds(n: int, w: int) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +44,7 @@ def _samples(seconds: float, rate: float, minimum: int = 1) -> int:
 def _chi2_isf(p: float, dof: np.ndarray) -> np.ndarray:
     """``chi2.isf(p, dof)`` for integer ``dof`` (a table lookup)."""
     d = np.rint(dof).astype(np.int64)
-    return stats.chi2.isf(p, np.arange(1, d.max() + 1))[d - 1]
+    return chi2_isf(p, np.arange(1, d.max() + 1))[d - 1]
 
 
 def _segments(mask: np.ndarray) -> np.ndarray:

@@ -61,9 +61,10 @@ from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
-from scipy import special, stats
+from scipy import special
 
 from ..data import ImuData
+from ..quantiles import chi2_isf, norm_isf
 from ..quat import normalized, quat_mul, rotate_vector, rotvec_to_quat
 from ._windows import (_chi2_isf, _csum, _drop_short, _mask_from, _moving_sum, _samples, _segment_reduce,
                        _segments, _window_bounds)
@@ -260,7 +261,7 @@ def _velocity_check(F, wb, t, mask, sa, cfg, g, impacts=()):
     cdt = _csum(dt)
     cdt2 = _csum(dt**2)
     cth = _csum(np.linalg.norm(wb, axis=1) * dt)
-    thr = stats.chi2.isf(cfg.p_velocity, 3)
+    thr = chi2_isf(cfg.p_velocity, 3)
     hits = np.sort(np.asarray(impacts, dtype=np.int64))
 
     def fails(i, j):
@@ -350,7 +351,7 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
     fs = imu.rate_hz
     sa = noise.sigma_accel
     D = np.full(len(t), np.nan)
-    dthr = float(stats.chi2.isf(cfg.p_ref, 3))
+    dthr = float(chi2_isf(cfg.p_ref, 3))
     mask = cand
     n = len(t)
     if cfg.ref_window_s > 0 and cand.any():
@@ -359,7 +360,7 @@ def rest_statistic(imu: ImuData, config: RestConfig | None = None, profile=None,
         long = _window_bounds(n, max(_samples(cfg.ref_span_s, fs, 2), 3 * m))
         cand_sums = (_moving_sum(_csum(F * cand[:, None]), *short),
                      _moving_sum(_csum(cand.astype(float)), *short))
-        dconf = float(stats.chi2.isf(cfg.p_confirm, 3))
+        dconf = float(chi2_isf(cfg.p_confirm, 3))
         span = max(_samples(cfg.ref_span_s, fs, 2), 3 * m)
         for p in range(1 + max(1, cfg.ref_passes)):
             if p == 0:  # robust start: the candidates may still hold slow moves
@@ -411,7 +412,7 @@ def _refine_boundaries(F, wb, t, mask, sa, sg, cfg, fs):
         return mask
     E = np.hstack([F / sa, wb / sg])
     cE = _csum(E)
-    thr = stats.chi2.isf(cfg.p_ref, 6)
+    thr = chi2_isf(cfg.p_ref, 6)
     out = seg.copy()
     for side in (1, 0):  # 1: rest ends (motion after), 0: rest starts (motion before)
         b = seg[:, side]
@@ -479,7 +480,7 @@ def _confidence(st: RestStatistic, seg, p_false):
     z = ((st.T / nu) ** (1 / 3) - (1 - 2 / (9 * nu))) / np.sqrt(2 / (9 * nu))
     cz = _csum(z)
     zbar = (cz[seg[:, 1]] - cz[seg[:, 0]]) / (seg[:, 1] - seg[:, 0])
-    return special.ndtr(stats.norm.isf(p_false) - zbar)
+    return special.ndtr(norm_isf(p_false) - zbar)
 
 
 def detect_rests(imu: ImuData, config: RestConfig | None = None, profile=None) -> list[Rest]:

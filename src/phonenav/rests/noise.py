@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy import stats
 
 from ..data import ImuData, Notice
+from ..quantiles import chi2_ppf
 from ..units import UG
 from ._windows import _samples
 from .config import RestConfig
@@ -95,7 +95,7 @@ def noise_from_data(imu: ImuData, config: RestConfig | None = None) -> NoiseLeve
     va, ra, vg, rg, w, quiet, bias = _quiet_windows(imu, cfg)
     nu = 3 * (w - 1)
     q = cfg.quiet_quantile
-    corr = stats.chi2.ppf(q, nu) / nu
+    corr = chi2_ppf(q, nu) / nu
     warnings: list[str] = []
     # resampled (interpolated) streams are low-passed: lower per-sample variance, correlated
     # neighbours, same low-frequency density; (1 + 2 rho_1) restores the white-equivalent level

@@ -32,7 +32,8 @@ the rest until ``Lambda`` is significant, then re-centres on the onset it found 
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
+
+from ..quantiles import chi2_isf
 
 #: The whitening's AR order is at most the core's samples over this (an over-fitted predictor
 #: whitens its own core and little else).
@@ -229,7 +230,7 @@ def refine_onset(E, t, b, end, rest, fs, cfg, order=0, walk=False, limit=None):
     tail = max(1, int(round(cfg.onset_tail_s * fs)))
     core = max(8, int(round(cfg.onset_core_s * fs)))
     dof = E.shape[1] * cfg.onset_degree
-    thr = float(stats.chi2.isf(cfg.onset_walk_p if walk else cfg.onset_p, dof))
+    thr = float(chi2_isf(cfg.onset_walk_p if walk else cfg.onset_p, dof))
     sgn = 1 if end else -1
     lim = (n if end else 0) if limit is None else int(limit)
     most = int(round((cfg.onset_walk_s if walk else cfg.onset_max_shift_s) * fs))
@@ -244,8 +245,8 @@ def refine_onset(E, t, b, end, rest, fs, cfg, order=0, walk=False, limit=None):
     # a walk looks with a long tail of the move: once the onset is in the window, the evidence is
     # far above anything a trembling rest makes; the re-centring then uses the short one
     wtail = max(tail, int(round(cfg.onset_walk_tail_s * fs))) if walk else tail
-    thr_fine = float(stats.chi2.isf(cfg.onset_p, dof))
-    move = float(stats.chi2.isf(cfg.onset_move_p, 1))
+    thr_fine = float(chi2_isf(cfg.onset_p, dof))
+    move = float(chi2_isf(cfg.onset_move_p, 1))
     bb = b
     if walk:
         # a coarse boundary may lie past the onset too: start the walk further inside

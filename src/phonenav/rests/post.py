@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy import stats
 
 from ..data import ImuData
+from ..quantiles import chi2_ppf
 
 #: Zero-velocity updates are applied only this far (s) inside each detected rest (see :func:`trim_rests`).
 REST_MARGIN_S = 0.1
@@ -133,7 +133,7 @@ def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1
     n = len(t)
     m = max(int(round(window_s * imu.rate_hz)), 1)
     qmax = max(int(round(edge_s * imu.rate_hz)), 1)
-    thr = stats.chi2.ppf(1.0 - p_false, 6 * m) / m
+    thr = chi2_ppf(1.0 - p_false, 6 * m) / m
     out = []
     for r in rests:
         a, b = int(r.i_start), int(r.i_end)

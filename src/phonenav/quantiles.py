@@ -1,0 +1,26 @@
+"""Chi-square and normal quantiles from :mod:`scipy.special` (scipy.stats takes most of a second to import).
+
+The same functions scipy.stats evaluates for these distributions, so the values are identical:
+``chi2.isf(p, k) = chdtri(k, p)``, ``chi2.ppf(q, k) = 2 gammaincinv(k/2, q)``,
+``norm.isf(p) = -ndtri(p)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import special
+
+
+def chi2_isf(p, k):
+    """``x`` with ``P(X > x) = p`` for ``X ~ chi2(k)`` (p in (0, 1), k > 0)."""
+    return special.chdtri(k, p)
+
+
+def chi2_ppf(q, k):
+    """``x`` with ``P(X <= x) = q`` for ``X ~ chi2(k)`` (q in (0, 1), k > 0)."""
+    return 2.0 * special.gammaincinv(np.asarray(k) / 2.0, q)
+
+
+def norm_isf(p):
+    """``x`` with ``P(Z > x) = p`` for a standard normal ``Z`` (p in (0, 1))."""
+    return -special.ndtri(p)
