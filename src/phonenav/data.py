@@ -63,6 +63,21 @@ def unique_notices(notices, code: str = "recording", severity: str = "warning") 
     return out
 
 
+def notice_lines(notices, heading: str = "notices:") -> list[str]:
+    """Notices as every command prints them: ``heading``, then ``  - [code] message`` per notice
+    (``[code, unreliable]`` for that severity, ``[code, info]`` for a note). Nothing when there are none.
+
+    Args:
+        notices: :class:`Notice` objects (plain strings are printed with the code ``note``).
+        heading: the line above them.
+    """
+    notices = [n if isinstance(n, Notice) else Notice("note", str(n), "info") for n in notices]
+    if not notices:
+        return []
+    tag = {"warning": "", "unreliable": ", unreliable", "info": ", info"}
+    return [heading] + [f"  - [{n.code}{tag.get(n.severity, ', ' + n.severity)}] {n.message}" for n in notices]
+
+
 def fmt_time(x: float, decimals: int = 6) -> str:
     """A time (or duration) in s for a message: fixed ``decimals``, or 7 significant digits when
     that would be long (a corrupt 1e308 cell prints as 1e+308, not as 309 digits).

@@ -27,6 +27,7 @@ from .geometry import ShapeFit, measure_corners, sensor_error_note
 from .uncertainty import (TERM_WORDS, TERMS, calibration_gain_notice, corners_fit, lever_arm_notice, lever_arm_prior,
                           offset_before_filter)
 from .gates import plausibility
+from .imu.profiles import DEFAULT_PROFILE
 from .shapes import NAMES, Shape, ShapeError, get_shape
 
 #: The n frame in words, for JSON, tables and plots.
@@ -113,7 +114,7 @@ class MeasureConfig:
     """
 
     shape: str = "box"
-    profile: object = "uncalibrated-phone"
+    profile: object = DEFAULT_PROFILE
     rest: object = None
     filter: object = None
     read: object = None

@@ -12,15 +12,29 @@ from scipy import special
 
 
 def chi2_isf(p, k):
-    """``x`` with ``P(X > x) = p`` for ``X ~ chi2(k)`` (p in (0, 1), k > 0)."""
+    """``x`` with ``P(X > x) = p`` for ``X ~ chi2(k)``.
+
+    Args:
+        p: upper-tail probability (scalar or array), in (0, 1).
+        k: degrees of freedom (scalar or array), > 0.
+    """
     return special.chdtri(k, p)
 
 
 def chi2_ppf(q, k):
-    """``x`` with ``P(X <= x) = q`` for ``X ~ chi2(k)`` (q in (0, 1), k > 0)."""
+    """``x`` with ``P(X <= x) = q`` for ``X ~ chi2(k)``.
+
+    Args:
+        q: lower-tail probability (scalar or array), in (0, 1).
+        k: degrees of freedom (scalar or array), > 0.
+    """
     return 2.0 * special.gammaincinv(np.asarray(k) / 2.0, q)
 
 
 def norm_isf(p):
-    """``x`` with ``P(Z > x) = p`` for a standard normal ``Z`` (p in (0, 1))."""
+    """``x`` with ``P(Z > x) = p`` for a standard normal ``Z``.
+
+    Args:
+        p: upper-tail probability (scalar or array), in (0, 1).
+    """
     return -special.ndtri(p)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .data import notice_lines
+
 #: Short column names of the sigma budget (the terms of :data:`phonenav.uncertainty.TERMS`).
 BUDGET_COLUMNS = (("filter", "filter"), ("placement", "placing"), ("scale_misalignment", "scale/mis"),
                   ("time_offset", "t-offset"), ("lever_arm", "lever arm"))
@@ -39,6 +41,12 @@ SUMMARY_ROWS = (("length_m", "length", 1e3, "mm", 1), ("width_m", "width", 1e3, 
                 ("volume_m3", "volume", 1e3, "L", 3))
 
 
+def _profile_name(result) -> str:
+    """The name of the sensor profile the sigmas rest on."""
+    prof = getattr(result, "profile", None)
+    return getattr(prof, "name", None) or str(prof)
+
+
 def summary_lines(result, truth: dict | None = None) -> list[str]:
     """The printed summary of ``result`` as lines (see :meth:`phonenav.measure.MeasureResult.summary`).
 
@@ -52,7 +60,7 @@ def summary_lines(result, truth: dict | None = None) -> list[str]:
     if not result.reliable:
         lines.append("NOT A RELIABLE MEASUREMENT: " + "; ".join(
             n.message for n in result.warnings if n.severity == "unreliable"))
-    lines.append(f"{result.source}: {result.shape.name}, {result.n_rests} rests")
+    lines.append(f"{result.source}: {result.shape.name}, {result.n_rests} rests, profile {_profile_name(result)}")
     rows = []
     for key, label, scale, unit, dec in SUMMARY_ROWS:
         v, s = d[key], d[key.replace("_m", "_sigma_m")]
@@ -82,9 +90,7 @@ def summary_lines(result, truth: dict | None = None) -> list[str]:
         lines += budget_lines(budget, keys)
     if np.isfinite(result.rests_s).all():
         lines.append("  rests: " + ", ".join(f"{names[k]} {a:.1f}-{b:.1f} s" for k, (a, b) in enumerate(result.rests_s)))
-    if result.warnings:
-        lines.append("warnings:")
-        lines += [f"  - {w.message}" for w in result.warnings]
+    lines += notice_lines(result.warnings)
     return lines
 
 

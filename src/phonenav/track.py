@@ -168,6 +168,8 @@ class TrackResult:
         zupts: the ZUPT windows (foot; the rests for hand/table).
         monitor: the innovation monitoring (:class:`~phonenav.trackcheck.Monitor`) or None.
         t0_abs: the recording's first sample time on the reader's clock, s.
+        profile: the :class:`~phonenav.imu.SensorProfile` the filter used (white-noise densities
+            raised to the recording's where it is noisier).
     """
 
     mount: str
@@ -191,6 +193,7 @@ class TrackResult:
     zupts: list = field(default_factory=list)
     monitor: object = None
     t0_abs: float = 0.0
+    profile: object = None
 
     @property
     def duration_s(self) -> float:
@@ -247,6 +250,8 @@ class TrackResult:
             "reliable": self.reliable,
             "warnings": [w.to_dict() for w in self.warnings],
         }
+        if self.profile is not None:
+            out["profile"] = getattr(self.profile, "name", str(self.profile))
         if self.monitor is not None:
             out["innovations"] = self.monitor.to_json_dict()
         return out
@@ -536,7 +541,8 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         final_displacement=sol.p[-1] - sol.p[0], final_cov=_final_cov(sol), final_unaided=unaided,
         distance_m=(stance_distance(sol.p, zupts) if mount == "foot" else horizontal_distance(sol.p, imu.t)),
         zupt_sigma=sigma, level_floor=level,
-        warnings=unique_notices(notices), solution=sol, zupts=list(zupts), monitor=mon, t0_abs=float(imu.t[0]))
+        warnings=unique_notices(notices), solution=sol, zupts=list(zupts), monitor=mon, t0_abs=float(imu.t[0]),
+        profile=profile)
     return res
 
 

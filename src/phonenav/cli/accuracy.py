@@ -46,8 +46,9 @@ def register(sub) -> None:
                    help="L W [H] of the simulated object, m (default 0.4 0.3 0.2)")
     p.add_argument("--size-range", nargs=2, type=float, metavar=("LO", "HI"),
                    help="draw each side U(LO, HI) m per run instead of --size")
-    p.add_argument("--profile", metavar="SENSOR", default="smartphone",
-                   help="sensor profile: preset name or JSON file (default smartphone)")
+    p.add_argument("--profile", metavar="SENSOR", default=None,
+                   help="sensor profile: preset name or JSON file (default: smartphone for the simulated phone; "
+                        "with --truth, uncalibrated-phone as measure)")
     p.add_argument("--filter-profile", metavar="SENSOR",
                    help="profile the filter is told (default: --profile)")
     p.add_argument("--move-time", nargs=2, type=float, metavar=("LO", "HI"), default=(1.2, 2.8),
@@ -167,7 +168,7 @@ def build_config(args):
     motion = {"move_range": move, "rest_range": rest, "wobble_deg": wob, "tilt_deg": float(args.tilt)}
     try:
         artefacts = parse_artefacts(args.artefact)
-        return StudyConfig(shape=shape, size=size, size_range=size_range, profile=_profile(args.profile),
+        return StudyConfig(shape=shape, size=size, size_range=size_range, profile=_profile(args.profile or "smartphone"),
                            filter_profile=_profile(args.filter_profile, "--filter-profile"), motion=motion, n_runs=args.runs,
                            seed=args.seed, true_rests=args.true_rests, artefacts=artefacts or None)
     except ValueError as exc:
@@ -258,7 +259,10 @@ def run(args) -> int:
         opts = reader_options(args)
         protect()
         imus = [read_recording(p, opts) for p in args.recordings]
-        prof = _profile(args.filter_profile, "--filter-profile") if args.filter_profile else _profile(args.profile)
+        from ..imu import DEFAULT_PROFILE
+
+        prof = _profile(args.filter_profile, "--filter-profile") if args.filter_profile else \
+            _profile(args.profile or DEFAULT_PROFILE)
         res = accuracy.measure_known(imus, args.truth, shape, prof, names=args.recordings)
         print(res.format_table(f"phonenav accuracy: {len(imus)} recording(s) of a {shape} "
                                + " x ".join(f"{s:g}" for s in args.truth) + f" m, profile '{prof.name}'"))

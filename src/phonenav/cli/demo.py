@@ -35,7 +35,7 @@ def run(args) -> int:
     Args:
         args: the parsed arguments.
     """
-    from ..imu import preset
+    from ..imu import DEFAULT_PROFILE, preset
     from ..io import write_json
     from ..io.outputs import staged_folder
     from .common import protect_outputs
@@ -60,7 +60,7 @@ def run(args) -> int:
               f"{imu.duration:.1f} s -> {final['box.zip']}")
         print(f"IMU {LEVER_ARM[0] * 100:g} cm right and {LEVER_ARM[1] * 100:g} cm up the screen from the phone's "
               f"corner that touches the box (measured with --lever-arm {' '.join(f'{x:g}' for x in LEVER_ARM)})")
-        m = measure_file(rec, "box", profile, lever_arm=LEVER_ARM)
+        m = measure_file(rec, "box", preset(DEFAULT_PROFILE), lever_arm=LEVER_ARM)  # as `phonenav measure` does
         m.source = final["box.zip"]
         truth = truth_dict(motion, "box")
         print(m.summary(truth))

@@ -28,6 +28,8 @@ def register(sub) -> None:
     Args:
         sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
     """
+    from ..imu.profiles import DEFAULT_PROFILE
+
     p = sub.add_parser("measure", help="measure an object from a recording (sides, area, volume +- sigma)",
                        description="Measure an object from a phone IMU recording: rest the phone ~2 s on "
                                    "each corner (rectangle: A B C D A; box: then the floor corner below A).")
@@ -36,7 +38,7 @@ def register(sub) -> None:
                    help="rectangle (5 rests, default), box (6), polygon (closed, >= 4), path (>= 2)")
     p.add_argument("--json", metavar="OUT", help="write the measurement as JSON")
     p.add_argument("--report", metavar="DIR", help="write figures and index.html to DIR")
-    p.add_argument("--profile", metavar="SENSOR", default="uncalibrated-phone",
+    p.add_argument("--profile", metavar="SENSOR", default=DEFAULT_PROFILE,
                    help="sensor profile: a JSON file (phonenav calibrate / characterize) or a preset name "
                    "(default uncalibrated-phone: datasheet-typical errors of a phone nobody calibrated)")
     p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
@@ -97,6 +99,7 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
         gravity: local gravity, m/s^2 (None: the rests' own ``|f|``).
     """
     from ..io import ReadOptions, read_recording
+    from ..jit import MEASURE, compiling
     from ..measure import MeasureConfig, measure
     from ..shapes import ShapeError
     from .main import UsageError
@@ -115,7 +118,8 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
     show = progress if progress is not None else (sys.stderr.isatty() and imu.duration > PROGRESS_MIN_S)
     bar = _Progress(show)
     try:
-        result = measure(imu, config=config, progress=bar if show else None)
+        with compiling(MEASURE):
+            result = measure(imu, config=config, progress=bar if show else None)
     except ShapeError as exc:
         raise RecordingError(path, str(exc)) from None
     finally:

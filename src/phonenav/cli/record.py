@@ -51,6 +51,8 @@ def register(sub) -> None:
     Args:
         sub: the ``argparse`` sub-parsers object of ``phonenav``.
     """
+    from ..imu.profiles import DEFAULT_PROFILE
+
     p = sub.add_parser("record", help="record live from phyphox's remote access, guided, then measure",
                        description="Record from a phone running phyphox with remote access on: phonenav starts "
                                    "the experiment, tells you when to move to the next corner, stops when the "
@@ -62,7 +64,7 @@ def register(sub) -> None:
     p.add_argument("--rests", type=int, metavar="N", help="rests to collect for a polygon (corners + 1) or a path")
     p.add_argument("--out", metavar="REC.zip", help="where to save the recording (default phonenav-live-DATE.zip)")
     p.add_argument("--json", metavar="OUT", help="write the measurement as JSON")
-    p.add_argument("--profile", metavar="SENSOR", default="uncalibrated-phone",
+    p.add_argument("--profile", metavar="SENSOR", default=DEFAULT_PROFILE,
                    help="sensor profile: a JSON file (phonenav calibrate / characterize) or a preset name "
                    "(default uncalibrated-phone, as measure)")
     p.add_argument("--poll", type=float, default=0.1, metavar="S", help="seconds between reads (default 0.1)")

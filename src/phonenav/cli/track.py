@@ -89,9 +89,11 @@ def summary_lines(res, source: str = "") -> list[str]:
         res: a :class:`~phonenav.track.TrackResult`.
         source: the recording's name for the first line.
     """
+    from ..data import notice_lines
+
     d = res.final_displacement
     lines = [f"{source}: {res.mount}, {res.duration_s:.1f} s, {len(res.rests)} "
-             f"{'stances' if res.mount == 'foot' else 'rests'}",
+             f"{'stances' if res.mount == 'foot' else 'rests'}, profile {getattr(res.profile, 'name', res.profile)}",
              f"  distance (horizontal)  {res.distance_m:9.2f} m",
              f"  final displacement     {np.linalg.norm(d):9.3f} m  +- {res.final_sigma:.3f} m  "
              f"(x {d[0]:+.3f}, y {d[1]:+.3f}, z {d[2]:+.3f} m)",
@@ -101,9 +103,7 @@ def summary_lines(res, source: str = "") -> list[str]:
              "  axes: x = the sensor's right at the first rest, z up (no magnetometer: not east/north)"]
     if not res.reliable:
         lines.append("  NOT RELIABLE: see the notices marked unreliable")
-    if res.warnings:
-        lines.append("notices:")
-        lines += [f"  - [{w.code}{', unreliable' if w.severity == 'unreliable' else ''}] {w.message}" for w in res.warnings]
+    lines += notice_lines(res.warnings)
     return lines
 
 
@@ -144,8 +144,11 @@ def run(args) -> int:
         from dataclasses import replace
 
         cfg = replace(cfg, stance=replace(cfg.stance, zupt_speed=float(args.zupt_speed)))
+    from ..jit import TRACK, compiling
+
     try:
-        res = track(imu, args.mount, profile, cfg)
+        with compiling(TRACK):
+            res = track(imu, args.mount, profile, cfg)
     except RecordingError as exc:
         raise RecordingError(args.recording, exc.problem) from None
     print("\n".join(summary_lines(res, args.recording)))

@@ -14,12 +14,12 @@ _EXPORTS = {
     **dict.fromkeys(['FRONTENDS', 'StreamArtefacts', 'butterworth', 'butterworth2', 'clump_stamps', 'dropout_windows', 'lowpass', 'lowpass_group_delay'], 'phonenav.imu.artefacts'),
     **dict.fromkeys(['deg_per_hr', 'deg_per_rthr', 'dps', 'dps_per_rthz', 'lsb', 'mg', 'mps_per_rthr', 'mrad', 'percent', 'ug', 'ug_per_rthz'], 'phonenav.imu.datasheet'),
     **dict.fromkeys(['TrueErrors', 'draw_errors', 'gauss_markov', 'random_walk'], 'phonenav.imu.errors'),
-    **dict.fromkeys(['CALIBRATION_KEYS', 'MAX_TIMING_JITTER', 'PRESETS', 'SOURCES', 'SensorProfile', 'UNITS', 'preset'], 'phonenav.imu.profiles'),
+    **dict.fromkeys(['CALIBRATION_KEYS', 'DEFAULT_PROFILE', 'MAX_TIMING_JITTER', 'PRESETS', 'SOURCES', 'SensorProfile', 'UNITS', 'preset'], 'phonenav.imu.profiles'),
     **dict.fromkeys(['MIN_INTERVAL_FRACTION', 'RawStreams', 'SimTruth', 'Simulation', 'sample_times', 'simulate', 'simulate_imu'], 'phonenav.imu.simulate'),
 }
 
 __all__ = [
-    "CALIBRATION_KEYS", "MAX_TIMING_JITTER", "MIN_INTERVAL_FRACTION", "PRESETS", "SOURCES", "UNITS", "RawStreams", "SensorProfile",
+    "CALIBRATION_KEYS", "DEFAULT_PROFILE", "MAX_TIMING_JITTER", "MIN_INTERVAL_FRACTION", "PRESETS", "SOURCES", "UNITS", "RawStreams", "SensorProfile",
     "FRONTENDS", "SimTruth", "Simulation", "StreamArtefacts", "butterworth", "TrueErrors", "butterworth2", "clump_stamps", "deg_per_hr",
     "deg_per_rthr", "dps", "dps_per_rthz", "draw_errors", "dropout_windows", "gauss_markov", "lowpass",
     "lowpass_group_delay", "lsb", "mg", "mps_per_rthr", "mrad", "percent", "preset", "random_walk",

@@ -563,6 +563,10 @@ _PRESET_BUILDERS: dict[str, Callable[[], SensorProfile]] = {
 #: Names accepted by :func:`preset`.
 PRESETS: tuple[str, ...] = tuple(_PRESET_BUILDERS)
 
+#: The profile every command measures with unless told otherwise: the honest one for a phone nobody
+#: calibrated (datasheet-typical errors). Simulations draw their sensor from ``smartphone``.
+DEFAULT_PROFILE = "uncalibrated-phone"
+
 
 def preset(name: str) -> SensorProfile:
     """A fresh copy of a named profile.
