@@ -185,7 +185,7 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
+def run_experiments(out: str, seed: int = DEFAULT_SEED, progress=None) -> dict:
     """Run every experiment, save its figures in ``out`` and return the merged summary.
 
     Also writes ``summary.json`` to ``out``.
@@ -193,6 +193,7 @@ def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
     Args:
         out: output folder (created if missing).
         seed: random seed passed to every experiment.
+        progress: optional callable ``progress(text)`` told each step as it starts.
 
     Returns:
         dict of experiment name -> summary, plus ``figures`` (the file names written).
@@ -204,8 +205,12 @@ def run_experiments(out: str, seed: int = DEFAULT_SEED) -> dict:
     summary, files = {}, []
     with staged_folder(out) as tmp:
         for name, experiment in EXPERIMENTS:
+            if progress:
+                progress(f"the {name.replace('_', ' ')} experiment")
             summary[name], figures = experiment(seed)
             for fname, make in figures:
+                if progress:
+                    progress(f"drawing {fname}")
                 plt.close(make(os.path.join(tmp, fname)))
                 files.append(fname)
         summary["figures"] = files
@@ -243,7 +248,19 @@ def run(args) -> int:
     if args.seed < 0:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     protect_outputs(args, (), ("out",), folders=("out",), labels={"out": "--out"})
-    summary = run_experiments(args.out, args.seed)
+    import sys
+    import time
+
+    t0 = time.perf_counter()
+
+    def progress(text):
+        if sys.stderr.isatty():
+            sys.stderr.write(f"\r\033[K[{time.perf_counter() - t0:5.1f} s] {text} ...")
+            sys.stderr.flush()
+
+    summary = run_experiments(args.out, args.seed, progress)
+    if sys.stderr.isatty():
+        sys.stderr.write(f"\r\033[K[{time.perf_counter() - t0:5.1f} s] done\n")
     print(format_summary(summary))
     print(f"wrote {len(summary['figures'])} figures and summary.json to {args.out}/")
     return 0
