@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..artefacts import Artefacts
-from ..imu import SensorProfile, preset, simulate
+from ..imu import DEFAULT_PROFILE, SensorProfile, preset, simulate
 from .stats import QUANTITIES, StudyResult
 
 #: Motion settings of :func:`phonenav.motion.realistic` a study may set.
@@ -560,7 +560,7 @@ def measure_known(imus, size, shape: str | None = None, profile=None, names=None
     """Measure recordings of one object of known ``size`` (L, W[, H], m); the same table as a study.
 
     ``shape`` defaults to "box" for three sizes, "rectangle" for two. ``profile`` is what the filter
-    is told (default the ``smartphone`` preset). Rests missed/invented come from the rest count only.
+    is told (default :data:`phonenav.imu.DEFAULT_PROFILE`, as ``phonenav measure``). Rests missed/invented come from the rest count only.
 
     Args:
         imus: iterable of :class:`phonenav.data.ImuData` recordings of the object.
@@ -578,7 +578,7 @@ def measure_known(imus, size, shape: str | None = None, profile=None, names=None
         raise ValueError(f"known-geometry mode supports {list(QUANTITIES)}, got {shape!r}")
     if len(size) < (3 if shape == "box" else 2):
         raise ValueError(f"the {shape} needs {3 if shape == 'box' else 2} true lengths, got {len(size)}")
-    profile = profile if profile is not None else preset("smartphone")
+    profile = profile if profile is not None else preset(DEFAULT_PROFILE)
     truth = true_values(shape, size)
     runs = []
     for k, imu in enumerate(imus):
