@@ -71,6 +71,10 @@ MIN_STANCES = 3
 MIN_SEPARATION = 1.0
 #: Longest walk or path time without a stance before the result is called unreliable, s.
 MAX_SWING_S = 3.0
+#: 1-sigma per axis of the offset of the foot's still point (sole, heel or toe) from its IMU, m.
+STILL_POINT_SIGMA_M = 0.03
+#: Passes that estimate the stance and swing noise from their innovations.
+NOISE_PASSES = 2
 #: Innovation-monitoring passes at most (each may cut, drop or inflate ZUPT windows and re-run).
 MONITOR_PASSES = 3
 #: How the closure sigma is defined (the JSON says it).
@@ -90,9 +94,9 @@ class TrackConfig:
         zupt_sigma: the sole's residual velocity sigma ``sigma_0``, m/s, or None: from the data
             (foot, hand).
         swing_noise: relative density of the velocity noise a real foot's swing adds per unit of
-            dynamic specific force, 1/sqrt(Hz) (foot; fitted on development walks,
-            :data:`phonenav.walk.FOOT_SWING_NOISE`); added in quadrature to the profile's
-            accelerometer scale and misalignment.
+            dynamic specific force, 1/sqrt(Hz) (foot), added in quadrature to the profile's
+            accelerometer scale and misalignment; None: from the walk's own swing-end
+            innovations (:func:`phonenav.tracknoise.swing_density`).
         level_floor: ``"auto"``, ``"on"`` or ``"off"`` (module docstring).
         level_floor_sigma: sigma of the level-floor pseudo-measurement, m.
         heading_hold: pin the yaw within each stance (off by default).
@@ -106,11 +110,13 @@ class TrackConfig:
         inputs: ``"point"`` (each sample the input at its instant), ``"interval-mean"`` (each the
             mean over the interval it ends: a device's own strapdown increments, e.g. Xsens) or
             ``"auto"`` (the reader's ``imu.meta["sample_kind"]``, else point).
+        still_point_sigma: 1-sigma per axis of the offset between the IMU and the point of the
+            foot the ZUPTs hold still, m (foot; 0: the IMU itself, no such term).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
     zupt_sigma: float | None = None
-    swing_noise: float = FOOT_SWING_NOISE
+    swing_noise: float | None = None
     level_floor: str = "off"
     level_floor_sigma: float = 0.01
     heading_hold: bool = False
@@ -122,6 +128,7 @@ class TrackConfig:
     speed_window_s: float = 3.0
     max_height_m: float = 1.5
     inputs: str = "auto"
+    still_point_sigma: float = STILL_POINT_SIGMA_M
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming a field out of range."""
@@ -131,14 +138,35 @@ class TrackConfig:
             raise ValueError(f"TrackConfig.level_floor must be auto, on or off, got {self.level_floor!r}")
         if self.zupt_sigma is not None and not self.zupt_sigma >= 0:
             raise ValueError("TrackConfig.zupt_sigma must be >= 0 m/s")
-        if not (math.isfinite(self.swing_noise) and self.swing_noise >= 0):
+        if self.swing_noise is not None and not (math.isfinite(self.swing_noise) and self.swing_noise >= 0):
             raise ValueError("TrackConfig.swing_noise must be >= 0 (1/sqrt(Hz))")
         if not 0.0 < self.nis_p < 0.5:
             raise ValueError("TrackConfig.nis_p must be in (0, 0.5)")
+        if not (math.isfinite(self.still_point_sigma) and 0 <= self.still_point_sigma <= 0.3):
+            raise ValueError("TrackConfig.still_point_sigma must be in [0, 0.3] m")
         for name in ("max_speed", "speed_window_s", "max_height_m", "level_floor_sigma"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"TrackConfig.{name} must be > 0")
         self.stance.validate()
+
+
+@dataclass
+class FootNoise:
+    """The foot's noise model of one walk (:mod:`phonenav.tracknoise`).
+
+    Attributes:
+        sigma0: the sole's give, m/s (per axis).
+        share: ``c``, the share of the squared speed bound a still foot uses.
+        swing_density: the swing's relative noise density ``d``, 1/sqrt(Hz).
+        swing_nis: (K-1,) each swing's first-innovation NIS at ``d`` (3 degrees of freedom).
+        from_data: which of them were estimated from the walk's innovations.
+    """
+
+    sigma0: float
+    share: float
+    swing_density: float
+    swing_nis: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    from_data: tuple = ()
 
 
 @dataclass
@@ -170,6 +198,11 @@ class TrackResult:
         t0_abs: the recording's first sample time on the reader's clock, s.
         profile: the :class:`~phonenav.imu.SensorProfile` the filter used (white-noise densities
             raised to the recording's where it is noisier).
+        noise: the foot's noise model (:class:`FootNoise`; None for hand/table).
+        heading_cov_m2: (2, 2) the part of the end's horizontal covariance from the gyro's
+            scale and misalignment (:func:`phonenav.tracknoise.gyro_heading_cov`), m^2.
+        still_point_cov_m2: (3, 3) the part from the unknown still point of the foot
+            (:func:`phonenav.tracknoise.stance_point_cov`; None for hand/table), m^2.
     """
 
     mount: str
@@ -194,6 +227,9 @@ class TrackResult:
     monitor: object = None
     t0_abs: float = 0.0
     profile: object = None
+    noise: FootNoise | None = None
+    heading_cov_m2: np.ndarray | None = None
+    still_point_cov_m2: np.ndarray | None = None
 
     @property
     def duration_s(self) -> float:
@@ -387,14 +423,53 @@ def _level_aiding(anchors, sigma: float, n: int):
     return [(int(k), H, np.zeros(1), np.array([[sigma**2]])) for k in anchors if 0 < k < n]
 
 
-def _stance_sigmas(pairs, T, sigma0: float, inflate=None) -> list:
-    """Per ZUPT window the per-sample sigmas ``sqrt(sigma0^2 + s_k^2 / 3)`` (times its inflation)."""
+def _stance_sigmas(pairs, T, sigma0: float, inflate=None, share: float = 1.0) -> list:
+    """Per ZUPT window the per-sample sigmas ``sqrt(sigma0^2 + c s_k^2 / 3)`` (times its inflation)."""
     out = []
     for j, (a, b) in enumerate(pairs):
-        s = np.sqrt(sigma0**2 + T[a:b] ** 2 / 3.0)
+        s = np.sqrt(sigma0**2 + share * T[a:b] ** 2 / 3.0)
         if inflate is not None:
             s = s * inflate[j]
         out.append(s)
+    return out
+
+
+def _foot_noise(imu, profile, pairs, T, cfg: TrackConfig) -> FootNoise:
+    """The stance and swing noise from two passes' innovations (fixed where ``cfg`` gives them)."""
+    from .eskf.noise import unmodelled_density
+    from .tracknoise import stance_noise, swing_density
+
+    floor = unmodelled_density(profile, "accel")
+    fixed_d = cfg.swing_noise is not None
+    d = math.hypot(floor, cfg.swing_noise) if fixed_d else floor
+    s0, c = (float(cfg.zupt_sigma), 1.0) if cfg.zupt_sigma is not None else (FIRST_PASS_SIGMA, 1.0)
+    nis = np.zeros(0)
+    if cfg.zupt_sigma is not None and fixed_d:
+        return FootNoise(s0, c, d)
+    for _ in range(NOISE_PASSES):
+        per = _stance_sigmas(pairs, T, s0, share=c)
+        sol = _run(imu, pairs, profile, s0, False, cfg, per_sample=per, swing=d)
+        if cfg.zupt_sigma is None:
+            r_used = _epoch_variances(sol, imu.t, pairs, per)
+            s0, c = stance_noise(sol, imu.t, pairs, T, r_used, SIGMA_BOUNDS)
+        if not fixed_d:
+            d, nis = swing_density(imu, sol, pairs, d, cfg.stance.contact_speed)
+            d = max(d, floor)
+    src = tuple(k for k, on in (("sigma0", cfg.zupt_sigma is None), ("share", cfg.zupt_sigma is None),
+                                ("swing_density", not fixed_d)) if on)
+    return FootNoise(s0, c, d, nis, src)
+
+
+def _epoch_variances(sol, t, pairs, per) -> np.ndarray:
+    """(M,) the ZUPT variance each epoch of a pass used (its window's per-sample sigma squared)."""
+    k = np.searchsorted(t, np.asarray(sol.zupt_t, float))
+    out = np.zeros(k.size)
+    starts = np.array([a for a, _ in pairs])
+    w = np.clip(np.searchsorted(starts, k, side="right") - 1, 0, len(pairs) - 1)
+    for e in range(k.size):
+        a, b = pairs[w[e]]
+        if a <= k[e] < b:
+            out[e] = per[w[e]][k[e] - a] ** 2
     return out
 
 
@@ -403,20 +478,15 @@ def _foot(imu, profile, cfg: TrackConfig, notices: list):
 
     zupts, st = _foot_windows(imu, cfg)
     pairs = [(s.i_start, s.i_end) for s in zupts]
-    from .eskf.noise import unmodelled_density
-
-    swing = math.hypot(unmodelled_density(profile, "accel"), cfg.swing_noise)
-    if cfg.zupt_sigma is not None:
-        sigma = float(cfg.zupt_sigma)
-    else:
-        sol0 = _run(imu, pairs, profile, FIRST_PASS_SIGMA, False, cfg, per_sample=_stance_sigmas(pairs, st.T, FIRST_PASS_SIGMA), swing=swing)
-        sigma = zupt_sigma_from_innovations(sol0, FIRST_PASS_SIGMA)
-    sol = _run(imu, pairs, profile, sigma, False, cfg, per_sample=_stance_sigmas(pairs, st.T, sigma), swing=swing)
+    nz = _foot_noise(imu, profile, pairs, st.T, cfg)
+    sigma, swing, share = nz.sigma0, nz.swing_density, nz.share
+    sol = _run(imu, pairs, profile, sigma, False, cfg, per_sample=_stance_sigmas(pairs, st.T, sigma, share=share),
+               swing=swing)
     mon = first = None
     inflate = None
     found: dict = {}
     for _ in range(MONITOR_PASSES if cfg.monitor else 0):
-        mon = monitor_innovations(imu, sol, pairs, st.T, cfg)
+        mon = monitor_innovations(imu, sol, pairs, st.T, cfg, share=share)
         first = first or mon
         for n in mon.notices:
             found.setdefault(n.code, n)  # the first pass's finding names the worst case
@@ -426,14 +496,14 @@ def _foot(imu, profile, cfg: TrackConfig, notices: list):
         pairs = mon.pairs
         inflate = np.array([old.get(p, 1.0) for p in pairs]) * mon.inflation
         zupts = [Stance(float(imu.t[a]), float(imu.t[b - 1]), a, b) for a, b in pairs]
-        sol = _run(imu, pairs, profile, sigma, False, cfg, per_sample=_stance_sigmas(pairs, st.T, sigma, inflate),
+        sol = _run(imu, pairs, profile, sigma, False, cfg, per_sample=_stance_sigmas(pairs, st.T, sigma, inflate, share),
                    swing=swing)
     notices += list(found.values())
     stances = contact_phases(imu.t, sol.v, zupts, cfg.stance.contact_speed, cfg.stance.merge_gap_s)
     if first is not None:
         mon.swing_error_first = first.swing_error
-    return zupts, stances, st, pairs, sigma, sol, mon, (lambda aid: _run(
-        imu, pairs, profile, sigma, False, cfg, aiding=aid, per_sample=_stance_sigmas(pairs, st.T, sigma, inflate),
+    return zupts, stances, st, pairs, nz, sol, mon, (lambda aid, data=imu: _run(
+        data, pairs, profile, sigma, False, cfg, aiding=aid, per_sample=_stance_sigmas(pairs, st.T, sigma, inflate, share),
         swing=swing))
 
 
@@ -487,9 +557,11 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
     if mount == "foot":
         profile, adapted = adapt_profile(profile, noise_from_data(imu), imu.rate_hz)
         notices += list(adapted)
-        zupts, used, st, pairs, sigma, sol, mon, rerun = _foot(imu, profile, cfg, notices)
+        zupts, used, st, pairs, noise, sol, mon, rerun = _foot(imu, profile, cfg, notices)
+        sigma = noise.sigma0
         anchors = _anchors(used, pairs)
     else:
+        noise = None
         used, zr, profile, rn = _phone_rests(imu, mount, profile)
         notices += rn
         pairs = [(r.i_start, r.i_end) for r in zr]
@@ -504,8 +576,8 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         sol = _run(imu, pairs, profile, sigma, zaru, cfg)
         anchors = [(a + b - 1) // 2 for a, b in pairs[1:]]
 
-        def rerun(aid):
-            return _run(imu, pairs, profile, sigma, zaru, cfg, aiding=aid)
+        def rerun(aid, data=imu):
+            return _run(data, pairs, profile, sigma, zaru, cfg, aiding=aid)
     first = pairs[0]
     if (first[1] - first[0]) / imu.rate_hz < 1.0 or first[0] > 0.5 * imu.rate_hz:
         notices.append(Notice("no-initial-stand-still",
@@ -518,8 +590,10 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
     if cfg.level_floor == "auto" and mount == "foot" and anchors:
         z = sol.p[[pairs[0][0]] + anchors, 2]
         level = bool(len(z) >= MIN_STANCES and np.abs(np.diff(z)).max() < LEVEL_STEP_M)
+    aid = None
     if level:
-        sol = rerun(_level_aiding(anchors, cfg.level_floor_sigma, len(imu)))
+        aid = _level_aiding(anchors, cfg.level_floor_sigma, len(imu))
+        sol = rerun(aid)
         notices.append(Notice("level-floor",
                               f"assumed a level walk: every stance held at the first one's height (sigma "
                               f"{cfg.level_floor_sigma * 100:.0f} cm), so the height is this assumption, not a "
@@ -535,14 +609,28 @@ def track(imu: ImuData, mount: str = "foot", profile=None, config: TrackConfig |
         notices += plausibility(imu, sol, sol_unaided, used, zupts, cfg,
                                 getattr(mon, "swing_error_first", None) if mon is not None else None)
     t = imu.t - imu.t[0]
+    std_p, std_e, final_cov = np.asarray(sol.std_p, float).copy(), _euler_std(sol), _final_cov(sol)
+    from .tracknoise import gyro_heading_cov
+
+    hv, hc = gyro_heading_cov(imu, sol, profile)  # what no ZUPT observes: the gyro's scale and misalignment
+    std_p[:, :2] = np.sqrt(std_p[:, :2] ** 2 + np.diagonal(hc, axis1=1, axis2=2))
+    std_e[:, 2] = np.sqrt(std_e[:, 2] ** 2 + hv)
+    final_cov[:2, :2] += hc[-1]
+    pc = None
+    if mount == "foot" and cfg.still_point_sigma > 0:
+        from .tracknoise import stance_point_cov
+
+        pc = stance_point_cov(imu, sol, lambda data: rerun(aid, data), cfg.still_point_sigma)
+        std_p = np.sqrt(std_p**2 + np.diagonal(pc, axis1=1, axis2=2))
+        final_cov = final_cov + pc[-1]
     res = TrackResult(
-        mount=mount, t=t, p=sol.p, v=sol.v, euler=dcm_to_euler(sol.R), std_p=np.asarray(sol.std_p, float),
-        std_v=np.asarray(sol.std_v, float), std_euler=_euler_std(sol), rests=used, statistic=st,
-        final_displacement=sol.p[-1] - sol.p[0], final_cov=_final_cov(sol), final_unaided=unaided,
+        mount=mount, t=t, p=sol.p, v=sol.v, euler=dcm_to_euler(sol.R), std_p=std_p,
+        std_v=np.asarray(sol.std_v, float), std_euler=std_e, rests=used, statistic=st,
+        final_displacement=sol.p[-1] - sol.p[0], final_cov=final_cov, final_unaided=unaided,
         distance_m=(stance_distance(sol.p, zupts) if mount == "foot" else horizontal_distance(sol.p, imu.t)),
         zupt_sigma=sigma, level_floor=level,
         warnings=unique_notices(notices), solution=sol, zupts=list(zupts), monitor=mon, t0_abs=float(imu.t[0]),
-        profile=profile)
+        profile=profile, noise=noise, heading_cov_m2=hc[-1], still_point_cov_m2=None if pc is None else pc[-1])
     return res
 
 

@@ -5,9 +5,11 @@ Innovation monitoring (:func:`monitor_innovations`), over each ZUPT window ``j``
 - *the swing before it*: the window's first innovation ``nu_1`` is the velocity error the swing
   built; ``nu_1' S_1^-1 nu_1`` (3 degrees of freedom) above the chi-square quantile ``1 - p``
   means the swing's error model was too small there: flagged (``swing-inconsistent``);
-- *the stance*: ``NIS_j = sum nu' S^-1 nu`` over its other epochs against chi-square with
-  ``3 (n_j - 1)`` degrees of freedom; above the quantile ``1 - p`` the window's ZUPT sigmas are
-  multiplied by ``sqrt(NIS_j / dof_j)`` and the pass is run again (``zupt-inconsistent``);
+- *the stance*: ``NIS_j = sum nu' S^-1 nu`` over its other epochs, per degree of freedom, against
+  the chi-square quantile ``1 - p`` per degree of freedom of ``3 n_eff`` (``n_eff`` the window's
+  independent samples: its span over the correlation time of a still foot's motion,
+  :data:`STANCE_CORRELATION_S`; the updates are closer than that); above it the window's ZUPT
+  sigmas are multiplied by ``sqrt(NIS_j / dof_j)`` and the pass is run again (``zupt-inconsistent``);
 - *a foot that moves while "still"*: each update removes ``(1 - r/S) nu`` of velocity; their running
   sum over the window is the velocity the foot gained there (for a still foot it wanders by the
   estimate's own sigma, ``3 sqrt(2 S)`` at most, and does not grow). Where it exceeds both that and
@@ -38,6 +40,8 @@ SWING_ERROR_SHARE = 0.25
 MAX_RATE = 35.0
 #: Angle between the measured gravity direction in a stance and the navigated one, deg.
 MAX_TILT_DEG = 10.0
+#: Correlation time of a still foot's residual motion (the sole's give, tremor at 3-10 Hz), s.
+STANCE_CORRELATION_S = 0.1
 #: Longest cut-off window still worth a ZUPT, samples.
 MIN_WINDOW = 2
 
@@ -82,7 +86,7 @@ class Monitor:
                 "max_drift_mps": float(self.drift.max(initial=0.0))}
 
 
-def monitor_innovations(imu, sol, pairs, speed, cfg) -> Monitor:
+def monitor_innovations(imu, sol, pairs, speed, cfg, share: float = 1.0) -> Monitor:
     """NIS per stance and swing, and the velocity removed within each ZUPT window (module docstring).
 
     Args:
@@ -91,6 +95,7 @@ def monitor_innovations(imu, sol, pairs, speed, cfg) -> Monitor:
         pairs: its ZUPT windows ``(i_start, i_end)``.
         speed: (N,) the speed bound ``s_k`` of every sample, m/s.
         cfg: :class:`~phonenav.track.TrackConfig`.
+        share: ``c`` of the stance-motion model (the ZUPT variance ``sigma_0^2 + c s_k^2 / 3``).
     """
     nu = np.asarray(sol.zupt_innovations, float)
     S = np.asarray(sol.zupt_std, float) ** 2
@@ -119,7 +124,7 @@ def monitor_innovations(imu, sol, pairs, speed, cfg) -> Monitor:
         if j == 0 or e.size < 2:
             new_pairs.append((a, b))
             continue
-        r = sig0**2 + speed[k[e]] ** 2 / 3.0
+        r = sig0**2 + share * speed[k[e]] ** 2 / 3.0
         gain = np.clip(1.0 - r[:, None] / S[e], 0.0, 1.0)
         removed = np.cumsum(gain[1:] * nu[e[1:]], axis=0)  # velocity taken out since the first epoch
         band = 3.0 * np.sqrt(2.0 * np.sum(S[e[1:]], axis=1))  # a still foot's estimate wanders by its own sigma
@@ -128,7 +133,11 @@ def monitor_innovations(imu, sol, pairs, speed, cfg) -> Monitor:
         drift[j] = float(mag.max(initial=0.0))
         dof = 3 * (e.size - 1)
         wnis[j] = z[1:].sum() / dof
-        if z[1:].sum() > chi2.ppf(q_stance, dof):
+        # a still foot's motion is not white from one update to the next: its velocity holds for
+        # about STANCE_CORRELATION_S, so the window has that many independent samples per axis
+        span = float(imu.t[k[e[-1]]] - imu.t[k[e[1]]])
+        n_eff = float(np.clip(span / STANCE_CORRELATION_S + 1.0, 1.0, e.size - 1))
+        if wnis[j] > chi2.ppf(q_stance, 3 * n_eff) / (3 * n_eff):
             inflation[j] = float(np.sqrt(wnis[j]))
             nis_bad[j] = True
         if over.size:

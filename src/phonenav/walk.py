@@ -215,12 +215,19 @@ def foot_walk(rng, n_strides: int = 10, rate_hz: float = 200.0, stand_s: float =
 
 
 #: Relative density of the velocity error a real foot's swing adds per unit of dynamic specific
-#: force, 1/sqrt(Hz) (the filter's ``unmodelled_density``; fitted on development walks, README).
-FOOT_SWING_NOISE = 0.015
+#: force, 1/sqrt(Hz): the median of what the development walks' own swing innovations give
+#: (:func:`phonenav.tracknoise.swing_density`); the simulated walks draw it.
+FOOT_SWING_NOISE = 0.005
+#: A foot IMU's gyro scale and misalignment 1-sigma: what the heading of the development walks
+#: needs (the two feet of one walk disagree on the heading after the U-turn by 2-5 deg where
+#: 0.2 % and 1 mrad would allow about 1 deg; README).
+FOOT_GYRO_SCALE_SIGMA = 0.005
+FOOT_GYRO_MISALIGNMENT_SIGMA = 0.0025
 
 
 def foot_profile(rate_hz: float = 200.0):
-    """A foot-mounted consumer MEMS IMU: the ``smartphone`` preset at ``rate_hz``, +-16 g, one clock.
+    """A foot-mounted consumer MEMS IMU: the ``smartphone`` preset at ``rate_hz``, +-16 g, one clock,
+    gyro scale and misalignment :data:`FOOT_GYRO_SCALE_SIGMA`, :data:`FOOT_GYRO_MISALIGNMENT_SIGMA`.
 
     Args:
         rate_hz: sample rate, Hz.
@@ -233,7 +240,8 @@ def foot_profile(rate_hz: float = 200.0):
     fs_a = 16 * 9.81
     return replace(base, name="foot-imu", accel_full_scale=fs_a, accel_resolution=lsb(fs_a, 16),
                    accel_rate_hz=rate_hz, gyro_rate_hz=rate_hz, output_rate_hz=rate_hz,
-                   timing_jitter=0.0, gyro_time_offset=0.0)
+                   timing_jitter=0.0, gyro_time_offset=0.0, gyro_scale_sigma=FOOT_GYRO_SCALE_SIGMA,
+                   gyro_misalignment_sigma=FOOT_GYRO_MISALIGNMENT_SIGMA)
 
 
 def add_swing_error(truth: Truth, imu, rng, density: float = FOOT_SWING_NOISE):

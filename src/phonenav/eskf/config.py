@@ -44,7 +44,9 @@ class FilterConfig:
             its unresolved curvature (:mod:`phonenav.eskf.events`).
         interval_means: the samples are means over the interval that ends at each (a device's
             strapdown increments converted back to rates, e.g. Xsens ``Acc``/``Gyr``): each is
-            held over its interval (exact for the rotation) and there is no sampling error.
+            held over its interval (exact for the rotation). The sampling-error covariance
+            still applies: what happens inside an interval (the velocity's path through a heel
+            strike) is no better known from its mean.
         dv_frame: with ``interval_means``, the body frame the velocity increment refers to:
             ``-0.5`` the start of its interval, ``0`` the middle, ``+0.5`` the end.
         init_gyro_bias_from_rest: start ``b_g^`` at the first rest's mean rate.

@@ -67,7 +67,7 @@ def forward(inputs, model, meas, schedule, init, feedback, exact_attitude_reset,
     w1 = np.empty(3)
     s_nom = np.zeros(NX)
     qs = qc.copy()
-    sampling = model.sampling_error and not model.interval_means
+    sampling = model.sampling_error
     means = model.interval_means
     dv_frame = model.dv_frame
     samp = np.zeros(12)
