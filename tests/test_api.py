@@ -34,7 +34,9 @@ def test_measure_a_file_in_one_call(tmp_path, capsys):
     assert text.startswith(f"{rec}: box, 6 rests") and "volume" in text
     for q in ("length", "width", "height"):
         assert abs(getattr(result, q) - truth[f"{q}_m"]) < 4 * getattr(result, f"{q}_sigma")
-    d = result.to_json()
+    d = result.to_dict()
+    assert json.loads(result.to_json()) == json.loads(json.dumps(d)) and result.to_json_dict() == d
+    assert f"length {result.length * 1e3:.1f} +- {result.length_sigma * 1e3:.1f} mm" in repr(result)
     assert d["reliable"] is True and d["length_m"] == result.length and len(d["rests_s"]) == 6
     np.testing.assert_allclose(d["rests_s"], truth["rests_s"], atol=0.3)
     assert "<table>" in result._repr_html_()

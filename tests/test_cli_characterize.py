@@ -46,7 +46,7 @@ def test_characterize_cli_writes_json_profile_and_figures(static_file, tmp_path,
     rc = main(["characterize", static_file, "--g", str(G), "--json", str(out), "--report", str(rep)])
     assert rc == 0
     d = json.loads(out.read_text())
-    assert list(d) == KEYS
+    assert list(d) == ["metadata"] + KEYS
     assert np.allclose(d["accel_noise_density_mps2_rthz"], NA, rtol=0.1)
     assert np.allclose(d["gyro_noise_density_radps_rthz"], NG, rtol=0.1)
     assert np.allclose(d["accel_bias_mps2"], [0.03, -0.02, 0.01], atol=5e-4)
@@ -57,8 +57,9 @@ def test_characterize_cli_writes_json_profile_and_figures(static_file, tmp_path,
     assert abs(prof.accel_noise_density / NA - 1) < 0.1
     for f in ("allan.png", "psd.png", "histograms.png", "integrated_spread.png", "temperature.png", "characterization.json"):
         assert (rep / f).stat().st_size > 1000, f
-    _keys_carry_units(d)
-    _keys_carry_units(json.loads((rep / "characterization.json").read_text()))
+    # the metadata block holds the command line's option names (their units are in --help)
+    _keys_carry_units({k: v for k, v in d.items() if k != "metadata"})
+    _keys_carry_units({k: v for k, v in json.loads((rep / "characterization.json").read_text()).items() if k != "metadata"})
     text = capsys.readouterr().out
     assert "noise density (ug/sqrt(Hz))" in text and "temperature" in text
     assert "as recorded" not in text and "left out of the estimates" not in text  # a clean record: nothing left out

@@ -47,7 +47,7 @@ def test_measure_keeps_the_reader_codes_in_the_result_and_its_json(tmp_path):
     d = _read(tmp_path, imu, at=1.0)  # inside the first rest: the measurement still holds
     res = measure(d, "box")
     assert {w.code for w in res.warnings} >= CODES
-    codes = {w["code"] for w in json.loads(json.dumps(res.to_json()))["warnings"]}
+    codes = {w["code"] for w in json.loads(res.to_json())["warnings"]}
     assert codes >= CODES
     sev = {w.code: w.severity for w in res.warnings}
     assert sev["samples-missing"] == "info" and sev["gap-bridged"] == "warning"

@@ -133,7 +133,7 @@ def test_measure_reports_and_removes_the_offset():
     prof = imu_mod.preset("smartphone")
     sim = imu_mod.simulate(mot, prof, rng, artefacts=art)
     wide = dataclasses.replace(prof, accel_gyro_offset_sigma=0.03)  # the phone's offset is not known beforehand
-    d = measure(sim.imu, "box", MeasureConfig(profile=wide)).to_json()
+    d = measure(sim.imu, "box", MeasureConfig(profile=wide)).to_dict()
     assert abs(d["accel_gyro_offset_s"] - 0.02) < 0.002 and 0 < d["accel_gyro_offset_sigma_s"] < 0.003
     assert "time-offset" in [w["code"] for w in d["warnings"]]
     true_sides = np.linalg.norm(np.diff(sim.truth.corners, axis=0), axis=1)

@@ -24,6 +24,7 @@ import numpy as np
 from .data import ImuData, Notice, RecordingError, unique_notices
 from .frames import GRAVITY
 from .geometry import ShapeFit, measure_corners, sensor_error_note
+from .jsonout import JsonOutput
 from .uncertainty import (TERM_WORDS, TERMS, calibration_gain_notice, corners_fit, lever_arm_notice, lever_arm_prior,
                           offset_before_filter)
 from .gates import plausibility
@@ -172,8 +173,8 @@ class MeasureConfig:
             raise ValueError(f"gravity {self.gravity:g} m/s^2: local gravity on Earth is 9.7-9.9 m/s^2")
 
 
-@dataclass
-class MeasureResult:
+@dataclass(repr=False)
+class MeasureResult(JsonOutput):
     """The result of :func:`measure`: the numbers, and everything they came from.
 
     Quantities (``length``, ``width``, ``height``, ``area``, ``volume``, each with ``_sigma``;
@@ -247,10 +248,14 @@ class MeasureResult:
         """Corner labels (A, B, ..., A')."""
         return self.shape.corner_labels(self.fit.n_rests)
 
-    def to_json(self) -> dict:
-        """The ``measure`` JSON (DESIGN.md): quantities in SI with ``_sigma``, ``rests_s``, ``frame``,
-        ``reliable`` with its ``reasons``, ``warnings`` as ``{code, severity, message}``."""
+    def to_dict(self) -> dict:
+        """The ``measure`` JSON as a dict: quantities in SI with ``_sigma``, ``corner_cov_m2`` (the
+        corners' (3K, 3K) joint covariance, m^2, rows ``A_x, A_y, A_z, B_x, ...`` in ``frame``),
+        ``rests_s``, ``frame``, ``reliable`` with its ``reasons``, ``warnings`` as ``{code, severity,
+        message}``, the time offset and the sigma budget (schema: ``data_files/schema/measure.json``)."""
         d = self.fit.quantities_json()
+        d["corner_cov_m2"] = np.asarray(self.fit.corner_cov, float).tolist()
+        d["corner_labels"] = list(self.labels)
         d["rests_s"] = [[None if not np.isfinite(x) else float(x) for x in row] for row in self.rests_s]
         d["frame"] = FRAME
         d["reliable"] = self.reliable
@@ -293,7 +298,23 @@ class MeasureResult:
         return summary_html(self)
 
     def __repr__(self) -> str:
-        return f"<MeasureResult {self.shape.name}, {self.fit.n_rests} corners, source {self.source!r}>"
+        return f"<MeasureResult {self.shape.name}, {self.fit.n_rests} corners, {self.numbers_line()}, source {self.source!r}>"
+
+    def numbers_line(self) -> str:
+        """The measured quantities in one line, mm (cm^2, litres) +- 1 sigma, e.g. ``length 399.0 +- 1.4 mm``."""
+        f = self.fit
+        parts = []
+        for name in ("length", "width", "height"):
+            v = getattr(f, name, None)
+            if v is not None:
+                parts.append(f"{name} {v * 1e3:.1f} +- {getattr(f, name + '_sigma') * 1e3:.1f} mm")
+        if f.volume is not None:
+            parts.append(f"volume {f.volume * 1e3:.3g} +- {f.volume_sigma * 1e3:.2g} l")
+        elif f.area is not None:
+            parts.append(f"area {f.area * 1e4:.4g} +- {f.area_sigma * 1e4:.2g} cm^2")
+        if not parts and len(f.sides):
+            parts.append("sides " + ", ".join(f"{s * 1e3:.1f}" for s in f.sides) + " mm")
+        return ", ".join(parts) + ("" if self.reliable else " (NOT RELIABLE)")
 
 
 def _read_through(name: str):

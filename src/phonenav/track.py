@@ -51,6 +51,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .data import ImuData, Notice, RecordingError, unique_notices
+from .jsonout import JsonOutput
 from .frames import dcm_to_euler
 from .stance import Stance, StanceConfig, StanceStatistic, contact_phases, detect_stances, standstill_noise
 from .walk import FOOT_SWING_NOISE
@@ -169,8 +170,8 @@ class FootNoise:
     from_data: tuple = ()
 
 
-@dataclass
-class TrackResult:
+@dataclass(repr=False)
+class TrackResult(JsonOutput):
     """A tracked walk or path.
 
     Attributes:

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..data import ImuData, RecordingError
+from ..jsonout import JsonOutput
 from ..frames import GRAVITY, GRAVITY_UNKNOWN_LATITUDE
 from ..imu import SensorProfile, preset
 from ..units import G0
@@ -124,8 +125,8 @@ def calibrated_counterpart(profile: SensorProfile) -> SensorProfile:
     return dataclasses.replace(profile, name=f"{profile.name}-calibrated (typical)", **upd)
 
 
-@dataclass
-class Calibration:
+@dataclass(repr=False)
+class Calibration(JsonOutput):
     """Correction ``f = T (f_meas - b_a)``, ``w = w_meas - b_g`` (SI).
 
     ``accel_T`` is upper triangular: diagonal = 1/(1 + scale error), off-diagonal = misalignment

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..data import ImuData, Notice
+from ..jsonout import JsonOutput
 from ..imu import SensorProfile
 from ..units import G0
 from .temperature import TemperatureFit
@@ -136,8 +137,8 @@ def _headline(s: SensorStats, sensor: str) -> dict:
     }
 
 
-@dataclass
-class Characterization:
+@dataclass(repr=False)
+class Characterization(JsonOutput):
     """Result of :func:`~phonenav.characterize.characterize`.
 
     Attributes:

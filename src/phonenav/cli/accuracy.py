@@ -190,11 +190,17 @@ def _progress(args) -> bool:
     return not args.no_progress and sys.stderr.isatty()
 
 
-def _write(args, result, budget=None, extra=None):
+def _write(args, result, budget=None, extra=None, profile=None):
     from ..io import write_json
+    from ..provenance import with_metadata
+    from .common import input_ref, metadata_block, profile_entry
 
     if args.json:
-        d = {"accuracy": result.to_json_dict() if result is not None else None}
+        spec = args.filter_profile or args.profile or getattr(profile, "name", None)
+        block = metadata_block("accuracy", args, inputs=[input_ref("recording", p) for p in args.recordings or ()],
+                               profile=None if profile is None else profile_entry(spec, profile),
+                               drop=("recordings", "json", "report"))
+        d = with_metadata(block, {"accuracy": result.to_json_dict() if result is not None else None})
         if budget is not None:
             d["budget"] = budget.to_json_dict()
         if extra:
@@ -266,7 +272,7 @@ def run(args) -> int:
         res = accuracy.measure_known(imus, args.truth, shape, prof, names=args.recordings)
         print(res.format_table(f"phonenav accuracy: {len(imus)} recording(s) of a {shape} "
                                + " x ".join(f"{s:g}" for s in args.truth) + f" m, profile '{prof.name}'"))
-        _write(args, res)
+        _write(args, res, profile=prof)
         n_failed = int((~np.asarray(res.ok)).sum())
         if n_failed:
             print(f"phonenav: error: {n_failed} of {len(imus)} recording(s) could not be measured (see 'failed:' above)",
@@ -281,11 +287,11 @@ def run(args) -> int:
         b = accuracy.run_budget(cfg, args.workers, _progress(args))
         print(f"{_title(cfg)}\n")
         print(b.format())
-        _write(args, b.results["all"], budget=b)
+        _write(args, b.results["all"], budget=b, profile=cfg.filter_profile or cfg.profile)
         return 0
     res = accuracy.run_study(cfg, args.workers, _progress(args))
     print(res.format_table(_title(cfg)))
-    _write(args, res)
+    _write(args, res, profile=cfg.filter_profile or cfg.profile)
     return 0
 
 

@@ -94,7 +94,13 @@ def run(args) -> int:
     cal = calibrate_multiposition(imu, g=g, min_rest_s=args.min_rest, model=args.model, g_sigma=g_sigma)
     print(summary(cal, args.recording))
     if args.json:
-        write_json(args.json, cal.to_dict())
+        from ..provenance import with_metadata
+        from .common import input_ref, metadata_block, profile_entry
+
+        block = metadata_block("calibrate", args, inputs=[input_ref("recording", args.recording)],
+                               profile=profile_entry(args.base, base),
+                               drop=("recording", "json", "profile", "corrected", "base"))
+        write_json(args.json, with_metadata(block, cal.to_dict()))
         print(f"\n  wrote {args.json}")
     if args.profile:
         write_profile(args.profile, cal.to_profile(base))

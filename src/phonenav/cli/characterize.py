@@ -15,6 +15,7 @@ import os
 from ..characterize import AXES, DEG, G0, characterize, integrated_spread
 from ..data import RecordingError
 from ..io import read_recording, write_json, write_profile
+from ..provenance import with_metadata
 from .common import add_reader_options, load_profile, protect_outputs, reader_options
 from .numbers import check_number, gravity_from_args
 
@@ -162,6 +163,14 @@ def summary(char, source: str, start_time_unix: float | None = None) -> str:
     return "\n".join(lines)
 
 
+def _metadata(args, base) -> dict:
+    """The metadata block of the outputs: the recording hashed, the base profile, the options."""
+    from .common import input_ref, metadata_block, profile_entry
+
+    return metadata_block("characterize", args, inputs=[input_ref("recording", args.recording)],
+                          profile=profile_entry(args.base, base), drop=("recording", "json", "report", "profile", "base"))
+
+
 def run(args) -> int:
     """Run ``phonenav characterize``; returns the exit code (bad input raises, and the CLI prints one line, exit 2).
 
@@ -181,8 +190,9 @@ def run(args) -> int:
     char = characterize(imu, g=g)
     print(summary(char, args.recording, imu.meta.get("start_time_unix")))
     profile = char.to_profile(base, name=args.name)
+    block = _metadata(args, base)
     if args.json:
-        write_json(args.json, char.to_json_dict())
+        write_json(args.json, with_metadata(block, char.to_dict()))
         print(f"\n  wrote {args.json}")
     prof_path = args.profile
     if prof_path:
@@ -207,7 +217,7 @@ def run(args) -> int:
             if not args.profile:
                 prof_path = os.path.join(args.report, "profile.json")
                 write_profile(os.path.join(tmp, "profile.json"), profile)
-            write_json(os.path.join(tmp, "characterization.json"), detail)
+            write_json(os.path.join(tmp, "characterization.json"), with_metadata(block, detail))
             paths = save_all(char.analysed, char, spread, tmp)
         if not args.profile:
             print(f"  wrote sensor profile {in_final(os.path.join(tmp, 'profile.json'), tmp, args.report)} "

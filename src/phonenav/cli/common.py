@@ -144,3 +144,85 @@ def in_final(path: str, tmp: str, final: str) -> str:
         final: the folder it becomes.
     """
     return os.path.join(final, os.path.relpath(path, tmp))
+
+
+#: Bytes read at a time when hashing an input.
+HASH_CHUNK = 1 << 20
+
+
+def file_sha256(path) -> str | None:
+    """The hex SHA-256 of the bytes of ``path`` (a folder: :func:`phonenav.provenance.folder_digest` of
+    its files), or None when it cannot be read.
+
+    Args:
+        path: a file or folder (str, bytes or PathLike).
+    """
+    import hashlib
+
+    from ..provenance import folder_digest
+
+    def one(p):
+        h = hashlib.sha256()
+        with open(p, "rb") as f:
+            for chunk in iter(lambda: f.read(HASH_CHUNK), b""):
+                h.update(chunk)
+        return h.hexdigest()
+
+    path = os.fsdecode(path)
+    try:
+        if os.path.isdir(path):
+            pairs = []
+            for root, _dirs, names in os.walk(path):
+                for n in names:
+                    full = os.path.join(root, n)
+                    pairs.append((os.path.relpath(full, path).replace(os.sep, "/"), one(full)))
+            return folder_digest(pairs)
+        return one(path)
+    except OSError:
+        return None
+
+
+def input_ref(role: str, path):
+    """A :class:`phonenav.provenance.FileRef` of an input file, hashed.
+
+    Args:
+        role: what the file is (``recording``, ``base``, ...).
+        path: its path.
+    """
+    from ..provenance import FileRef
+
+    return FileRef(role, os.fsdecode(path), file_sha256(path))
+
+
+def profile_entry(spec, profile) -> dict:
+    """The metadata ``profile`` entry of a profile given as ``spec`` (a preset name or a JSON file).
+
+    Args:
+        spec: what the user gave (``--profile``/``--base``).
+        profile: the loaded :class:`~phonenav.imu.SensorProfile`.
+    """
+    from ..provenance import profile_ref
+
+    name = getattr(profile, "name", None) or "custom"
+    spec = os.fsdecode(spec)
+    if os.path.isfile(spec):
+        return profile_ref(name, spec, file_sha256(spec))
+    return profile_ref(name, "preset")
+
+
+def metadata_block(command: str, args, inputs=(), profile: dict | None = None, drop=(), outputs=()) -> dict:
+    """The :func:`phonenav.provenance.metadata` block of a command run from parsed ``args``: the
+    options are ``args`` without ``drop`` (output paths and the inputs listed), the command and ``func``.
+
+    Args:
+        command: the command name.
+        args: the parsed command line (an ``argparse.Namespace``).
+        inputs: :class:`~phonenav.provenance.FileRef` of the files read.
+        profile: :func:`profile_entry`, or None.
+        drop: option names left out.
+        outputs: files the output describes.
+    """
+    from ..provenance import metadata, options_dict
+
+    opts = options_dict(vars(args), drop=set(drop) | {"func", "command", "cmd"})
+    return metadata(command, inputs=inputs, outputs=outputs, profile=profile, options=opts)

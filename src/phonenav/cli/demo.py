@@ -7,6 +7,7 @@ sits ``LEVER_ARM`` from it (as in a real phone); the measurement is told so (``-
 
 from __future__ import annotations
 
+import argparse
 import os
 
 #: From the phone's bottom-left corner to its IMU, m, phone axes (a 7 x 15 cm phone, IMU mid-width).
@@ -40,8 +41,8 @@ def run(args) -> int:
     from ..io.outputs import staged_folder
     from .common import protect_outputs
     from .main import UsageError
-    from .measure import measure_file
-    from .simulate import MAX_SIZE_M, simulate_run, truth_dict, write_run
+    from .measure import measure_file, measure_output
+    from .simulate import MAX_SIZE_M, simulate_run, truth_dict, truth_metadata, write_run
 
     if not all(0.05 <= v <= MAX_SIZE_M for v in args.size):
         raise UsageError(f"--size {' '.join(f'{v:g}' for v in args.size)}: give sides from 0.05 to {MAX_SIZE_M:g} m")
@@ -55,16 +56,20 @@ def run(args) -> int:
     L, W, H = args.size
     with staged_folder(args.out) as tmp:
         rec = os.path.join(tmp, "box.zip")
-        write_run(rec, "phyphox", motion, sim, "box", profile, args.seed, os.path.join(tmp, "truth.json"))
+        write_run(rec, "phyphox", motion, sim, "box", profile, args.seed, os.path.join(tmp, "truth.json"),
+                  metadata=lambda: truth_metadata(args, rec, "smartphone", profile, final["box.zip"], command="demo"))
         print(f"simulated a {L * 100:g} x {W * 100:g} x {H * 100:g} cm box, smartphone IMU, seed {args.seed}: "
               f"{imu.duration:.1f} s -> {final['box.zip']}")
         print(f"IMU {LEVER_ARM[0] * 100:g} cm right and {LEVER_ARM[1] * 100:g} cm up the screen from the phone's "
               f"corner that touches the box (measured with --lever-arm {' '.join(f'{x:g}' for x in LEVER_ARM)})")
-        m = measure_file(rec, "box", preset(DEFAULT_PROFILE), lever_arm=LEVER_ARM)  # as `phonenav measure` does
+        m_profile = preset(DEFAULT_PROFILE)
+        m = measure_file(rec, "box", m_profile, lever_arm=LEVER_ARM)  # as `phonenav measure` does
         m.source = final["box.zip"]
         truth = truth_dict(motion, "box")
         print(m.summary(truth))
-        write_json(os.path.join(tmp, "measurement.json"), m.to_json())
+        write_json(os.path.join(tmp, "measurement.json"),
+                   measure_output(m, "demo", argparse.Namespace(shape="box", lever_arm=list(LEVER_ARM), **vars(args)),
+                                  rec, DEFAULT_PROFILE, m_profile, final["box.zip"]))
         m.report(os.path.join(tmp, "report"), title="phonenav demo: a simulated box", truth=truth)
     print(f"wrote {final['truth.json']}, {final['measurement.json']} and {os.path.join(final['report'], 'index.html')}")
     return 0

@@ -128,6 +128,32 @@ def measure_file(path: str, shape: str, profile, rate_hz: float | None = None, p
     return result
 
 
+def measure_output(m, command: str, args, recording, profile_spec, profile, shown_as=None) -> dict:
+    """The ``measure`` JSON of result ``m`` with its metadata block (the recording hashed, the
+    profile named, the options of ``args`` except output paths).
+
+    Args:
+        m: the :class:`~phonenav.measure.MeasureResult`.
+        command: the command that measured (``measure``, ``record``, ``demo``).
+        args: the parsed command line.
+        recording: the recording's path.
+        profile_spec: the profile as given (preset name or file).
+        profile: the loaded profile.
+        shown_as: the recording's path as the output names it (default ``recording``; the demo
+            hashes its staged file and names the final one).
+    """
+    from ..provenance import FileRef, with_metadata
+    from .common import input_ref, metadata_block, profile_entry
+
+    ref = input_ref("recording", recording)
+    if shown_as is not None:
+        ref = FileRef(ref.role, os.fsdecode(shown_as), ref.sha256)
+    block = metadata_block(command, args, inputs=[ref],
+                           profile=profile_entry(profile_spec, profile),
+                           drop=("recording", "json", "report", "out", "profile"))
+    return with_metadata(block, m.to_dict())
+
+
 def run(args) -> int:
     """Run ``phonenav measure``; returns the exit code.
 
@@ -146,7 +172,7 @@ def run(args) -> int:
                      lever_arm=args.lever_arm, placement_sigma=args.placement_sigma, gravity=gravity)
     print(m.summary())
     if args.json:
-        write_json(args.json, m.to_json())
+        write_json(args.json, measure_output(m, "measure", args, args.recording, args.profile, profile))
         print(f"wrote {args.json}")
     if args.report:
         with staged_folder(args.report) as tmp:
@@ -155,4 +181,4 @@ def run(args) -> int:
     return 0
 
 
-__all__ = ["register", "run", "measure_file"]
+__all__ = ["register", "run", "measure_file", "measure_output"]

@@ -513,7 +513,7 @@ def run(args) -> int:
     from ..io.phyphox_remote import PhyphoxClient
     from .common import load_profile
     from .main import Terminated
-    from .measure import measure_file
+    from .measure import measure_file, measure_output
 
     host, port = _check_args(args)
     out = args.out
@@ -557,7 +557,7 @@ def run(args) -> int:
     m = measure_file(out, args.shape, profile, progress=False)
     print(m.summary())
     if args.json:
-        write_json(args.json, m.to_json())
+        write_json(args.json, measure_output(m, "record", args, out, args.profile, profile))
         print(f"wrote {args.json}")
     return 0
 

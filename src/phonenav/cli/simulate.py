@@ -167,8 +167,29 @@ def default_truth_path(out: str) -> str:
     return (root if ext.lower() in (".zip", ".csv") else base) + ".truth.json"
 
 
+def truth_metadata(args, recording, profile_spec=None, profile=None, shown_as=None, command: str = "simulate") -> dict:
+    """The metadata block of a truth JSON: the recording it describes (hashed) as its output, the
+    profile simulated, the options of ``args`` except output paths.
+
+    Args:
+        args: the parsed command line.
+        recording: the recording written (hashed).
+        profile_spec: the profile as given (preset name or file), or None.
+        profile: the loaded profile, or None.
+        shown_as: the recording's path as the truth names it (default ``recording``).
+        command: the command that simulated.
+    """
+    from ..provenance import FileRef
+    from .common import file_sha256, metadata_block, profile_entry
+
+    ref = FileRef("recording", os.fsdecode(shown_as or recording), file_sha256(recording))
+    prof = profile_entry(profile_spec, profile) if profile is not None else None
+    return metadata_block(command, args, outputs=[ref], profile=prof,
+                          drop=("out", "truth", "truth_out", "profile"))
+
+
 def write_run(out: str, fmt: str, motion, sim, shape: str, profile, seed: int, truth_path: str | None = None,
-              artefacts=None) -> str:
+              artefacts=None, metadata=None) -> str:
     """Write the recording (the delivered streams for the app formats) and the truth JSON; returns
     the truth path.
 
@@ -182,8 +203,11 @@ def write_run(out: str, fmt: str, motion, sim, shape: str, profile, seed: int, t
         seed: the seed.
         truth_path: where to write the truth (default next to ``out``).
         artefacts: the artefacts used (recorded in the truth).
+        metadata: a callable returning the truth's metadata block (:func:`truth_metadata`), called
+            once the recording is written (it hashes it), or None for no block.
     """
     from ..io import write_json, write_recording
+    from ..provenance import with_metadata
 
     streams = sim.truth.streams.as_dict() if fmt != "phonenav" else None
     write_recording(out, sim.imu, fmt, streams=streams)
@@ -199,7 +223,7 @@ def write_run(out: str, fmt: str, motion, sim, shape: str, profile, seed: int, t
         truth["dropouts_s"] = sim.truth.dropouts.tolist()
         truth["impacts_s"] = sim.truth.impacts.tolist()
     truth_path = truth_path or default_truth_path(out)
-    write_json(truth_path, truth)
+    write_json(truth_path, truth if metadata is None else with_metadata(metadata(), truth))
     return truth_path
 
 
@@ -259,11 +283,13 @@ def _walk_run(args) -> int:
     truth, imu = simulate_walk(args.seed, n_strides=args.walk, rate_hz=args.walk_rate)
     write_recording(args.out, imu, "phonenav")
     h = np.hypot(*(truth.p[:, :2] - truth.p[0, :2]).T)
-    write_json(args.truth_out, {"shape": "foot walk", "n_strides": args.walk, "seed": int(args.seed), "format": "phonenav",
+    from ..provenance import with_metadata
+
+    write_json(args.truth_out, with_metadata(truth_metadata(args, args.out), {"shape": "foot walk", "n_strides": args.walk, "seed": int(args.seed), "format": "phonenav",
                                 "recording": args.out, "rests_s": np.asarray(truth.rests, float).tolist(),
                                 "distance_m": truth.meta["distance_m"], "footprints_m": truth.meta["footprints"],
                                 "final_displacement_xyz_m": (truth.p[-1] - truth.p[0]).tolist(),
-                                "farthest_point_m": float(h.max())})
+                                "farthest_point_m": float(h.max())}))
     print(f"wrote {args.out} (phonenav, {imu.duration:.1f} s, foot walk of {args.walk} strides, "
           f"{truth.meta['distance_m']:.1f} m, seed {args.seed}) and {args.truth_out}")
     return 0
@@ -331,7 +357,8 @@ def run(args) -> int:
             motion, sim = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm, artefacts)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    truth_path = write_run(args.out, args.format, motion, sim, shape, profile, args.seed, args.truth, artefacts)
+    truth_path = write_run(args.out, args.format, motion, sim, shape, profile, args.seed, args.truth, artefacts,
+                           metadata=lambda: truth_metadata(args, args.out, args.profile, profile))
     extra = f", artefacts {' '.join(artefacts.describe())}" if artefacts else ""
     print(f"wrote {args.out} ({args.format}, {sim.imu.duration:.1f} s, {len(motion.rests)} rests, "
           f"profile {getattr(profile, 'name', 'custom')}, seed {args.seed}{extra}) and {truth_path}")

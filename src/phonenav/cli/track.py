@@ -153,7 +153,14 @@ def run(args) -> int:
         raise RecordingError(args.recording, exc.problem) from None
     print("\n".join(summary_lines(res, args.recording)))
     if args.json:
-        write_json(args.json, res.to_json_dict())
+        from ..provenance import with_metadata
+        from .common import input_ref, metadata_block, profile_entry
+
+        used = getattr(res, "profile", None)
+        block = metadata_block("track", args, inputs=[input_ref("recording", args.recording)],
+                               profile=profile_entry(args.profile or getattr(used, "name", "custom"), used or profile),
+                               drop=("recording", "json", "csv", "report", "profile"))
+        write_json(args.json, with_metadata(block, res.to_json_dict()))
         print(f"wrote {args.json}")
     if args.csv:
         write_csv(args.csv, res)
