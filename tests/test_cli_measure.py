@@ -22,7 +22,7 @@ JSON_KEYS = {"shape", "n_rests", "corners_m", "sides_m", "sides_sigma_m", "lengt
              "width_m", "width_sigma_m", "height_m", "height_sigma_m", "area_m2", "area_sigma_m2",
              "volume_m3", "volume_sigma_m3", "warnings", "rests_s", "frame", "reliable", "reasons",
              "accel_gyro_offset_s", "accel_gyro_offset_sigma_s", "accel_gyro_offset_moves", "time_offset",
-             "sigma_budget", "if_calibrated"}
+             "sigma_budget", "if_calibrated", "metadata", "corner_cov_m2", "corner_labels"}
 
 
 @pytest.fixture(scope="module")

@@ -77,7 +77,9 @@ def test_record_box_guides_saves_everything_and_measures_as_offline(box, tmp_pat
     write_recording(str(offline_rec), imu, "phyphox", streams=held)
     assert main(["measure", str(offline_rec), "--shape", "box", "--json", str(offline_js)]) == 0
     live_m, offline_m = json.load(open(js)), json.load(open(offline_js))
-    assert live_m == offline_m
+    live_meta, offline_meta = live_m.pop("metadata"), offline_m.pop("metadata")
+    assert live_m == offline_m  # the numbers; the metadata names each command and its file
+    assert (live_meta["command"], offline_meta["command"]) == ("record", "measure")
     assert abs(live_m["height_m"] - 0.15) < 0.006 and live_m["n_rests"] == 6
 
 

@@ -132,7 +132,7 @@ def test_offset_always_enters_the_covariance(hump_box):
     assert 0 < e.time_offset.sigma_s < 0.5 * 0.03 and e.time_offset.fit_used
     assert abs(e.time_offset.offset_s - 0.025) < 3 * e.time_offset.sigma_s
     assert np.all(np.diag(e.errors.terms["time_offset"]) >= 0) and np.trace(e.errors.terms["time_offset"]) > 0
-    d = e.to_json()
+    d = e.to_dict()
     assert d["accel_gyro_offset_s"] == pytest.approx(e.time_offset.offset_s)
     assert set(d["sigma_budget"]["quantities"]["A->B"]) == {"filter", "placement", "scale_misalignment", "time_offset",
                                                             "lever_arm", "total"}
