@@ -63,6 +63,10 @@ INPUTS = ("auto", "point", "interval-mean")
 #: Stance velocity sigma of the first pass, and the bounds of the one estimated from the data (m/s).
 FIRST_PASS_SIGMA = 0.01
 SIGMA_BOUNDS = (0.002, 0.1)
+#: Bounds of the foot's still-sole sigma ``sigma_0`` fitted to a walk's stance innovations, m/s: the
+#: lower one about the accelerometer's own velocity noise over one 100 Hz sample (a foot standing
+#: still gives nothing more to fit below it).
+STANCE_SIGMA_BOUNDS = (0.0005, 0.1)
 #: ZUPT spacing inside a stance, s.
 ZUPT_SPACING_S = 0.02
 #: A stance-to-stance height change above this (m) is a step (stairs, kerb): no level-floor aid.
@@ -452,7 +456,7 @@ def _foot_noise(imu, profile, pairs, T, cfg: TrackConfig) -> FootNoise:
         sol = _run(imu, pairs, profile, s0, False, cfg, per_sample=per, swing=d)
         if cfg.zupt_sigma is None:
             r_used = _epoch_variances(sol, imu.t, pairs, per)
-            s0, c = stance_noise(sol, imu.t, pairs, T, r_used, SIGMA_BOUNDS)
+            s0, c = stance_noise(sol, imu.t, pairs, T, r_used, STANCE_SIGMA_BOUNDS)
         if not fixed_d:
             d, nis = swing_density(imu, sol, pairs, d, cfg.stance.contact_speed)
             d = max(d, floor)
