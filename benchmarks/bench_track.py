@@ -14,7 +14,12 @@ agreement with the data set's reference footsteps (F1 of the stance samples, hee
 toe-off errors in ms), reliability and refusals. The walker stops "near" the start, not on it
 (the data set gives no tolerance): the closure is measured against zero, so its numbers include
 where the walker stopped. ``closure_at_stop``: the same at the trial's end (``TrialBoundaries``),
-before the steps some walkers took after it.
+before the steps some walkers took after it. ``left_minus_right``: the two feet of one walk ended
+where the walker stopped, so ``e_L - e_R`` against ``sqrt(sigma_L^2 + sigma_R^2)`` checks the sigma
+without the stop. The statistic is ``|e| / sqrt(trace)`` of a 2-D error: for an honest Gaussian its
+median is 0.67 (one dominant axis) to 0.83 (round), and 95-98 % are within 2. ``stance_nis_per_dof``:
+each walk's median over its stances of the ZUPT innovations' NIS per degree of freedom (1 when the
+stance model holds).
 
 The x-io long walk (~60 m loop, ends where it started): final displacement (3-D and horizontal)
 against its sigma. Simulated walks: two-sided coverage per scenario (level, 5 % ramp, 20 s pause,
@@ -90,7 +95,9 @@ def ipol_row(name: str, path: Path, meta: dict, config=None) -> dict:
             "closure_z": close / res.closure_sigma, "closure_at_stop_pct": 100 * float(np.hypot(*ds)) / res.distance_m,
             "farthest_m": res.farthest[1], "f1": ag.f1, "tp_fp_fn": ag.counts,
             "start_ms": ag.start_ms.tolist(), "end_ms": ag.end_ms.tolist(), "missed": ag.missed,
-            "codes": sorted({w.code for w in res.warnings})}
+            "codes": sorted({w.code for w in res.warnings}), "closure_xy_m": [float(d[0]), float(d[1])],
+            "stance_nis_per_dof": (res.monitor.to_json_dict()["stance_nis_per_dof_median"]
+                                   if res.monitor is not None else None)}
 
 
 def summarise(rows: list[dict], label: str) -> dict:
@@ -114,15 +121,39 @@ def summarise(rows: list[dict], label: str) -> dict:
            "farthest_minus_10m_median_m": float(np.median(np.abs(far - 10.0))),
            "f1_pooled": float(f1_pooled), "f1_min": float(min(r["f1"] for r in ok)),
            "heel_strike_error_median_ms": float(np.median(st)), "toe_off_error_median_ms": float(np.median(en)),
-           "missed_stances": int(sum(r["missed"] for r in ok))}
+           "missed_stances": int(sum(r["missed"] for r in ok)),
+           "stance_nis_per_dof_median": float(np.median([r["stance_nis_per_dof"] for r in ok
+                                                          if r["stance_nis_per_dof"] is not None] or [np.nan]))}
+    lr = left_minus_right(ok)
+    if lr.size:
+        out.update({"left_minus_right_within_2sigma": float(np.mean(lr <= 2.0)),
+                    "left_minus_right_median_z": float(np.median(lr)), "left_minus_right_pairs": int(lr.size)})
     print(f"  {label:22s} {out['walks']:2d} walks, {out['refused']} refused, {out['unreliable']} unreliable | closure "
           f"median {out['closure_median_pct']:.2f} %, p90 {out['closure_p90_pct']:.2f} % (at the stop "
           f"{out['closure_at_stop_median_pct']:.2f} / {out['closure_at_stop_p90_pct']:.2f} %) | within 2 sigma "
           f"{100 * out['within_2sigma']:.0f} %, median |e|/sigma {out['median_abs_err_over_sigma']:.2f} | farthest "
           f"|d - 10 m| median {out['farthest_minus_10m_median_m']:.2f} m | stance F1 {out['f1_pooled']:.3f} (min "
           f"{out['f1_min']:.3f}), heel strike {out['heel_strike_error_median_ms']:.0f} ms, toe-off "
-          f"{out['toe_off_error_median_ms']:.0f} ms (median |error|), {out['missed_stances']} missed", flush=True)
+          f"{out['toe_off_error_median_ms']:.0f} ms (median |error|), {out['missed_stances']} missed | stance NIS/dof "
+          f"median {out['stance_nis_per_dof_median']:.2f}"
+          + (f" | left minus right foot: {100 * out['left_minus_right_within_2sigma']:.0f} % within 2 sigma (median "
+             f"{out['left_minus_right_median_z']:.2f}, {out['left_minus_right_pairs']} walks)" if lr.size else ""),
+          flush=True)
     return out
+
+
+def left_minus_right(rows: list[dict]) -> np.ndarray:
+    """``|e_L - e_R| / sqrt(sigma_L^2 + sigma_R^2)`` per walk tracked on both feet: the walker's own
+    stop (where the walk really ended) is common to both feet and cancels; what is left is the two
+    IMUs' navigation errors, independent where the model says so (their gyros, their swings)."""
+    by = {r["name"]: r for r in rows}
+    z = []
+    for name, a in by.items():
+        b = by.get(name[:-2] + "rf")
+        if name.endswith("lf") and b is not None:
+            e = np.subtract(a["closure_xy_m"], b["closure_xy_m"])
+            z.append(float(np.hypot(*e)) / float(np.hypot(a["closure_sigma_m"], b["closure_sigma_m"])))
+    return np.array(z)
 
 
 def _ipol(root: Path, out: dict) -> None:
