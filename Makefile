@@ -1,7 +1,8 @@
-PY := .venv/bin/python
-VENV_STAMP := .venv/.installed
+VENV ?= .venv
+PY := $(VENV)/bin/python
+VENV_STAMP := $(VENV)/.installed
 
-.PHONY: install demo test bench seed clean
+.PHONY: install demo static test bench seed clean
 
 $(VENV_STAMP): pyproject.toml
 	@echo "setting up .venv: installing phonenav and its dependencies (first run only, about a minute)"
@@ -20,7 +21,14 @@ demo: $(VENV_STAMP)
 seed: $(VENV_STAMP)
 	.venv/bin/phonenav seed --out phonenav-seed
 
-test: $(VENV_STAMP)
+# The import contracts (pyproject.toml [tool.importlinter], the layers of ARCHITECTURE.md) and the
+# type checker on src/. Order-only on the install, so that `make static VENV=...` with another
+# checkout's venv checks this tree without reinstalling anything.
+static: | $(VENV_STAMP)
+	PYTHONPATH=src $(VENV)/bin/lint-imports --no-cache
+	$(PY) -m mypy
+
+test: $(VENV_STAMP) static
 	$(PY) -m pytest -n 2 tests
 
 bench: $(VENV_STAMP)

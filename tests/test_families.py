@@ -11,7 +11,7 @@ from phonenav import motion as mo
 from phonenav.accuracy import families as fam
 from phonenav.artefacts import Artefacts
 from phonenav.frames import GRAVITY, gravity_n
-from phonenav.imu.simulate import interval_mean
+from phonenav.imu.model import interval_mean
 from phonenav.units import G0
 
 N_DRAWS = 400

@@ -113,7 +113,7 @@ def test_offset_corner_jacobian_analytic():
 def test_simulator_artefacts_recovered(delay_s, lowpass_hz):
     """The simulator's own gyro delay / accelerometer low-pass (accel 100 Hz, gyro 59 Hz): the
     estimate matches the truth's accel_gyro_offset within 2 ms."""
-    from phonenav.imu.artefacts import StreamArtefacts
+    from phonenav.imu.stream import StreamArtefacts
 
     rng = np.random.default_rng(21)
     mot = motion.realistic("box", rng=rng)
@@ -124,7 +124,7 @@ def test_simulator_artefacts_recovered(delay_s, lowpass_hz):
 
 
 def test_measure_reports_and_removes_the_offset():
-    from phonenav.imu.artefacts import StreamArtefacts
+    from phonenav.imu.stream import StreamArtefacts
     from phonenav.measure import MeasureConfig, measure
 
     rng = np.random.default_rng(22)

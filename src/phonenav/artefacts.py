@@ -4,7 +4,7 @@ Each artefact is a documented physical quantity with a unit; values may carry a 
 (``gyro_delay=20ms``, ``tremor=0.3..1mm``, ``accel_bias=50mg``); without one the artefact's own
 unit (the "unit" column of :data:`ARTEFACTS`) is meant. Ranges are written ``LO..HI`` (or
 ``LO-HI``) and drawn uniformly per rest or per move. :class:`Artefacts` splits a parsed set into
-what the sensor stream model takes (:class:`~phonenav.imu.artefacts.StreamArtefacts`), the motion
+what the sensor stream model takes (:class:`~phonenav.imu.stream.StreamArtefacts`), the motion
 keywords of :func:`phonenav.motion.realistic`, and an uncalibrated sensor profile.
 
 | name | unit | what it does |

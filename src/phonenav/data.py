@@ -9,6 +9,7 @@ module may import it.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,7 +34,7 @@ class Notice:
     message: str
     severity: str = "warning"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.severity not in SEVERITIES:
             raise ValueError(f"severity must be one of {SEVERITIES}, got {self.severity!r}")
 
@@ -45,7 +46,7 @@ class Notice:
         return {"code": self.code, "severity": self.severity, "message": self.message}
 
 
-def unique_notices(notices, code: str = "recording", severity: str = "warning") -> list[Notice]:
+def unique_notices(notices: Iterable[Notice | str], code: str = "recording", severity: str = "warning") -> list[Notice]:
     """The notices in order, each message once (the first Notice or plain string that says it).
 
     Args:
@@ -63,7 +64,7 @@ def unique_notices(notices, code: str = "recording", severity: str = "warning") 
     return out
 
 
-def notice_lines(notices, heading: str = "notices:") -> list[str]:
+def notice_lines(notices: Iterable[Notice | str], heading: str = "notices:") -> list[str]:
     """Notices as every command prints them: ``heading``, then ``  - [code] message`` per notice
     (``[code, unreliable]`` for that severity, ``[code, info]`` for a note). Nothing when there are none.
 
@@ -71,11 +72,11 @@ def notice_lines(notices, heading: str = "notices:") -> list[str]:
         notices: :class:`Notice` objects (plain strings are printed with the code ``note``).
         heading: the line above them.
     """
-    notices = [n if isinstance(n, Notice) else Notice("note", str(n), "info") for n in notices]
-    if not notices:
+    listed = [n if isinstance(n, Notice) else Notice("note", str(n), "info") for n in notices]
+    if not listed:
         return []
     tag = {"warning": "", "unreliable": ", unreliable", "info": ", info"}
-    return [heading] + [f"  - [{n.code}{tag.get(n.severity, ', ' + n.severity)}] {n.message}" for n in notices]
+    return [heading] + [f"  - [{n.code}{tag.get(n.severity, ', ' + n.severity)}] {n.message}" for n in listed]
 
 
 def fmt_time(x: float, decimals: int = 6) -> str:
@@ -94,7 +95,7 @@ QUOTE_CHARS = 60
 """Most characters of a file's cell, an answer or an option quoted in a message."""
 
 
-def shorten(text, limit: int = QUOTE_CHARS) -> str:
+def shorten(text: object, limit: int = QUOTE_CHARS) -> str:
     """``repr(text)`` for a message, cut to about ``limit`` characters with the full length said.
 
     Args:
@@ -144,7 +145,7 @@ class ImuData:
     notices: list = field(default_factory=list)
     bridged: list = field(default_factory=list)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.t = np.ascontiguousarray(self.t, dtype=float)
         self.accel = np.ascontiguousarray(self.accel, dtype=float)
         self.gyro = np.ascontiguousarray(self.gyro, dtype=float)

@@ -100,7 +100,7 @@ class RestTracker:
         from .rests import JOLT_MAX_S
 
         if profile is None:
-            from .imu import preset
+            from .sensors import preset
 
             profile = preset("smartphone")
         self.shape = shape

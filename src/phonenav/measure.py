@@ -28,7 +28,7 @@ from .jsonout import JsonOutput
 from .uncertainty import (TERM_WORDS, TERMS, calibration_gain_notice, corners_fit, lever_arm_notice, lever_arm_prior,
                           offset_before_filter)
 from .gates import plausibility
-from .imu.profiles import DEFAULT_PROFILE
+from .sensors import DEFAULT_PROFILE
 from .shapes import NAMES, Shape, ShapeError, get_shape
 
 #: The n frame in words, for JSON, tables and plots.
@@ -378,7 +378,7 @@ def rests_gravity(imu: ImuData, rests) -> float:
 
 
 def _profile(spec):
-    from .imu import PRESETS, SensorProfile, preset
+    from .sensors import PRESETS, SensorProfile, preset
 
     if isinstance(spec, SensorProfile):
         return spec
@@ -466,7 +466,7 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
 
     from .rests import find_rests
 
-    from .characterize import apply_calibration
+    from .sensors import apply_calibration
     from .timealign import estimate_time_offset, apply_time_offset
 
     profile = original_profile = _profile(config.profile)

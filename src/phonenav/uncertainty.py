@@ -423,7 +423,7 @@ def calibration_gain_notice(fit, if_calibrated: dict | None, ratio: float) -> No
 
 def _if_calibrated(corners, fixed, nuisances, sh, config, B, profile, offset) -> dict:
     """The same fit with the sigmas a calibration typically leaves (:func:`phonenav.characterize.calibrated_counterpart`)."""
-    from .characterize import calibrated_counterpart
+    from .sensors import calibrated_counterpart
     from .corner_errors import sensor_sigma_vector
 
     cal = calibrated_counterpart(profile)

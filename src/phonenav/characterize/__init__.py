@@ -31,7 +31,8 @@ Modules: :mod:`.allan` (Allan deviation, pooled over pieces, noise terms), :mod:
 (means, motion check, spikes and steps, integrated spread), :mod:`.clean` (what is left out,
 :class:`CharacterizeConfig`), :mod:`.temperature`, :mod:`.static` (:func:`characterize`),
 :mod:`.result` (:class:`Characterization`: JSON with units in its keys, datasheet units, the
-profile), :mod:`.calibration` (multi-position calibration, :func:`apply_calibration`).
+profile), :mod:`.calibration` (multi-position calibration; applying one is
+:func:`phonenav.sensors.apply_calibration`, re-exported here).
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ import importlib
 _EXPORTS = {
     **dict.fromkeys(['G0'], 'phonenav.units'),
     **dict.fromkeys(['AllanResult', 'BI_FACTOR', 'GM_PEAK', 'GM_PEAK_X', 'NoiseFit', 'allan_deviation', 'allan_deviation_pieces', 'allan_fit', 'gm_adev', 'model_adev', 'octave_taus'], 'phonenav.characterize.allan'),
-    **dict.fromkeys(['Calibration', 'OFFSET_SESSION_SIGMA_S', 'RESIDUAL_FLOORS', 'StaticSegment', 'apply_calibration', 'calibrate_multiposition', 'calibrated_counterpart', 'find_static_segments', 'group_poses'], 'phonenav.characterize.calibration'),
+    **dict.fromkeys(['Calibration', 'StaticSegment', 'calibrate_multiposition', 'find_static_segments', 'group_poses'], 'phonenav.characterize.calibration'),
+    **dict.fromkeys(['OFFSET_SESSION_SIGMA_S', 'RESIDUAL_FLOORS', 'apply_calibration', 'calibrated_counterpart'], 'phonenav.sensors.calibration'),
     **dict.fromkeys(['CharacterizeConfig', 'Cleaning', 'clean_record', 'locate_step'], 'phonenav.characterize.clean'),
     **dict.fromkeys(['CleaningSummary', 'Piece'], 'phonenav.characterize.result'),
     **dict.fromkeys(['AXES', 'Characterization', 'DEG', 'SensorStats', 'characterize'], 'phonenav.characterize.static'),

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..data import ImuData, Notice
 from ..jsonout import JsonOutput
-from ..imu import SensorProfile
+from ..sensors import SensorProfile
 from ..units import G0
 from .temperature import TemperatureFit
 
@@ -274,7 +274,7 @@ class Characterization(JsonOutput):
         left alone.
         """
         if base is None:
-            from ..imu import preset
+            from ..sensors import preset
 
             base = preset("smartphone")
         src = {f.name: "default" for f in dataclasses.fields(SensorProfile) if f.name not in ("name", "sources", "notes")}

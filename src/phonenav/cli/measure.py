@@ -28,7 +28,7 @@ def register(sub) -> None:
     Args:
         sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
     """
-    from ..imu.profiles import DEFAULT_PROFILE
+    from ..sensors import DEFAULT_PROFILE
 
     p = sub.add_parser("measure", help="measure an object from a recording (sides, area, volume +- sigma)",
                        description="Measure an object from a phone IMU recording: rest the phone ~2 s on "

@@ -51,7 +51,7 @@ def register(sub) -> None:
     Args:
         sub: the ``argparse`` sub-parsers object of ``phonenav``.
     """
-    from ..imu.profiles import DEFAULT_PROFILE
+    from ..sensors import DEFAULT_PROFILE
 
     p = sub.add_parser("record", help="record live from phyphox's remote access, guided, then measure",
                        description="Record from a phone running phyphox with remote access on: phonenav starts "

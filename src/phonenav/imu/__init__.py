@@ -1,9 +1,10 @@
 """Sensor error models, presets and phone artefacts: motion -> :class:`Simulation` (an ImuData + its truth).
 
-- :mod:`~phonenav.imu.profiles`: :class:`SensorProfile` (SI parameters), unit helpers, presets.
+- :class:`SensorProfile`, its presets and the datasheet units live in :mod:`phonenav.sensors` (the
+  readers, the filter and the measurement need them without the simulator); imported here too.
 - :mod:`~phonenav.imu.errors`: the realised errors of a run and the bias processes.
-- :mod:`~phonenav.imu.artefacts`: what phones do to the streams (offsets, low-pass, clumps, drop-outs).
-- :mod:`~phonenav.imu.simulate`: the measurement model, :func:`simulate` and :func:`simulate_imu`.
+- :mod:`~phonenav.imu.stream`: what phones do to the streams (offsets, low-pass, clumps, drop-outs).
+- :mod:`~phonenav.imu.model`: the measurement model, :func:`simulate` and :func:`simulate_imu`.
 """
 
 import importlib
@@ -13,11 +14,11 @@ import types
 #: Public name -> the module that defines it (imported on first use: a profile needs neither
 #: numba nor scipy.signal, which the simulation modules import).
 _EXPORTS = {
-    **dict.fromkeys(['FRONTENDS', 'StreamArtefacts', 'butterworth', 'butterworth2', 'clump_stamps', 'dropout_windows', 'lowpass', 'lowpass_group_delay'], 'phonenav.imu.artefacts'),
-    **dict.fromkeys(['deg_per_hr', 'deg_per_rthr', 'dps', 'dps_per_rthz', 'lsb', 'mg', 'mps_per_rthr', 'mrad', 'percent', 'ug', 'ug_per_rthz'], 'phonenav.imu.datasheet'),
+    **dict.fromkeys(['FRONTENDS', 'StreamArtefacts', 'butterworth', 'butterworth2', 'clump_stamps', 'dropout_windows', 'lowpass', 'lowpass_group_delay'], 'phonenav.imu.stream'),
+    **dict.fromkeys(['deg_per_hr', 'deg_per_rthr', 'dps', 'dps_per_rthz', 'lsb', 'mg', 'mps_per_rthr', 'mrad', 'percent', 'ug', 'ug_per_rthz'], 'phonenav.sensors.datasheet'),
     **dict.fromkeys(['TrueErrors', 'draw_errors', 'gauss_markov', 'random_walk'], 'phonenav.imu.errors'),
-    **dict.fromkeys(['CALIBRATION_KEYS', 'DEFAULT_PROFILE', 'MAX_TIMING_JITTER', 'PRESETS', 'SOURCES', 'SensorProfile', 'UNITS', 'preset'], 'phonenav.imu.profiles'),
-    **dict.fromkeys(['MIN_INTERVAL_FRACTION', 'RawStreams', 'SimTruth', 'Simulation', 'sample_times', 'simulate', 'simulate_imu'], 'phonenav.imu.simulate'),
+    **dict.fromkeys(['CALIBRATION_KEYS', 'DEFAULT_PROFILE', 'MAX_TIMING_JITTER', 'PRESETS', 'SOURCES', 'SensorProfile', 'UNITS', 'preset'], 'phonenav.sensors.profiles'),
+    **dict.fromkeys(['MIN_INTERVAL_FRACTION', 'RawStreams', 'SimTruth', 'Simulation', 'sample_times', 'simulate', 'simulate_imu'], 'phonenav.imu.model'),
 }
 
 __all__ = [

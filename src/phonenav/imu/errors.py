@@ -14,7 +14,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from .profiles import SensorProfile
+from ..sensors import SensorProfile
 
 
 # --------------------------------------------------------------------------- realised errors

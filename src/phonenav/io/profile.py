@@ -11,6 +11,7 @@ import os
 import numpy as np
 
 from ..data import RecordingError
+from ..sensors import UNITS, SensorProfile
 
 MAX_JSON_BYTES = 64 << 20
 """Largest JSON file read, bytes."""
@@ -133,8 +134,6 @@ def read_profile(path):
     Args:
         path: the profile JSON.
     """
-    from ..imu import SensorProfile  # noqa: PLC0415 - io sits below imu for everything but this
-
     path = os.fspath(path)
     d = read_json(path)
     if not isinstance(d, dict):
@@ -263,7 +262,5 @@ def check_profile_values(profile, where: str) -> None:
 
 
 def _unit_of(name: str) -> str:
-    from ..imu import UNITS  # noqa: PLC0415
-
     unit = UNITS.get(name, "")
     return "" if unit == "1" else unit

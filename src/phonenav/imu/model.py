@@ -9,7 +9,7 @@ independent elements), ``b`` the turn-on bias drawn per run, ``dT = T(t) - tempe
 ``b_gm`` a first-order Gauss-Markov process (exact discretisation ``phi = exp(-dt/tau)``,
 driving sigma ``sigma sqrt(1 - phi^2)``, started stationary), ``b_rrw`` a random walk
 (variance ``K^2 t``, starting at 0), ``w ~ N(0, I)``, ``LP`` the phone's optional digital low-pass
-(:mod:`phonenav.imu.artefacts`), ``sat`` clipping at +-full scale and ``Q`` rounding to the LSB.
+(:mod:`phonenav.imu.stream`), ``sat`` clipping at +-full scale and ``Q`` rounding to the LSB.
 
 Accelerometer and gyro run on their own clocks (rates, gyro clock offset, interval jitter); each
 is sampled from ``motion.sample(t_stream)``. A motion with impacts (``motion.impact_windows``)
@@ -39,9 +39,9 @@ import numpy as np
 
 from ..data import ImuData, align_streams
 from ..frames import GRAVITY
-from .artefacts import StreamArtefacts, clump_stamps, dropout_windows, keep_outside, lowpass, lowpass_group_delay
+from .stream import StreamArtefacts, clump_stamps, dropout_windows, keep_outside, lowpass, lowpass_group_delay
 from .errors import TrueErrors, draw_errors, gauss_markov, random_walk
-from .profiles import SensorProfile
+from ..sensors import SensorProfile
 
 #: Smallest jittered sample interval, as a fraction of the nominal one (keeps clocks increasing).
 MIN_INTERVAL_FRACTION = 0.1
@@ -204,7 +204,7 @@ class SimTruth:
         rests: (K, 2) true rest intervals, s (None when the motion has none).
         corners: (K, 3) the IMU's position during each rest, m, n frame.
         contact_points: (K, 3) the phone's touching point at each rest, m (= corners without a lever arm).
-        artefacts: the :class:`~phonenav.imu.artefacts.StreamArtefacts` applied.
+        artefacts: the :class:`~phonenav.imu.stream.StreamArtefacts` applied.
         dropouts: (D, 2) windows of lost samples, s.
         impacts: (I, 2) impact pulses of the motion, s.
         accel_group_delay: the accelerometer low-pass's group delay, s (0 without one).
@@ -338,7 +338,7 @@ def simulate(motion, profile: SensorProfile, rng, g: float = GRAVITY, temperatur
             a Truth, else evenly spread over ``[0, duration]``). Recorded as ``ImuData.temperature``.
         errors: static errors to use instead of drawing them (e.g. ``sim.truth.errors.static()``
             to simulate the same sensor again); used as given, whatever the profile's sigmas.
-        artefacts: stream artefacts (:class:`~phonenav.imu.artefacts.StreamArtefacts`); None: none.
+        artefacts: stream artefacts (:class:`~phonenav.imu.stream.StreamArtefacts`); None: none.
 
     Returns:
         :class:`Simulation`: ``imu`` on one uniform time base (``profile.output_rate_hz`` or the

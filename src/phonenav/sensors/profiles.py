@@ -7,7 +7,7 @@ white sequence sampled at ``fs`` has per-sample sigma ``N * sqrt(fs)`` and Allan
 ``N / sqrt(tau)``. ``N`` is the velocity / angular random-walk coefficient (m/s/sqrt(s),
 rad/sqrt(s)); ``N^2`` is the two-sided PSD level. A datasheet "noise density" is taken as ``N``
 (the common practice). The measurement model these parameters feed is in
-:mod:`phonenav.imu.simulate`.
+:mod:`phonenav.imu.model` (the simulator, a layer above).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """What real phones do to the two sensor streams, as options of the simulator (SI units).
 
 :class:`StreamArtefacts` collects the stream-level artefacts :func:`phonenav.imu.simulate` applies
-after the error model of :mod:`phonenav.imu.simulate` (the motion-level ones - hand-held rests,
+after the error model of :mod:`phonenav.imu.model` (the motion-level ones - hand-held rests,
 impacts, slow moves - are options of :mod:`phonenav.motion`):
 
 - ``gyro_delay`` (s): the gyro's time stamps are late relative to the accelerometer's (separate
