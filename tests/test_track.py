@@ -192,6 +192,11 @@ def test_cli_track_json_csv_and_bad_input(tmp_path, capsys):
                 "farthest_point_xyz_m", "reliable", "innovations", "warnings"):
         assert key in d
     assert d["closure_sigma_definition"] == CLOSURE_SIGMA
+    em = d["error_model"]  # the closure sigma's parts, in quadrature, add up to it
+    parts = [em[k] for k in ("closure_sigma_filter_m", "closure_sigma_gyro_scale_misalignment_m",
+                             "closure_sigma_still_point_m")]
+    assert min(parts) > 0 and np.hypot.reduce(parts) == pytest.approx(d["closure_sigma_m"], rel=1e-9)
+    assert set(em["estimated_from_the_walk"]) == {"sigma0", "share", "swing_density"}
     assert d["mount"] == "foot" and d["n_rests"] == len(truth.rests) and d["reliable"]
     assert abs(d["final_displacement_m"] - np.linalg.norm(truth.p[-1] - truth.p[0])) <= 3 * d["final_displacement_sigma_m"]
     far = np.max(np.hypot(*(truth.p[:, :2] - truth.p[0, :2]).T))

@@ -295,7 +295,21 @@ class TrackResult(JsonOutput):
             out["profile"] = getattr(self.profile, "name", str(self.profile))
         if self.monitor is not None:
             out["innovations"] = self.monitor.to_json_dict()
+        if self.noise is not None:
+            out["error_model"] = self.error_budget()
         return out
+
+    def error_budget(self) -> dict:
+        """The foot's noise model and the closure sigma's parts (added in quadrature), m."""
+        nz = self.noise
+        hc = np.zeros((2, 2)) if self.heading_cov_m2 is None else np.asarray(self.heading_cov_m2, float)
+        pc = np.zeros((3, 3)) if self.still_point_cov_m2 is None else np.asarray(self.still_point_cov_m2, float)
+        filt = np.trace(self.final_cov[:2, :2]) - np.trace(hc) - np.trace(pc[:2, :2])
+        return {"still_sole_sigma_mps": nz.sigma0, "speed_bound_share": nz.share,
+                "swing_noise_density_per_sqrt_hz": nz.swing_density, "estimated_from_the_walk": list(nz.from_data),
+                "closure_sigma_filter_m": float(math.sqrt(max(filt, 0.0))),
+                "closure_sigma_gyro_scale_misalignment_m": float(math.sqrt(max(np.trace(hc), 0.0))),
+                "closure_sigma_still_point_m": float(math.sqrt(max(np.trace(pc[:2, :2]), 0.0)))}
 
 
 def zupt_sigma_from_innovations(solution, sigma0: float, bounds=SIGMA_BOUNDS) -> float:
