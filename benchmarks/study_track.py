@@ -1,6 +1,6 @@
 """Studies behind the README's track section that `benchmarks/run.py track` does not print.
 
-Usage: ``python benchmarks/study_track.py [impacts|height|unmodelled ...]`` (default all; a few
+Usage: ``python benchmarks/study_track.py [turn|impacts|height|unmodelled ...]`` (default all; a few
 minutes). Reads the x-io long walk in place (``bench_track._xio_path``) and says so when absent.
 
 - ``impacts``: heel strikes passed to the filter as impacts (``rests.find_impacts``, velocity
@@ -24,6 +24,11 @@ minutes). Reads the x-io long walk in place (``bench_track._xio_path``) and says
 - ``strikes``: the mechanisation's own integration error (one ``nav_step`` per interval from
   the true state, noise-free walks) summed over each heel strike (heel strike to stance) and
   over each swing of walks without impacts, against the sampling-error sigma the filter models.
+- ``turn``: the heading sigma checked where no stop enters (DEVELOPMENT walks only, IPOL subjects
+  1-2): the out and the back leg of a 10 m out-and-back are antiparallel, so the angle between
+  the straight lines through their stances is the heading error the turn left; against the
+  model's sigma of it (the gyro scale/misalignment part, exact, and the filter's yaw sigma grown
+  between the legs), ``|angle| / sigma`` has median 0.67 and 95 % within 2 when honest.
 """
 
 from __future__ import annotations
@@ -374,8 +379,48 @@ def topview() -> None:
     print(f"final displacement {np.linalg.norm(res.final_displacement):.3f} m, distance {res.distance_m:.1f} m")
 
 
+def _leg_direction(P) -> np.ndarray:
+    c = P - P.mean(axis=0)
+    u = np.linalg.svd(c)[2][0]
+    return u if u @ (P[-1] - P[0]) > 0 else -u
+
+
+def turn() -> None:
+    from bench_track import IPOL_DEV, _data_root, _read, ipol_walks
+
+    from phonenav.track import track
+    from phonenav.tracknoise import gyro_heading_sensitivity
+
+    root = _data_root()
+    if root is None:
+        print("shared data not found: skipped")
+        return
+    z, ang = [], []
+    for name, path, _ in ipol_walks(root, IPOL_DEV):
+        imu = _read(path)
+        res = track(imu, "foot")
+        sol, k = res.solution, res.farthest[0]
+        mids = np.array([(w.i_start + w.i_end) // 2 for w in res.zupts])
+        mo, mb = mids[mids < k], mids[mids > k]
+        mo, mb = mo[len(mo) // 4:], mb[:max(3, 3 * len(mb) // 4)]  # the straight parts, not the turn
+        a, b = _leg_direction(res.p[mo, :2]), _leg_direction(res.p[mb, :2])
+        dpsi = float(np.arctan2(a[0] * b[1] - a[1] * b[0], -(a @ b)))  # 0 when antiparallel
+        A, _ = gyro_heading_sensitivity(imu.t, sol.R, imu.gyro - sol.bg, sol.v)
+        dA = A[mb].mean(axis=0) - A[mo].mean(axis=0)
+        pr = res.profile
+        var = np.array([pr.gyro_scale_sigma**2] * 3 + [pr.gyro_misalignment_sigma**2] * 6)
+        grow = max(sol.std_att[mb, 2].mean() ** 2 - sol.std_att[mo, 2].mean() ** 2, 0.0)
+        sig = float(np.sqrt(dA**2 @ var + grow))
+        z.append(abs(dpsi) / sig)
+        ang.append(abs(np.degrees(dpsi)))
+        print(f"  {name}: legs {np.degrees(dpsi):+.2f} deg off antiparallel, sigma {np.degrees(sig):.2f} deg")
+    z = np.array(z)
+    print(f"DEVELOPMENT ({len(z)} walks): median |angle| {np.median(ang):.2f} deg; |angle| / sigma median "
+          f"{np.median(z):.2f}, {100 * np.mean(z <= 2):.0f} % within 2 (honest: 0.67, 95 %)")
+
+
 if __name__ == "__main__":
-    studies = {"impacts": impacts, "height": height, "unmodelled": unmodelled, "strikes": strikes,
+    studies = {"turn": turn, "impacts": impacts, "height": height, "unmodelled": unmodelled, "strikes": strikes,
                "topview": topview, "heightcause": heightcause}
     for name in sys.argv[1:] or list(studies):
         print(f"== {name}", flush=True)
