@@ -233,7 +233,8 @@ def test_cli_simulation_json_and_usage_errors(tmp_path, capsys):
 
 
 def test_report_figures(tmp_path):
-    from phonenav.plots.accuracy import plot_error_histograms, save_report
+    from phonenav.io.figures import save_figures
+    from phonenav.plots.accuracy import figures, plot_error_histograms
 
     cfg = acc.StudyConfig(n_runs=5, seed=9, motion=FAST)
     r = acc.run_study(cfg, workers=1)
@@ -242,7 +243,7 @@ def test_report_figures(tmp_path):
     assert counts == [r.ok.sum()] * len(r.quantities)  # every measured run in every histogram
     assert fig.axes[0].get_xlabel() == "length error (mm)"
     b = acc.run_budget(cfg, workers=1, sources=["bias"])
-    paths = save_report(r, str(tmp_path / "rep"), budget=b)
+    paths = save_figures(tmp_path / "rep", figures(r, budget=b), dpi=110)
     assert sorted(p.rsplit("/", 1)[1] for p in paths) == ["budget.png", "error_vs_side.png",
                                                           "errors_histogram.png", "sigma_vs_error.png"]
     for p in paths:

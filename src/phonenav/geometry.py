@@ -38,7 +38,7 @@ ValueError): using "the first N" could silently measure the wrong corners.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Generic, NamedTuple, TypeVar, overload
 
 import numpy as np
 
@@ -164,6 +164,33 @@ class ShapeFit:
             "volume_m3": f(self.volume),
             "volume_sigma_m3": f(self.volume_sigma),
         }
+
+
+T = TypeVar("T")
+
+
+class FitField(Generic[T]):
+    """A read-only attribute of an object holding a :class:`ShapeFit` as ``fit``, read through to
+    the fit's attribute of the same name (``result.length`` is ``result.fit.length``).
+
+    Declared as ``length: ClassVar[FitField[float | None]] = FitField()``: a dataclass does not
+    make it a field, and a type checker gives ``result.length`` the type ``float | None``.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+        self.__doc__ = f"``fit.{name}``"
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> FitField[T]: ...
+
+    @overload
+    def __get__(self, obj: object, owner: type | None = None) -> T: ...
+
+    def __get__(self, obj: object | None, owner: type | None = None) -> T | FitField[T]:
+        if obj is None:
+            return self
+        return getattr(getattr(obj, "fit"), self.name)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -18,18 +18,26 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from .data import ImuData, Notice, RecordingError, unique_notices
 from .frames import GRAVITY
-from .geometry import ShapeFit, measure_corners, sensor_error_note
+from .geometry import FitField, ShapeFit, measure_corners, sensor_error_note
 from .jsonout import JsonOutput
 from .uncertainty import (TERM_WORDS, TERMS, calibration_gain_notice, corners_fit, lever_arm_notice, lever_arm_prior,
                           offset_before_filter)
 from .gates import plausibility
 from .sensors import DEFAULT_PROFILE
 from .shapes import NAMES, Shape, ShapeError, get_shape
+
+if TYPE_CHECKING:
+    from .eskf import FilterConfig, Solution
+    from .io import ReadOptions
+    from .rests import RestConfig, RestResult
+    from .sensors import SensorProfile
+    from .uncertainty import CornerErrors, OffsetPosterior
 
 #: The n frame in words, for JSON, tables and plots.
 FRAME = "x = the phone's right at the first rest (levelled), z up, y = z cross x (no magnetometer: not east/north)"
@@ -115,11 +123,11 @@ class MeasureConfig:
     """
 
     shape: str = "box"
-    profile: object = DEFAULT_PROFILE
-    rest: object = None
-    filter: object = None
-    read: object = None
-    lever_arm: tuple | None = None
+    profile: SensorProfile | str = DEFAULT_PROFILE
+    rest: RestConfig | None = None
+    filter: FilterConfig | None = None
+    read: ReadOptions | dict[str, Any] | None = None
+    lever_arm: tuple[float, float, float] | None = None
     placement_sigma: float = 0.0
     unobservable: bool = True
     noise_from_data: bool = True
@@ -207,15 +215,35 @@ class MeasureResult(JsonOutput):
     fit: ShapeFit
     rests_s: np.ndarray
     recording: ImuData | None = None
-    rests: object = None
-    solution: object = None
-    profile: object = None
+    rests: RestResult | None = None
+    solution: Solution | None = None
+    profile: SensorProfile | None = None
     filter_cov: np.ndarray | None = None
     sensor_cov: np.ndarray | None = None
-    warnings: list = field(default_factory=list)
-    time_offset: object = None
-    errors: object = None
-    budget: dict | None = None
+    warnings: list[Notice] = field(default_factory=list)
+    time_offset: OffsetPosterior | None = None
+    errors: CornerErrors | None = None
+    budget: dict[str, dict[str, float]] | None = None
+
+    corners: ClassVar[FitField[np.ndarray]] = FitField()
+    corner_cov: ClassVar[FitField[np.ndarray]] = FitField()
+    sides: ClassVar[FitField[np.ndarray]] = FitField()
+    sides_sigma: ClassVar[FitField[np.ndarray]] = FitField()
+    length: ClassVar[FitField[float | None]] = FitField()
+    length_sigma: ClassVar[FitField[float | None]] = FitField()
+    width: ClassVar[FitField[float | None]] = FitField()
+    width_sigma: ClassVar[FitField[float | None]] = FitField()
+    height: ClassVar[FitField[float | None]] = FitField()
+    height_sigma: ClassVar[FitField[float | None]] = FitField()
+    area: ClassVar[FitField[float | None]] = FitField()
+    area_sigma: ClassVar[FitField[float | None]] = FitField()
+    volume: ClassVar[FitField[float | None]] = FitField()
+    volume_sigma: ClassVar[FitField[float | None]] = FitField()
+    fitted_corners: ClassVar[FitField[np.ndarray | None]] = FitField()
+    chi2: ClassVar[FitField[float | None]] = FitField()
+    dof: ClassVar[FitField[int | None]] = FitField()
+    n_rests: ClassVar[FitField[int]] = FitField()
+    closure_m: ClassVar[FitField[float | None]] = FitField()
 
     @classmethod
     def from_corners(cls, corners, corner_cov, shape: str = "box", rests_s=None) -> "MeasureResult":
@@ -280,20 +308,8 @@ class MeasureResult(JsonOutput):
 
         return "\n".join(summary_lines(self, truth))
 
-    def report(self, out_dir: str, title: str | None = None, truth: dict | None = None) -> str:
-        """Write figures and ``index.html`` into ``out_dir`` (:mod:`phonenav.report`); returns the index path.
-
-        Args:
-            out_dir: the folder (made if missing).
-            title: the page title (default: names the source).
-            truth: optional true values under the JSON names.
-        """
-        from .report import write_report
-
-        return write_report(out_dir, self, title=title or f"phonenav measure: {self.source}", truth=truth)
-
     def _repr_html_(self) -> str:
-        from .report import summary_html
+        from .summary import summary_html
 
         return summary_html(self)
 
@@ -308,23 +324,13 @@ class MeasureResult(JsonOutput):
             v = getattr(f, name, None)
             if v is not None:
                 parts.append(f"{name} {v * 1e3:.1f} +- {getattr(f, name + '_sigma') * 1e3:.1f} mm")
-        if f.volume is not None:
+        if f.volume is not None and f.volume_sigma is not None:
             parts.append(f"volume {f.volume * 1e3:.3g} +- {f.volume_sigma * 1e3:.2g} l")
-        elif f.area is not None:
+        elif f.area is not None and f.area_sigma is not None:
             parts.append(f"area {f.area * 1e4:.4g} +- {f.area_sigma * 1e4:.2g} cm^2")
         if not parts and len(f.sides):
             parts.append("sides " + ", ".join(f"{s * 1e3:.1f}" for s in f.sides) + " mm")
         return ", ".join(parts) + ("" if self.reliable else " (NOT RELIABLE)")
-
-
-def _read_through(name: str):
-    return property(lambda self: getattr(self.fit, name), doc=f"``fit.{name}``")
-
-
-for _name in ("corners", "corner_cov", "sides", "sides_sigma", "length", "length_sigma", "width",
-              "width_sigma", "height", "height_sigma", "area", "area_sigma", "volume", "volume_sigma",
-              "fitted_corners", "chi2", "dof", "n_rests", "closure_m"):
-    setattr(MeasureResult, _name, _read_through(_name))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -377,7 +383,7 @@ def rests_gravity(imu: ImuData, rests) -> float:
     return float(np.average(values, weights=weights))
 
 
-def _profile(spec):
+def _profile(spec: SensorProfile | str) -> SensorProfile:
     from .sensors import PRESETS, SensorProfile, preset
 
     if isinstance(spec, SensorProfile):
@@ -478,7 +484,8 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
         _check_long_enough(imu, sh, config.min_protocol_rest_s)
     found = find_rests(imu, config.rest, profile=profile, n_expected=sh.n_rests, exact=sh.exact, rests=rests,
                        adapt_noise=config.noise_from_data)
-    profile = found.profile
+    if found.profile is not None:  # the profile with its noise raised to the recording's
+        profile = found.profile
     rest_list = list(found.rests)
     groups = [list(g) for g in found.groups]
     t0 = float(imu.t[0])

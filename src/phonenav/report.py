@@ -12,47 +12,23 @@ import os
 import numpy as np
 
 from .measure import FRAME, MeasureResult
+from .summary import quantity_rows, summary_html  # noqa: F401 - summary_html: the page's fragment, re-exported
 
 
-def _rows(m: MeasureResult, truth: dict | None) -> list[tuple[str, str, str, str]]:
-    d = m.fit.quantities_json()
-    out = []
-    for key, skey, label, scale, unit, dec in (
-            ("length_m", "length_sigma_m", "length", 1e3, "mm", 1), ("width_m", "width_sigma_m", "width", 1e3, "mm", 1),
-            ("height_m", "height_sigma_m", "height", 1e3, "mm", 1),
-            ("area_m2", "area_sigma_m2", "area", 1e4, "cm²", 1), ("volume_m3", "volume_sigma_m3", "volume", 1e3, "litres", 3)):
-        if d[key] is None:
-            continue
-        val = f"{d[key] * scale:.{dec}f} ± {d[skey] * scale:.{dec}f} {unit}"
-        tv = err = ""
-        if truth and truth.get(key) is not None:
-            t = truth[key]
-            tv = f"{t * scale:.{dec}f} {unit}"
-            err = f"{(d[key] - t) * scale:+.{dec}f} {unit} ({100 * (d[key] - t) / t:+.2f} %)"
-        out.append((label, val, tv, err))
-    return out
-
-
-def write_figures(out_dir: str, m: MeasureResult) -> list[tuple[str, str]]:
-    """Save the measurement's figures as PNGs in ``out_dir``; returns ``[(file name, caption)]``.
+def figures(m: MeasureResult) -> list[tuple[str, str, object]]:
+    """The measurement's figures: ``[(file name, caption, Figure)]``.
 
     Args:
-        out_dir: the folder (made if missing).
         m: the measurement; without a solution (built from corners) only the corners are drawn.
     """
-    import matplotlib.pyplot as plt
-
     from .plots import measure as pm
 
-    os.makedirs(out_dir, exist_ok=True)
     sol, imu = m.solution, m.recording
     rests = m.rests_s if np.isfinite(m.rests_s).all() else None
-    figs = []
+    figs: list[tuple[str, str, object]] = []
 
     def save(fig, name, caption):
-        fig.savefig(os.path.join(out_dir, name), dpi=90)
-        plt.close(fig)
-        figs.append((name, caption))
+        figs.append((name, caption, fig))
 
     t0 = float(imu.t[0]) if imu is not None else 0.0
     if sol is not None:
@@ -75,22 +51,6 @@ def write_figures(out_dir: str, m: MeasureResult) -> list[tuple[str, str]]:
     return figs
 
 
-def summary_html(m: MeasureResult, truth: dict | None = None) -> str:
-    """The numbers as an HTML fragment (a notebook's rich display of a :class:`MeasureResult`).
-
-    Args:
-        m: the measurement.
-        truth: optional true values under the JSON names.
-    """
-    e = lambda x: html.escape(str(x), quote=False)  # noqa: E731
-    rows = _rows(m, truth)
-    head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
-    body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
-    state = "" if m.reliable else "<p><b>NOT RELIABLE:</b> " + e("; ".join(
-        n.message for n in m.warnings if n.severity == "unreliable")) + "</p>"
-    return f"<p>{e(m.source)}: shape <b>{e(m.shape.name)}</b>, {m.n_rests} rests.</p>{state}<table>{head}{body}</table>"
-
-
 def render_html(m: MeasureResult, figures: list[tuple[str, str]], title: str = "phonenav measurement",
                 truth: dict | None = None) -> str:
     """The index page: numbers (and truth, if given), sides, rests, warnings, figures.
@@ -106,7 +66,7 @@ def render_html(m: MeasureResult, figures: list[tuple[str, str]], title: str = "
         return html.escape(str(x), quote=False)
 
     ea = html.escape
-    rows = _rows(m, truth)
+    rows = quantity_rows(m, truth)
     head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
     body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
     names = m.labels
@@ -158,8 +118,13 @@ def write_report(out_dir: str, m: MeasureResult, title: str = "phonenav measurem
         title: the page title.
         truth: optional true values under the JSON names (``length_m``, ...).
     """
-    figures = write_figures(out_dir, m)
+    from .io.figures import save_figure
+    from .io.outputs import write_text
+
+    shown = []
+    for name, caption, fig in figures(m):
+        save_figure(fig, os.path.join(out_dir, name), dpi=90)
+        shown.append((name, caption))
     index = os.path.join(out_dir, "index.html")
-    with open(index, "w", encoding="utf-8") as fh:
-        fh.write(render_html(m, figures, title, truth))
+    write_text(index, render_html(m, shown, title, truth))
     return index

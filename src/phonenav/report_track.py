@@ -84,14 +84,14 @@ def write_report(out_dir: str, res, title: str = "phonenav track") -> str:
         res: a :class:`~phonenav.track.TrackResult`.
         title: the page title.
     """
-    from .plots.track import CAPTIONS, write_figures
+    from .io.figures import save_figures
+    from .io.outputs import write_text
+    from .plots.track import CAPTIONS, figures as track_figures
 
-    os.makedirs(out_dir, exist_ok=True)
-    paths = write_figures(res, out_dir)
+    paths = save_figures(out_dir, track_figures(res), tight=True)
     figures = [(os.path.basename(p), CAPTIONS.get(os.path.splitext(os.path.basename(p))[0], "")) for p in paths]
     index = os.path.join(out_dir, "index.html")
-    with open(index, "w", encoding="utf-8") as fh:
-        fh.write(render_html(res, figures, title))
+    write_text(index, render_html(res, figures, title))
     return index
 
 

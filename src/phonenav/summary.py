@@ -1,11 +1,18 @@
 """The printed summary of a measurement: dimensions +- 1 sigma, sides, rests, the sigma's budget,
-what calibrating the phone would gain, warnings."""
+what calibrating the phone would gain, warnings; and its numbers as an HTML fragment (a notebook's
+rich display, the report's table)."""
 
 from __future__ import annotations
+
+import html
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .data import notice_lines
+
+if TYPE_CHECKING:
+    from .measure import MeasureResult
 
 #: Short column names of the sigma budget (the terms of :data:`phonenav.uncertainty.TERMS`).
 BUDGET_COLUMNS = (("filter", "filter"), ("placement", "placing"), ("scale_misalignment", "scale/mis"),
@@ -94,4 +101,45 @@ def summary_lines(result, truth: dict | None = None) -> list[str]:
     return lines
 
 
-__all__ = ["BUDGET_COLUMNS", "SUMMARY_ROWS", "budget_lines", "summary_lines"]
+__all__ = ["BUDGET_COLUMNS", "SUMMARY_ROWS", "budget_lines", "quantity_rows", "summary_html", "summary_lines"]
+
+
+def quantity_rows(m: MeasureResult, truth: dict | None) -> list[tuple[str, str, str, str]]:
+    """``(quantity, "value ± sigma unit", true value, error)`` per quantity the shape has (mm, cm², litres).
+
+    Args:
+        m: the measurement.
+        truth: optional true values under the JSON names (``length_m``, ...).
+    """
+    d = m.fit.quantities_json()
+    out = []
+    for key, skey, label, scale, unit, dec in (
+            ("length_m", "length_sigma_m", "length", 1e3, "mm", 1), ("width_m", "width_sigma_m", "width", 1e3, "mm", 1),
+            ("height_m", "height_sigma_m", "height", 1e3, "mm", 1),
+            ("area_m2", "area_sigma_m2", "area", 1e4, "cm²", 1), ("volume_m3", "volume_sigma_m3", "volume", 1e3, "litres", 3)):
+        if d[key] is None:
+            continue
+        val = f"{d[key] * scale:.{dec}f} ± {d[skey] * scale:.{dec}f} {unit}"
+        tv = err = ""
+        if truth and truth.get(key) is not None:
+            t = truth[key]
+            tv = f"{t * scale:.{dec}f} {unit}"
+            err = f"{(d[key] - t) * scale:+.{dec}f} {unit} ({100 * (d[key] - t) / t:+.2f} %)"
+        out.append((label, val, tv, err))
+    return out
+
+
+def summary_html(m: MeasureResult, truth: dict | None = None) -> str:
+    """The numbers as an HTML fragment (a notebook's rich display of a :class:`MeasureResult`).
+
+    Args:
+        m: the measurement.
+        truth: optional true values under the JSON names.
+    """
+    e = lambda x: html.escape(str(x), quote=False)  # noqa: E731
+    rows = quantity_rows(m, truth)
+    head = "<tr><th>quantity</th><th>measured ± 1σ</th>" + ("<th>true</th><th>error</th>" if truth else "") + "</tr>"
+    body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in (r if truth else r[:2])) + "</tr>" for r in rows)
+    state = "" if m.reliable else "<p><b>NOT RELIABLE:</b> " + e("; ".join(
+        n.message for n in m.warnings if n.severity == "unreliable")) + "</p>"
+    return f"<p>{e(m.source)}: shape <b>{e(m.shape.name)}</b>, {m.n_rests} rests.</p>{state}<table>{head}{body}</table>"

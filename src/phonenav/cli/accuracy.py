@@ -209,11 +209,12 @@ def _write(args, result, budget=None, extra=None, profile=None):
         print(f"wrote {args.json}")
     if args.report:
         from ..io.outputs import staged_folder
-        from ..plots.accuracy import save_report
+        from ..io.figures import save_figures
+        from ..plots.accuracy import figures
         from .common import in_final
 
         with staged_folder(args.report) as tmp:
-            paths = save_report(result, tmp, budget=budget)
+            paths = save_figures(tmp, figures(result, budget=budget), dpi=110)
         for path in paths:
             print(f"wrote {in_final(path, tmp, args.report)}")
 

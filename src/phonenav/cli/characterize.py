@@ -199,7 +199,8 @@ def run(args) -> int:
         write_profile(prof_path, profile)
         print(f"  wrote sensor profile {prof_path} (use with --profile)")
     if args.report:
-        from ..plots.characterize import save_all
+        from ..io.figures import save_figures
+        from ..plots.characterize import figures
 
         labels = None if char.cleaning is None else {k: c.labels for k, c in char.cleaning.items()}
         try:
@@ -218,7 +219,7 @@ def run(args) -> int:
                 prof_path = os.path.join(args.report, "profile.json")
                 write_profile(os.path.join(tmp, "profile.json"), profile)
             write_json(os.path.join(tmp, "characterization.json"), with_metadata(block, detail))
-            paths = save_all(char.analysed, char, spread, tmp)
+            paths = save_figures(tmp, figures(char.analysed, char, spread), tight=True)
         if not args.profile:
             print(f"  wrote sensor profile {in_final(os.path.join(tmp, 'profile.json'), tmp, args.report)} "
                   "(use with --profile)")

@@ -70,6 +70,8 @@ def run(args) -> int:
         write_json(os.path.join(tmp, "measurement.json"),
                    measure_output(m, "demo", argparse.Namespace(shape="box", lever_arm=list(LEVER_ARM), **vars(args)),
                                   rec, DEFAULT_PROFILE, m_profile, final["box.zip"]))
-        m.report(os.path.join(tmp, "report"), title="phonenav demo: a simulated box", truth=truth)
+        from ..report import write_report
+
+        write_report(os.path.join(tmp, "report"), m, title="phonenav demo: a simulated box", truth=truth)
     print(f"wrote {final['truth.json']}, {final['measurement.json']} and {os.path.join(final['report'], 'index.html')}")
     return 0

@@ -175,8 +175,10 @@ def run(args) -> int:
         write_json(args.json, measure_output(m, "measure", args, args.recording, args.profile, profile))
         print(f"wrote {args.json}")
     if args.report:
+        from ..report import write_report
+
         with staged_folder(args.report) as tmp:
-            index = m.report(tmp, title=f"phonenav measure: {os.path.basename(os.fsdecode(args.recording))}")
+            index = write_report(tmp, m, title=f"phonenav measure: {os.path.basename(os.fsdecode(args.recording))}")
         print(f"wrote {in_final(index, tmp, args.report)}")
     return 0
 

@@ -7,7 +7,7 @@ Euler-rate matrix, a 6-long state). Here: the same motion and noise (``seed2012`
 seeded), the same Euler in DCM form, and a 4th-order integrator beside it.
 
 Each experiment in :data:`EXPERIMENTS` is a function ``(seed) -> (summary dict, figures)``,
-figures being ``(file name, make(path) -> Figure)`` pairs; a later experiment (e.g. the
+figures being ``(file name, make() -> Figure)`` pairs; a later experiment (e.g. the
 Kalman filter on the same runs) is appended to that list.
 """
 
@@ -57,7 +57,7 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
         g: local gravity, m/s^2, used by the simulation and the mechanisation alike.
 
     Returns:
-        ``(summary, figures)``: the JSON-ready summary and ``(file name, make(path) -> Figure)`` pairs.
+        ``(summary, figures)``: the JSON-ready summary and ``(file name, make() -> Figure)`` pairs.
     """
     from ..imu import preset, simulate, simulate_imu
     from ..motion import seed_square
@@ -98,17 +98,17 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     }
 
     figures = [
-        ("fig_5_01_path.png", lambda path: plots.fig_5_1_path(truth, path)),
-        ("fig_5_02_position_x.png", lambda path: plots.fig_5_2_position_x(truth, path)),
-        ("fig_5_03_velocity_x.png", lambda path: plots.fig_5_3_velocity_x(truth, path)),
-        ("fig_5_04_acceleration_x.png", lambda path: plots.fig_5_4_acceleration_x(truth, path)),
-        ("fig_5_05_specific_force_noisy.png", lambda path: plots.fig_5_5_specific_force(truth, noisy[0], g, path)),
-        ("fig_5_06_angular_rate.png", lambda path: plots.fig_5_6_angular_rate(truth, noisy[0], path)),
-        ("fig_5_07_euler_method.png", lambda path: plots.fig_5_7_euler_method(truth, (0.4, 0.2, 0.1), path)),
+        ("fig_5_01_path.png", lambda: plots.fig_5_1_path(truth)),
+        ("fig_5_02_position_x.png", lambda: plots.fig_5_2_position_x(truth)),
+        ("fig_5_03_velocity_x.png", lambda: plots.fig_5_3_velocity_x(truth)),
+        ("fig_5_04_acceleration_x.png", lambda: plots.fig_5_4_acceleration_x(truth)),
+        ("fig_5_05_specific_force_noisy.png", lambda: plots.fig_5_5_specific_force(truth, noisy[0], g)),
+        ("fig_5_06_angular_rate.png", lambda: plots.fig_5_6_angular_rate(truth, noisy[0])),
+        ("fig_5_07_euler_method.png", lambda: plots.fig_5_7_euler_method(truth, (0.4, 0.2, 0.1))),
     ]
     for k in range(runs):
         figures.append((f"fig_5_{8 + k:02d}_navigation_run{k + 1}.png",
-                        lambda path, k=k: plots.fig_nav_run(k + 1, truth, noisy_sols[k], clean_sols, path, PROFILE)))
+                        lambda k=k: plots.fig_nav_run(k + 1, truth, noisy_sols[k], clean_sols, profile=PROFILE)))
     return summary, figures
 
 
@@ -121,7 +121,7 @@ def filter_experiment(seed: int = DEFAULT_SEED):
         seed: seed of the simulated ``seed2012`` run (:func:`phonenav.seed_experiments.seed_filter_runs`).
 
     Returns:
-        ``(summary, figures)``: the side errors per variant and ``(file name, make(path) -> Figure)`` pairs.
+        ``(summary, figures)``: the side errors per variant and ``(file name, make() -> Figure)`` pairs.
     """
     from ..plots import filter as plots
     from ..seed_experiments import seed_filter_experiment, seed_filter_runs
@@ -134,10 +134,10 @@ def filter_experiment(seed: int = DEFAULT_SEED):
             "TKF + RTS, detected rests": runs["smoothed_detected_rests"]}
     best = runs["smoothed_detected_rests"]
     figures = [
-        ("fig_6_01_filter_path.png", lambda path: plots.plot_path(sols, runs["truth"], path)),
-        ("fig_6_02_filter_velocity.png", lambda path: plots.plot_velocity(best, runs["truth"], path)),
-        ("fig_6_03_filter_biases.png", lambda path: plots.plot_biases(
-            best, getattr(te, "accel_bias_series", None), getattr(te, "gyro_bias_series", None), path)),
+        ("fig_6_01_filter_path.png", lambda: plots.plot_path(sols, runs["truth"])),
+        ("fig_6_02_filter_velocity.png", lambda: plots.plot_velocity(best, runs["truth"])),
+        ("fig_6_03_filter_biases.png", lambda: plots.plot_biases(
+            best, getattr(te, "accel_bias_series", None), getattr(te, "gyro_bias_series", None))),
     ]
     return summary, figures
 
@@ -198,8 +198,7 @@ def run_experiments(out: str, seed: int = DEFAULT_SEED, progress=None) -> dict:
     Returns:
         dict of experiment name -> summary, plus ``figures`` (the file names written).
     """
-    import matplotlib.pyplot as plt
-
+    from ..io.figures import save_figure
     from ..io.outputs import staged_folder, write_text
 
     summary, files = {}, []
@@ -211,7 +210,7 @@ def run_experiments(out: str, seed: int = DEFAULT_SEED, progress=None) -> dict:
             for fname, make in figures:
                 if progress:
                     progress(f"drawing {fname}")
-                plt.close(make(os.path.join(tmp, fname)))
+                save_figure(make(), os.path.join(tmp, fname), dpi=None, tight=True)
                 files.append(fname)
         summary["figures"] = files
         write_text(os.path.join(tmp, "summary.json"), json.dumps(summary, indent=2))

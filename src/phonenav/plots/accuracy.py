@@ -1,12 +1,10 @@
 """Figures of an accuracy study: error histograms, error vs side length, reported sigma vs actual error.
 
 Each function takes a :class:`phonenav.accuracy.StudyResult` (or plain arrays) and returns a
-matplotlib Figure; :func:`save_report` writes all of them as PNG files.
+matplotlib Figure; :func:`figures` gives all of them by file name.
 """
 
 from __future__ import annotations
-
-import os
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -145,25 +143,17 @@ def plot_budget(budget, title: str | None = None):
     return fig
 
 
-def save_report(result, out_dir: str, budget=None, title: str | None = None) -> list:
-    """Write the study's figures (and the budget's, if given) as PNG into ``out_dir``; the paths.
+def figures(result, budget=None, title: str | None = None) -> dict:
+    """The study's figures (and the budget's, if given) by file name.
 
     Args:
         result: the study's :class:`phonenav.accuracy.StudyResult`.
-        out_dir: folder to write into (created if missing).
         budget: a :class:`phonenav.accuracy.BudgetResult` to plot too (None: none).
         title: title of the error histograms (None: a default).
     """
-    os.makedirs(out_dir, exist_ok=True)
     figs = {"errors_histogram.png": plot_error_histograms(result, title),
             "error_vs_side.png": plot_error_vs_size(result),
             "sigma_vs_error.png": plot_sigma_vs_error(result)}
     if budget is not None:
         figs["budget.png"] = plot_budget(budget)
-    paths = []
-    for name, fig in figs.items():
-        path = os.path.join(out_dir, name)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    return paths
+    return figs

@@ -1,31 +1,27 @@
 """Figures for sensor characterisation: Allan deviation with fitted asymptotes and confidence
 bands, spectral density, histograms, integrated spread against the random-walk law, bias vs
 temperature. Each function takes data (and a :class:`~phonenav.characterize.Characterization`),
-returns the figure and saves it when ``path`` is given."""
+returns the figure (:func:`phonenav.io.figures.save_figures` writes them)."""
 
 from __future__ import annotations
-
-import os
 
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy import signal
 
-from .common import save
 from ..characterize import AXES, BI_FACTOR, Characterization, model_adev, predicted_spread
 
 COLORS = ("tab:red", "tab:green", "tab:blue")
 _SENSORS = (("accel", "accelerometer", "m/s$^2$"), ("gyro", "gyroscope", "rad/s"))
 
 
-def plot_allan(char: Characterization, path=None):
+def plot_allan(char: Characterization):
     """Overlapping Allan deviation per axis with 68 % bands, the -1/2 white line (N at 1 s),
     the bias-instability floor 0.664 B, the +1/2 rate-random-walk line and the white + GM fit;
     where spikes, steps or bumps were left out, the curves of the record as it is (thin, dashed).
 
     Args:
         char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
-        path: PNG file to save to (None: not saved).
 
     Returns:
         The matplotlib figure.
@@ -56,17 +52,16 @@ def plot_allan(char: Characterization, path=None):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
     fig.suptitle(f"Static record, {char.duration_s:.0f} s at {char.rate_hz:.0f} Hz")
-    return save(fig, path)
+    return fig
 
 
-def plot_psd(imu, char: Characterization, path=None):
+def plot_psd(imu, char: Characterization):
     """Amplitude spectral density per axis (Welch, two-sided level so white noise reads N),
     with the fitted white-noise density as a horizontal line.
 
     Args:
         imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
         char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
-        path: PNG file to save to (None: not saved).
 
     Returns:
         The matplotlib figure.
@@ -86,7 +81,7 @@ def plot_psd(imu, char: Characterization, path=None):
         ax.set_title(f"{title}: spectral density (dashed: fitted white noise N)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
-    return save(fig, path)
+    return fig
 
 
 def _bins(x: np.ndarray, mean: float, n: int = 80):
@@ -99,13 +94,12 @@ def _bins(x: np.ndarray, mean: float, n: int = 80):
     return n
 
 
-def plot_histograms(imu, char: Characterization, path=None):
+def plot_histograms(imu, char: Characterization):
     """Histograms of each axis about its mean, with the Gaussian of the same std.
 
     Args:
         imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
         char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
-        path: PNG file to save to (None: not saved).
 
     Returns:
         The matplotlib figure.
@@ -126,10 +120,10 @@ def plot_histograms(imu, char: Characterization, path=None):
             ax.set_xlabel(f"deviation from mean ({unit})")
             ax.set_ylabel("density (1/unit)")
     fig.tight_layout()
-    return save(fig, path)
+    return fig
 
 
-def plot_integrated_spread(spread: dict, char: Characterization, path=None):
+def plot_integrated_spread(spread: dict, char: Characterization):
     """The seed's experiment: spread (std over windows) of the integrated resting signal, velocity
     from the accelerometer and angle from the gyro, against the random-walk law N sqrt(t) (dotted)
     and the full fitted model with the bias instability (solid).
@@ -138,7 +132,6 @@ def plot_integrated_spread(spread: dict, char: Characterization, path=None):
         spread: :func:`phonenav.characterize.integrated_spread` output: ``t`` (M,) s and the
             (M, 3) velocity (m/s) and angle (rad) spreads.
         char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
-        path: PNG file to save to (None: not saved).
 
     Returns:
         The matplotlib figure.
@@ -161,17 +154,16 @@ def plot_integrated_spread(spread: dict, char: Characterization, path=None):
         ax.set_title(f"{lab} from the resting signal: {spread['n_windows']} windows of {spread['window_s']:g} s")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
-    return save(fig, path)
+    return fig
 
 
-def plot_temperature(imu, char: Characterization, path=None):
+def plot_temperature(imu, char: Characterization):
     """Window-mean bias against temperature per axis with the fitted line (None without a
     temperature channel).
 
     Args:
         imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s).
         char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
-        path: PNG file to save to (None: not saved).
 
     Returns:
         The matplotlib figure, or None when ``imu`` has no temperature.
@@ -196,30 +188,22 @@ def plot_temperature(imu, char: Characterization, path=None):
             ax.set_xlabel("temperature (deg C)")
             ax.set_ylabel(f"mean over {tf.window_s:.0f} s ({unit})")
     fig.tight_layout()
-    return save(fig, path)
+    return fig
 
 
-def save_all(imu, char: Characterization, spread: dict | None, outdir) -> list[str]:
-    """Write every figure into ``outdir``; returns the paths written.
+def figures(imu, char: Characterization, spread: dict | None) -> dict:
+    """Every figure by its file name (``allan.png``, ``psd.png``, ``histograms.png``,
+    ``integrated_spread.png`` when ``spread`` is given, ``temperature.png``).
 
     Args:
         imu: the resting recording (:class:`phonenav.data.ImuData`, SI: m/s^2, rad/s); best the
             record analysed, ``char.analysed`` (ends trimmed, spikes replaced).
         char: its :class:`phonenav.characterize.Characterization` (the fitted noise model).
         spread: :func:`phonenav.characterize.integrated_spread` output (None: that figure is skipped).
-        outdir: folder to write the PNGs into.
     """
-    out = []
-    for name, fn in (
-        ("allan.png", lambda p: plot_allan(char, p)),
-        ("psd.png", lambda p: plot_psd(imu, char, p)),
-        ("histograms.png", lambda p: plot_histograms(imu, char, p)),
-        ("integrated_spread.png", lambda p: plot_integrated_spread(spread, char, p) if spread else None),
-        ("temperature.png", lambda p: plot_temperature(imu, char, p)),
-    ):
-        p = os.path.join(os.fspath(outdir), name)
-        fig = fn(p)
-        if fig is not None:
-            plt.close(fig)
-            out.append(p)
-    return out
+    out = {"allan.png": plot_allan(char), "psd.png": plot_psd(imu, char),
+           "histograms.png": plot_histograms(imu, char)}
+    if spread:
+        out["integrated_spread.png"] = plot_integrated_spread(spread, char)
+    out["temperature.png"] = plot_temperature(imu, char)
+    return {k: v for k, v in out.items() if v is not None}

@@ -1,26 +1,10 @@
-"""What every figure module shares: saving a figure and shading rest intervals."""
+"""What every figure module shares: shading rest intervals."""
 
 from __future__ import annotations
-
-import os
 
 import numpy as np
 
 REST_COLOR = "#cfe8cf"
-
-
-def save(fig, path, dpi: int = 120):
-    """Save ``fig`` to ``path`` (folders made) when ``path`` is given; return ``fig``.
-
-    Args:
-        fig: a matplotlib Figure.
-        path: file to write, or None.
-        dpi: resolution.
-    """
-    if path is not None:
-        os.makedirs(os.path.dirname(os.fspath(path)) or ".", exist_ok=True)
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    return fig
 
 
 def shade_rests(ax, intervals, color: str = REST_COLOR, label: str | None = "rest"):

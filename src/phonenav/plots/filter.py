@@ -1,7 +1,7 @@
 """Figures of the filter/smoother: path, velocity with rests shaded, bias estimates with 1-sigma bands.
 
 Each function takes data (a :class:`phonenav.eskf.Solution`, optional truth) and returns the
-matplotlib Figure; ``path`` saves it too when given.
+matplotlib Figure (the caller writes it: :func:`phonenav.io.figures.save_figure`).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .common import save, shade_rests
+from .common import shade_rests
 
 
 def _rest_times(sol) -> np.ndarray:
@@ -18,20 +18,19 @@ def _rest_times(sol) -> np.ndarray:
     return np.column_stack([sol.t[r[:, 0]], sol.t[np.maximum(r[:, 1] - 1, r[:, 0])]])
 
 
-def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true path (top view)"):
+def plot_path(solutions: dict, truth=None, title="Estimated vs true path (top view)"):
     """x-y path of each Solution in ``solutions`` ({label: Solution}) with its corners, and truth.
 
     Args:
         solutions: {legend label: :class:`~phonenav.eskf.Solution`}; positions ``p`` (N, 3) and
             ``corners`` (K, 3) in n, m.
         truth: the true trajectory (``p`` (N, 3) in n, m), drawn grey, or None.
-        path: save the figure there if given.
         title: axes title.
 
     Returns:
         The matplotlib Figure.
     """
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = plt.subplots(dpi=120, figsize=(6, 6))
     if truth is not None:
         ax.plot(truth.p[:, 0], truth.p[:, 1], "k-", lw=2, alpha=0.4, label="true")
     for label, sol in solutions.items():
@@ -43,23 +42,22 @@ def plot_path(solutions: dict, truth=None, path=None, title="Estimated vs true p
     ax.grid(True, alpha=0.3)
     ax.legend()
     ax.set_title(title)
-    return save(fig, path)
+    return fig
 
 
-def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
+def plot_velocity(sol, truth=None, title="Velocity (rests shaded)"):
     """Velocity components vs time: smoothed, forward filter, truth; rests shaded.
 
     Args:
         sol: a :class:`~phonenav.eskf.Solution` (``v`` smoothed and ``v_filter`` forward, (N, 3)
             in n, m/s; ``rests`` as index pairs).
         truth: the true trajectory (``t`` s, ``v`` (N, 3) in n, m/s), drawn grey, or None.
-        path: save the figure there if given.
         title: title of the top axes.
 
     Returns:
         The matplotlib Figure.
     """
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    fig, axes = plt.subplots(3, 1, dpi=120, figsize=(9, 7), sharex=True)
     for k, ax in enumerate(axes):
         shade_rests(ax, _rest_times(sol), color="0.9", label=None)
         if truth is not None:
@@ -71,10 +69,10 @@ def plot_velocity(sol, truth=None, path=None, title="Velocity (rests shaded)"):
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
-    return save(fig, path)
+    return fig
 
 
-def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimates, 1-sigma bands"):
+def plot_biases(sol, true_ba=None, true_bg=None, title="Bias estimates, 1-sigma bands"):
     """Accelerometer (mg) and gyro (deg/s) bias estimates with +-1 sigma; true biases (N,3) dashed.
 
     Args:
@@ -82,13 +80,12 @@ def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimate
             ``std_bg`` in rad/s, (N, 3) in b).
         true_ba: true accelerometer bias, m/s^2: (N, 3) on ``sol.t`` or constant (3,), or None.
         true_bg: true gyro bias, rad/s: (N, 3) on ``sol.t`` or constant (3,), or None.
-        path: save the figure there if given.
         title: title of the top axes.
 
     Returns:
         The matplotlib Figure.
     """
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = plt.subplots(2, 1, dpi=120, figsize=(9, 6), sharex=True)
     specs = ((sol.ba, sol.std_ba, true_ba, 1e3 / 9.81, "accel bias (mg)"),
              (sol.bg, sol.std_bg, true_bg, 180 / np.pi, "gyro bias (deg/s)"))
     for ax, (b, s, tb, k, lab) in zip(axes, specs):
@@ -106,4 +103,4 @@ def plot_biases(sol, true_ba=None, true_bg=None, path=None, title="Bias estimate
         ax.legend(loc="upper right", fontsize=8, ncol=3)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
-    return save(fig, path)
+    return fig

@@ -1,7 +1,7 @@
 """Figures 5.1-5.10 of the seed thesis (Kyllo 2012, ch. 5), redrawn with its bugs fixed.
 
 Each function takes data (:class:`~phonenav.motion.Truth`, :class:`~phonenav.data.ImuData`,
-:class:`~phonenav.strapdown.NavSolution`), returns the figure and saves it when ``path`` is given.
+:class:`~phonenav.strapdown.NavSolution`), returns the figure (the command writes them).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .common import save, shade_rests
+from .common import shade_rests
 
 AXES = ("x (east)", "y (north)", "z (up)")
 COLORS = ("tab:red", "tab:green", "tab:blue")
@@ -17,17 +17,16 @@ METHOD_STYLE = {"euler": ("tab:orange", "--", "forward Euler (seed)"),
                 "high": ("tab:purple", "-", "RK4, cubic inputs (order 4)")}
 
 
-def fig_5_1_path(truth, path=None):
+def fig_5_1_path(truth):
     """Fig. 5.1: the square in the x-y plane of n, corners marked in the order visited.
 
     Args:
         truth: the seed square's :class:`~phonenav.motion.Truth` (``p``, ``v`` in n, m and m/s; ``corners`` (K, 3), m).
-        path: save the figure there if given (folders made).
 
     Returns:
         The matplotlib Figure.
     """
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    fig, ax = plt.subplots(dpi=110, figsize=(5.5, 5.5))
     ax.plot(truth.p[:, 0], truth.p[:, 1], "-", color="tab:blue", lw=2, label="path")
     ax.plot(truth.p[0, 0], truth.p[0, 1], "ko", label="start t = 0 s")
     for k, c in enumerate(truth.corners):
@@ -46,11 +45,11 @@ def fig_5_1_path(truth, path=None):
     ax.margins(0.15)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="center")
-    return save(fig, path, dpi=110)
+    return fig
 
 
-def _x_axis(truth, y, ylabel, title, path):
-    fig, ax = plt.subplots(figsize=(8, 3.8))
+def _x_axis(truth, y, ylabel, title):
+    fig, ax = plt.subplots(dpi=110, figsize=(8, 3.8))
     shade_rests(ax, truth.rests, color="0.9")
     ax.plot(truth.t, y, color="tab:red", lw=1.5, label="x (east)")
     ax.set_xlabel("time t (s)")
@@ -59,63 +58,59 @@ def _x_axis(truth, y, ylabel, title, path):
     ax.set_xlim(truth.t[0], truth.t[-1])
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return save(fig, path, dpi=110)
+    return fig
 
 
-def fig_5_2_position_x(truth, path=None):
+def fig_5_2_position_x(truth):
     """Fig. 5.2: x position, ``p = (f/w)(t - sin(w t)/w)`` along the sides.
 
     Args:
         truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``p`` (N, 3) in n, m; ``rests`` shaded).
-        path: save the figure there if given (folders made).
 
     Returns:
         The matplotlib Figure.
     """
-    return _x_axis(truth, truth.p[:, 0], "$p_x$ (m)", "Fig. 5.2  Simulated x position", path)
+    return _x_axis(truth, truth.p[:, 0], "$p_x$ (m)", "Fig. 5.2  Simulated x position")
 
 
-def fig_5_3_velocity_x(truth, path=None):
+def fig_5_3_velocity_x(truth):
     """Fig. 5.3: x velocity, ``v = (f/w)(1 - cos w t)``: bell-shaped, zero at the corners.
 
     Args:
         truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``v`` (N, 3) in n, m/s; ``rests`` shaded).
-        path: save the figure there if given (folders made).
 
     Returns:
         The matplotlib Figure.
     """
-    return _x_axis(truth, truth.v[:, 0], "$v_x$ (m/s)", "Fig. 5.3  Simulated x velocity", path)
+    return _x_axis(truth, truth.v[:, 0], "$v_x$ (m/s)", "Fig. 5.3  Simulated x velocity")
 
 
-def fig_5_4_acceleration_x(truth, path=None):
+def fig_5_4_acceleration_x(truth):
     """Fig. 5.4: x acceleration, ``a = f sin(w t)``, ``f = 0.3 pi / 2 m/s^2``, ``w = pi rad/s``.
 
     Args:
         truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, kinematic ``a`` (N, 3) in n,
             m/s^2; ``rests`` shaded).
-        path: save the figure there if given (folders made).
 
     Returns:
         The matplotlib Figure.
     """
-    return _x_axis(truth, truth.a[:, 0], "$a_x$ (m/s$^2$)", "Fig. 5.4  Simulated x acceleration (kinematic)", path)
+    return _x_axis(truth, truth.a[:, 0], "$a_x$ (m/s$^2$)", "Fig. 5.4  Simulated x acceleration (kinematic)")
 
 
-def fig_5_5_specific_force(truth, imu, g, path=None, zoom=(4.0, 5.0)):
+def fig_5_5_specific_force(truth, imu, g, zoom=(4.0, 5.0)):
     """Fig. 5.5: noisy accelerometer output ``f = a - g`` (z reads +g), full run and a zoom.
 
     Args:
         truth: the seed square's :class:`~phonenav.motion.Truth`; its true specific force in b is drawn dotted.
         imu: the noisy :class:`~phonenav.data.ImuData` (``accel`` (N, 3) in b, m/s^2).
         g: local gravity used for the true specific force, m/s^2.
-        path: save the figure there if given (folders made).
         zoom: ``(t_start, t_end)`` of the right-hand zoom panels, s.
 
     Returns:
         The matplotlib Figure.
     """
-    fig, axs = plt.subplots(2, 2, figsize=(11, 6), gridspec_kw={"width_ratios": [2.2, 1]}, sharex="col")
+    fig, axs = plt.subplots(2, 2, dpi=110, figsize=(11, 6), gridspec_kw={"width_ratios": [2.2, 1]}, sharex="col")
     f_true = truth.specific_force(g)
     sel = (imu.t >= zoom[0]) & (imu.t <= zoom[1])
     for row, idx, lab in ((0, [0, 1], "horizontal x, y"), (1, [2], "vertical z")):
@@ -132,21 +127,20 @@ def fig_5_5_specific_force(truth, imu, g, path=None, zoom=(4.0, 5.0)):
     axs[1, 1].set_xlabel(f"time t (s), zoom {zoom[0]:g}-{zoom[1]:g} s")
     fig.suptitle(f"Fig. 5.5  Simulated specific force with noise ({imu.meta.get('profile', 'noisy')}), f = a - g")
     fig.tight_layout()
-    return save(fig, path, dpi=110)
+    return fig
 
 
-def fig_5_6_angular_rate(truth, imu, path=None):
+def fig_5_6_angular_rate(truth, imu):
     """Fig. 5.6: angular rate (a) without noise (identically 0) and (b) with noise and bias, deg/s.
 
     Args:
         truth: the seed square's :class:`~phonenav.motion.Truth` (true body rate ``w_b`` (N, 3), rad/s).
         imu: the noisy :class:`~phonenav.data.ImuData` (``gyro`` (N, 3) in b, rad/s).
-        path: save the figure there if given (folders made).
 
     Returns:
         The matplotlib Figure.
     """
-    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8), sharey=False)
+    fig, axs = plt.subplots(1, 2, dpi=110, figsize=(11, 3.8), sharey=False)
     for i in range(3):
         axs[0].plot(truth.t, np.degrees(truth.w_b[:, i]), color=COLORS[i], lw=1, label=AXES[i])
         axs[1].plot(imu.t, np.degrees(imu.gyro[:, i]), color=COLORS[i], lw=0.5, alpha=0.8, label=AXES[i])
@@ -159,10 +153,10 @@ def fig_5_6_angular_rate(truth, imu, path=None):
         ax.legend(fontsize=7)
     fig.suptitle("Fig. 5.6  Angular rate without and with noise")
     fig.tight_layout()
-    return save(fig, path, dpi=110)
+    return fig
 
 
-def fig_5_7_euler_method(truth, coarse_step, path=None):
+def fig_5_7_euler_method(truth, coarse_step):
     """Fig. 5.7: forward Euler ``x_{k+1} = x_k + Ts f(x_k)`` on ``dv/dt = a`` at coarse steps:
     the rate is frozen over each step, and the error shrinks with the step.
 
@@ -170,12 +164,11 @@ def fig_5_7_euler_method(truth, coarse_step, path=None):
         truth: the seed square's :class:`~phonenav.motion.Truth` (``t`` s, ``a`` and ``v`` along x; the
             first 2 s are drawn).
         coarse_step: up to three Euler step sizes ``Ts``, s (e.g. ``(0.4, 0.2, 0.1)``).
-        path: save the figure there if given (folders made).
 
     Returns:
         The matplotlib Figure.
     """
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = plt.subplots(dpi=110, figsize=(8, 4))
     t, a, v = truth.t, truth.a[:, 0], truth.v[:, 0]
     span = t <= 2.0 + 1e-9
     ax.plot(t[span], v[span], "k-", lw=1.5, label="exact $v_x(t)$")
@@ -189,10 +182,10 @@ def fig_5_7_euler_method(truth, coarse_step, path=None):
     ax.set_title("Fig. 5.7  Forward Euler: constant rate over each step, first-order error")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return save(fig, path, dpi=110)
+    return fig
 
 
-def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
+def fig_nav_run(k, truth, sols, noise_free=None, profile="seed2012"):
     """Figs. 5.8-5.10: one noisy run of the navigation equations, Euler vs high order.
 
     ``sols`` maps method -> NavSolution of the noisy data; ``noise_free`` (optional) maps
@@ -204,13 +197,12 @@ def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
         sols: {method: :class:`~phonenav.strapdown.NavSolution`} of the noisy data, methods
             ``"euler"`` and/or ``"high"``.
         noise_free: the same for the noise-free data, or None.
-        path: save the figure there if given (folders made).
         profile: sensor-profile name shown in the title.
 
     Returns:
         The matplotlib Figure.
     """
-    fig, axs = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, axs = plt.subplots(1, 3, dpi=110, figsize=(15, 4.6))
     ax = axs[0]
     ax.plot(truth.p[:, 0], truth.p[:, 1], "k-", lw=2, label="truth")
     for m, s in sols.items():
@@ -249,4 +241,4 @@ def fig_nav_run(k, truth, sols, noise_free=None, path=None, profile="seed2012"):
     ax.legend(fontsize=7)
     fig.suptitle(f"Fig. 5.{7 + k}  Navigation equations, simulation example {k} ({profile} noise), fixed")
     fig.tight_layout()
-    return save(fig, path, dpi=110)
+    return fig

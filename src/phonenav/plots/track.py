@@ -8,15 +8,13 @@ magnetometer: never east/north).
 
 from __future__ import annotations
 
-import os
-
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .common import save, shade_rests  # noqa: E402
+from .common import shade_rests  # noqa: E402
 
 AXES_NOTE = "x = sensor's right at the first rest"
 
@@ -30,13 +28,12 @@ def _mids(res) -> np.ndarray:
     return np.array([(r.i_start + r.i_end - 1) // 2 for r in res.rests], int)
 
 
-def plot_top_view(res, path=None):
+def plot_top_view(res):
     """x-y path, the stance points, the farthest point and the 2-sigma ellipse of the end position
     (95 % of a 2-D Gaussian lies inside ``2.45`` sigma; this is the ``2 sigma`` contour).
 
     Args:
         res: a :class:`~phonenav.track.TrackResult`.
-        path: save the figure here when given.
     """
     fig, ax = plt.subplots(figsize=(7, 7))
     ax.plot(res.p[:, 0], res.p[:, 1], "-", lw=1, color="C0", label="smoothed path")
@@ -59,15 +56,14 @@ def plot_top_view(res, path=None):
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    return save(fig, path)
+    return fig
 
 
-def plot_height(res, path=None):
+def plot_height(res):
     """Height z(t) with its 1-sigma band, stances shaded.
 
     Args:
         res: a :class:`~phonenav.track.TrackResult`.
-        path: save the figure here when given.
     """
     fig, ax = plt.subplots(figsize=(9, 3.5))
     shade_rests(ax, _spans(res), label="stance / rest")
@@ -78,15 +74,14 @@ def plot_height(res, path=None):
     ax.set_title("height profile" + (" (level-floor aid on)" if res.level_floor else ""))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return save(fig, path)
+    return fig
 
 
-def plot_speed(res, path=None):
+def plot_speed(res):
     """Speed |v| with the stances shaded.
 
     Args:
         res: a :class:`~phonenav.track.TrackResult`.
-        path: save the figure here when given.
     """
     fig, ax = plt.subplots(figsize=(9, 3.5))
     shade_rests(ax, _spans(res), label="stance / rest")
@@ -95,22 +90,21 @@ def plot_speed(res, path=None):
     ax.set_ylabel("speed (m/s)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return save(fig, path)
+    return fig
 
 
-def plot_statistic(res, path=None):
+def plot_statistic(res):
     """The stance detector's statistic (log scale) with its threshold (foot only).
 
     Args:
         res: a :class:`~phonenav.track.TrackResult` with a ``statistic``.
-        path: save the figure here when given.
     """
     st = res.statistic
     fig, ax = plt.subplots(figsize=(9, 3.5))
     if st is None:
         ax.text(0.5, 0.5, "no stance statistic (hand/table: phone rest detector)", ha="center",
                 transform=ax.transAxes)
-        return save(fig, path)
+        return fig
     shade_rests(ax, _spans(res), label="stance")
     if st.detector == "speed":
         ax.semilogy(res.t, np.maximum(st.T, 1e-5), lw=0.6, label="speed bound of the foot")
@@ -125,15 +119,14 @@ def plot_statistic(res, path=None):
     ax.set_xlabel("t (s)")
     ax.grid(True, alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return save(fig, path)
+    return fig
 
 
-def plot_innovations(res, path=None):
+def plot_innovations(res):
     """ZUPT innovations per axis (m/s) with their +-1-sigma.
 
     Args:
         res: a :class:`~phonenav.track.TrackResult` (its ``solution``).
-        path: save the figure here when given.
     """
     sol = res.solution
     fig, axs = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
@@ -146,7 +139,7 @@ def plot_innovations(res, path=None):
         ax.grid(True, alpha=0.3)
     axs[0].set_title("ZUPT innovations and 1-sigma")
     axs[-1].set_xlabel("t (s)")
-    return save(fig, path)
+    return fig
 
 
 CAPTIONS = {
@@ -159,17 +152,12 @@ CAPTIONS = {
 }
 
 
-def write_figures(res, folder: str) -> list[str]:
-    """All five figures as PNG files in ``folder``; returns their paths (captions: :data:`CAPTIONS`).
+def figures(res) -> dict:
+    """The five figures by file name (``top_view.png``, ...; captions: :data:`CAPTIONS` by stem).
 
     Args:
         res: a :class:`~phonenav.track.TrackResult`.
-        folder: output folder (made if missing).
     """
-    out = []
-    for name, fn in (("top_view", plot_top_view), ("height", plot_height), ("speed", plot_speed),
-                     ("statistic", plot_statistic), ("innovations", plot_innovations)):
-        p = os.path.join(folder, f"{name}.png")
-        plt.close(fn(res, p))
-        out.append(p)
-    return out
+    return {f"{name}.png": fn(res) for name, fn in (
+        ("top_view", plot_top_view), ("height", plot_height), ("speed", plot_speed),
+        ("statistic", plot_statistic), ("innovations", plot_innovations))}

@@ -9,6 +9,7 @@ can return the same :class:`RestResult`.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from .handheld import TREMOR_BAND_RATIO, TREMOR_VARIANCE_RATIO, Tremor
 from .noise import NoiseLevels, adapt_profile, noise_from_data, noise_from_profile, scaled
 from .impacts import IMPACT_G, IMPACT_MERGE_S, IMPACT_REACH_S, clipped_samples, find_impacts
 from .post import JOLT_MAX_S, SLOW_MOVE_S, STILL_EVIDENCE_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
+
+if TYPE_CHECKING:
+    from ..sensors import SensorProfile
 
 
 @dataclass(frozen=True)
@@ -133,7 +137,7 @@ class RestResult:
     impacts: tuple = ()
     noise: NoiseLevels | None = None
     noise_data: NoiseLevels | None = None
-    profile: object = None
+    profile: SensorProfile | None = None
     velocity_check: bool = True
     notices: tuple = ()
 
