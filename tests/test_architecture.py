@@ -69,3 +69,13 @@ def test_the_layer_drawing_is_the_contract_and_covers_every_module():
     in_layers = set().union(*(_layer_names(layer) for layer in _contract()))
     assert in_layers == _top_level(), (f"in no layer: {sorted(_top_level() - in_layers)}; "
                                        f"not a module: {sorted(in_layers - _top_level())}")
+
+
+def test_the_sources_cite_nothing_outside_the_repository():
+    """The package, its docs and the fixture generator stand alone: no design notes or data folders
+    that a clone does not have."""
+    outside = re.compile(r"DESIGN\.md|FORMATS\.md|SEED-GUIDE|\.\./shared|/work/shared")
+    files = [*SRC.rglob("*.py"), ROOT / "README.md", ROOT / "ARCHITECTURE.md", ROOT / "tests" / "fixtures" / "make_fixtures.py"]
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in files
+            for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if outside.search(line)]
+    assert not hits, f"references outside the repository: {hits}"

@@ -4,8 +4,12 @@ Conventions (the one place they are written down):
 
 - SI units inside: m, s, m/s^2, rad, rad/s. Other units are converted at the edges
   (readers, presets, the CLI).
-- The navigation frame n is local ENU: x east, y north, z up. Flat, non-rotating earth
-  (i = e = n) unless earth rate is asked for explicitly in :mod:`phonenav.strapdown`.
+- The navigation frame n is **the level frame**: z up (against gravity), x and y horizontal
+  with an arbitrary heading. There is no magnetometer, so x and y are not east and north: the
+  measuring chain fixes x along the phone's right at the first rest, levelled, and y = z cross x
+  (:data:`phonenav.measure.FRAME`); a simulation puts its truth in a level frame of its own.
+  Flat, non-rotating earth (i = e = n) unless earth rate is asked for explicitly in
+  :mod:`phonenav.strapdown`, which then needs the heading (x east, y north: a simulation's).
 - The body frame b (the seed's platform frame p) is the phone's sensor frame as Android
   defines it: x right, y up along the screen, z out of the screen.
 - Specific force ``f = a - g`` with ``g_n = [0, 0, -g]`` and ``g = 9.81 m/s^2`` by default:
@@ -75,7 +79,7 @@ EULER_RATE_MIN_COS = 1e-3
 
 
 def gravity_n(g: float = GRAVITY) -> np.ndarray:
-    """Gravity vector in the ENU n frame, ``[0, 0, -g]`` (m/s^2).
+    """Gravity vector in the level frame n, ``[0, 0, -g]`` (m/s^2).
 
     Args:
         g: local gravity magnitude, m/s^2 (the physics parameter, not the unit g0).

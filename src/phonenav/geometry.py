@@ -5,7 +5,7 @@ their JOINT covariance ``C`` (3K x 3K, from the smoother's cross-covariances). C
 recording are strongly correlated (they share the drift of everything before them), so every
 sigma here is propagated through the full ``C``, never through the diagonal blocks alone.
 
-Shapes (the measuring protocol, see DESIGN.md):
+Shapes (the measuring protocol; the registry is :mod:`phonenav.shapes`):
 
 - ``rectangle``: 5 rests A, B, C, D, A. A generalised-least-squares (GLS) fit of a rectangle
   ``P_i = O + R_nr [L u_i, W v_i, 0]`` (origin O, orientation R_nr in SO(3), so the plane is

@@ -9,8 +9,8 @@ covariance ZUPTs cannot observe (:func:`phonenav.geometry.sensor_error_covarianc
 placement sigma -> the shape's fit (:func:`phonenav.geometry.measure_corners`).
 
 All policy numbers live in a frozen :class:`MeasureConfig`; every warning is a
-:class:`~phonenav.data.Notice` with a stable code. n frame: x = the phone's right (levelled) at
-the first rest, z up, y = z x x (there is no magnetometer, so no east or north).
+:class:`~phonenav.data.Notice` with a stable code. The level frame n (:mod:`phonenav.frames`): x = the phone's right
+(levelled) at the first rest, z up, y = z x x (there is no magnetometer, so no east or north).
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ if TYPE_CHECKING:
     from .sensors import SensorProfile
     from .uncertainty import CornerErrors, OffsetPosterior
 
-#: The n frame in words, for JSON, tables and plots.
+#: The level frame n (:mod:`phonenav.frames`) as the chain fixes its heading, in words, for JSON,
+#: tables and plots.
 FRAME = "x = the phone's right at the first rest (levelled), z up, y = z cross x (no magnetometer: not east/north)"
 
 

@@ -1,13 +1,14 @@
 """Strapdown mechanisation: the navigation equations integrated from IMU samples (seed ch. 4, 5.4).
 
-Model (flat earth, n = local ENU, conventions of :mod:`phonenav.frames`)::
+Model (flat earth, n = the level frame of :mod:`phonenav.frames`)::
 
     dp/dt = v
     dv/dt = R f + g_n                      g_n = [0, 0, -g]
     dR/dt = R S(w)                         R = R_nb, w = w_nb^b (gyro)
 
 With ``latitude`` (rad) given, the n frame is fixed to a flat earth that spins at ``Omega``
-about its axis: ``w_ie^n = Omega [0, cos(lat), sin(lat)]``. The gyro
+about its axis: ``w_ie^n = Omega [0, cos(lat), sin(lat)]``, which takes n's heading as known
+(x east, y north: a simulation's truth; no recording without a magnetometer gives it). The gyro
 then reads ``w_ib^b = w_nb^b + R^T w_ie^n`` and the equations become::
 
     dR/dt = R S(w_ib^b) - S(w_ie^n) R
@@ -57,7 +58,7 @@ stencil's third divided difference is this many times larger (a kink in the inpu
 
 
 def earth_rate_n(latitude: float) -> np.ndarray:
-    """Earth rate in the ENU n frame at ``latitude``: ``Omega [0, cos lat, sin lat]``, rad/s.
+    """Earth rate in the level frame n with x east, y north at ``latitude``: ``Omega [0, cos lat, sin lat]``, rad/s.
 
     Args:
         latitude: geodetic latitude, rad.

@@ -2,7 +2,8 @@
 
 Reads the recording (folder, .zip or CSV; format detected), finds the rests, runs the
 filter and smoother and fits the shape (:func:`phonenav.measure.measure`); prints a summary,
-optionally writes the ``measure`` JSON (DESIGN.md) and an HTML report.
+optionally writes the ``measure`` JSON (its schema: ``data_files/schema/measure.json``) and an HTML
+report.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ reference error model and Van Loan discretisation), :mod:`~phonenav.eskf.initial
 their arguments in :mod:`~phonenav.eskf.bundles`), :mod:`~phonenav.eskf.config` and
 :func:`~phonenav.eskf.filter.run_filter`.
 
-Nominal state: ``R_nb`` (quaternion ``[x,y,z,w]``), ``v``, ``p`` in n (ENU), accelerometer bias
+Nominal state: ``R_nb`` (quaternion ``[x,y,z,w]``), ``v``, ``p`` in the level frame n (:mod:`phonenav.frames`), accelerometer bias
 ``b_a`` and gyro bias ``b_g`` (body, SI). Sensor model: ``f~ = f + b_a + n_a``,
 ``w~ = w + b_g + n_g``; the mechanisation (:func:`phonenav.strapdown.nav_step`) integrates
 ``f^ = f~ - b_a^``, ``w^ = w~ - b_g^``. Errors are *true minus estimate* (Hallingstad):
@@ -72,7 +72,7 @@ Measurements (``dz = z - h(nominal) = h' dx + w``):
   accelerometer white noise is in the process model, exactly as the mechanisation integrates it: the trapezoidal rule weighs both end samples of an interval of ``m`` samples
   by ``dt/2``, so the velocity increment has variance ``(m - 1/2) q_a^2 dt`` (used), and the
   end sample shared by two intervals is what a "white ZUPT noise ``q_a^2/(4 fs)``" would
-  double count (measured: it made the normalised innovations 0.91 instead of 0.97).
+  count a second time (its predicted innovation variance would be too large).
   ``floor = 0.01 q_a^2/(4 fs)`` only keeps ``P_vv`` positive definite.
 - ZARU, ``w = 0``: ``dz = w~_k - b_g^ = db_g + n_g``, ``h = e_bg``; one gyro sample,
   ``sigma^2 = q_g^2 fs`` (white noise incl. quantisation at the sample rate).

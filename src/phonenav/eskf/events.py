@@ -26,10 +26,9 @@ is put at the impact instead of being spread over the move. Measured against the
 walks' true integration error (``benchmarks/study_track.py strikes``, 32 strikes per rate, the
 vertical): the modelled sigma is 0.83x the true RMS over a heel strike at 100 Hz, 1.16x at
 200 Hz, 1.3x at 400 Hz, and 0.85-1.0x over a swing without impact (1.1 vs 1.3 mm/s at 100 Hz).
-With ``d`` alone (no ``u``) the hand-held box study (``--artefact tremor=0.3..1mm
---artefact drift=1mm``) measured 2.46 instead of 2.26 mm median side error: the tremor's
-resolved curvature summed as white noise; with the fourth difference ``u`` alone the
-scale-error Jacobian test (``tests/test_cli_measure.py``) missed the filter by 50 % instead of 37-40 %.
+Both bounds are needed: ``d`` alone counts a hand's tremor, which the samples resolve, as white
+noise (the hand-held box's sides come out worse); ``u`` alone exceeds ``d`` from a quarter of the
+sample rate up and overstates the error there.
 
 **Impacts** (the phone set down with a clack). A ~5 ms impact of ~10-20 g is clipped at the
 accelerometer's range and, at 100-400 Hz, barely sampled: the velocity change it causes is

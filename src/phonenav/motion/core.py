@@ -29,7 +29,7 @@ class Truth:
 
     Attributes:
         t: (N,) time, s.
-        p: (N, 3) position of the phone in n (ENU), m.
+        p: (N, 3) position of the phone in the level frame n, m.
         v: (N, 3) velocity in n, m/s.
         a: (N, 3) acceleration in n, m/s^2 (kinematic, gravity not included).
         R: (N, 3, 3) attitude ``R_nb``.
@@ -343,7 +343,7 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
             ``A bump(u) cos(2 pi wobble_cycles u + wobble_phase)`` during each move, zero at rests.
         bulge: (3,) or (K-1, 3) m; mid-move offset of the path from the straight line, scene frame.
         tilt: (roll, pitch) rad of the table: the scene (waypoints, bulges, phone) is rotated by
-            ``R_tilt = euler_to_dcm([roll, pitch, 0])`` about waypoint 0; n stays level ENU.
+            ``R_tilt = euler_to_dcm([roll, pitch, 0])`` about waypoint 0; n stays the level frame.
         initial_attitude: 321 Euler angles (rad) of the phone on the table at waypoint 0
             (default screen up, body axes = table axes).
         lever_arm: (3,) m, body frame: from the phone's point that touches each waypoint (say a
@@ -357,7 +357,7 @@ def scenario(waypoints, move_durations=2.0, rest_durations=2.0, profile="minjerk
         style: a :class:`~phonenav.motion.styles.MoveStyle` (None: the default move, see :class:`Motion`).
 
     Returns:
-        The motion, in n (level ENU).
+        The motion, in the level frame n.
     """
     W = np.asarray(waypoints, dtype=float)
     if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2:

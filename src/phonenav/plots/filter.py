@@ -36,8 +36,8 @@ def plot_path(solutions: dict, truth=None, title="Estimated vs true path (top vi
     for label, sol in solutions.items():
         (ln,) = ax.plot(sol.p[:, 0], sol.p[:, 1], lw=1, label=label)
         ax.plot(sol.corners[:, 0], sol.corners[:, 1], "o", color=ln.get_color(), ms=4)
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend()

@@ -11,7 +11,7 @@ import numpy as np
 
 from .common import shade_rests
 
-AXES = ("x (east)", "y (north)", "z (up)")
+AXES = ("x", "y", "z (up)")
 COLORS = ("tab:red", "tab:green", "tab:blue")
 METHOD_STYLE = {"euler": ("tab:orange", "--", "forward Euler (seed)"),
                 "high": ("tab:purple", "-", "RK4, cubic inputs (order 4)")}
@@ -38,8 +38,8 @@ def fig_5_1_path(truth):
         if np.linalg.norm(d) > 1e-3:
             ax.annotate("", truth.p[i, :2] + 0.02 * d / np.linalg.norm(d), truth.p[i, :2],
                         arrowprops=dict(arrowstyle="->", color="tab:blue"))
-    ax.set_xlabel("$p_x$ east (m)")
-    ax.set_ylabel("$p_y$ north (m)")
+    ax.set_xlabel("$p_x$ (m)")
+    ax.set_ylabel("$p_y$ (m)")
     ax.set_title("Fig. 5.1  Trajectory generator: one loop of the 0.3 m square")
     ax.set_aspect("equal")
     ax.margins(0.15)
@@ -51,7 +51,7 @@ def fig_5_1_path(truth):
 def _x_axis(truth, y, ylabel, title):
     fig, ax = plt.subplots(dpi=110, figsize=(8, 3.8))
     shade_rests(ax, truth.rests, color="0.9")
-    ax.plot(truth.t, y, color="tab:red", lw=1.5, label="x (east)")
+    ax.plot(truth.t, y, color="tab:red", lw=1.5, label="x")
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -208,8 +208,8 @@ def fig_nav_run(k, truth, sols, noise_free=None, profile="seed2012"):
     for m, s in sols.items():
         c, ls, lab = METHOD_STYLE[m]
         ax.plot(s.p[:, 0], s.p[:, 1], color=c, ls=ls, lw=1.2, label=lab)
-    ax.set_xlabel("$p_x$ east (m)")
-    ax.set_ylabel("$p_y$ north (m)")
+    ax.set_xlabel("$p_x$ (m)")
+    ax.set_ylabel("$p_y$ (m)")
     ax.set_title("(a) horizontal path")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
