@@ -9,6 +9,7 @@ Accuracy: seeded realistic boxes (0.1-0.6 m sides), side errors for covariance s
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import tempfile
@@ -72,7 +73,7 @@ def _timed(path: str):
     best = {}
     for _ in range(2):
         sol = run_filter(d, rests, prof, FilterConfig())
-        for k, v in sol.meta["timing"].items():
+        for k, v in dataclasses.asdict(sol.diagnostics.timing).items():
             best[k] = min(best.get(k, np.inf), v)
     return best, len(d)
 

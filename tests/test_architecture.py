@@ -79,3 +79,4 @@ def test_the_sources_cite_nothing_outside_the_repository():
     hits = [f"{p.relative_to(ROOT)}:{i}" for p in files
             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if outside.search(line)]
     assert not hits, f"references outside the repository: {hits}"
+

@@ -145,8 +145,8 @@ def test_kernel_F_is_the_reference_error_model(attitude, bias_model):
     # the series' truncation: |expm(FT) - series| <= |FT|^4 / 4! e^|FT| (exact if F^4 = 0)
     a = np.linalg.norm(FT, 2)
     assert np.linalg.norm(Phi - Phi_ref, 2) <= a**4 / 24 * np.exp(a) + 1e-12
-    P0 = sol.meta["P0"]
-    P1 = sol.meta["epoch_P_filter"][1]
+    P0 = sol.diagnostics.P0
+    P1 = sol.diagnostics.epoch_P_filter[1]
     trap = np.ones(15)
     trap[3:6] = 1 - 0.5 / (n - 1)  # the trapezoidal end-sample weighting of the white accel noise
     Qd_ref = np.diag(np.sqrt(trap)) @ Qd_ref @ np.diag(np.sqrt(trap))
@@ -222,11 +222,11 @@ def test_covariance_stays_spd_over_one_hour(static_phone):
     rests = [(i, i + 200) for i in range(0, len(d) - 200, 1000)]  # 2 s rest every 10 s
     cfg = FilterConfig(cov_step=50, rest_step=50)
     sol = run_filter(d, rests, PROF, cfg, smooth=True, store_covariances=True)
-    P = sol.meta["epoch_P_filter"]
+    P = sol.diagnostics.epoch_P_filter
     assert P.shape[0] == sol.epoch_index.size
     ev = np.linalg.eigvalsh(P)
     assert np.all(ev[:, 0] > 0)
-    Pf = sol.meta["P_final"]
+    Pf = sol.diagnostics.P_final
     assert np.max(np.abs(Pf - Pf.T)) <= 1e-14 * np.max(np.abs(Pf))
     assert np.all(np.linalg.eigvalsh(sol.corner_state_cov)[:, 0] > 0)
     # the estimate stays consistent over the hour: true position 0

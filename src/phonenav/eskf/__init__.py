@@ -110,7 +110,8 @@ pass), never per sample: 1e6 samples take ~630 MB peak, filter and smoother ~1e6
 """
 
 
-from .config import MODES, REST_UPDATES, FilterConfig, Solution
+from .config import MODES, REST_UPDATES, FilterConfig
+from .solution import FilterDiagnostics, FilterTiming, Solution
 from .filter import ZUPT_FLOOR, run_filter
 from .model import ATTITUDE_FRAMES, BIAS_MODELS, DISCRETIZATIONS, discretize, error_model
 from .noise import bias_driving_density, bias_initial_sigma, unmodelled_density, white_density
@@ -119,7 +120,7 @@ from .state import IBA, IBG, IE, IP, IV, NW, NX, EpochFlag, Mode
 
 __all__ = [
     "ATTITUDE_FRAMES", "BIAS_MODELS", "DISCRETIZATIONS", "IBA", "IBG", "IE", "IP", "IV", "MODES", "NW",
-    "NX", "REST_UPDATES", "ZUPT_FLOOR", "EpochFlag", "FilterConfig", "FilterDivergedError", "Mode", "Solution",
+    "NX", "REST_UPDATES", "ZUPT_FLOOR", "EpochFlag", "FilterConfig", "FilterDiagnostics", "FilterTiming", "FilterDivergedError", "Mode", "Solution",
     "bias_driving_density", "bias_initial_sigma", "discretize", "error_model", "run_filter",
     "unmodelled_density", "white_density",
 ]

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..frames import GRAVITY, quat_to_dcm
+from ..frames import GRAVITY
 from .model import ATTITUDE_FRAMES, BIAS_MODELS, DISCRETIZATIONS
-from .state import NX
 
 MODES = ("feedback", "linearized", "extended")
 REST_UPDATES = ("all", "start")
@@ -121,92 +120,3 @@ class FilterConfig:
             v = getattr(self, name)
             if v is not None and not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"FilterConfig.{name} must be a finite number >= 0, got {v!r}")
-
-
-@dataclass
-class Solution:
-    """Filter + smoother output. Arrays are per sample (N) unless said otherwise.
-
-    ``p, v, q, ba, bg`` are smoothed (the forward filter's when ``smooth=False``).
-
-    Attributes:
-        t: (N,) time, s.
-        p: (N,3) position in n, m.
-        v: (N,3) velocity in n, m/s.
-        q: (N,4) ``R_nb`` quaternions ``[x, y, z, w]``.
-        ba: (N,3) accelerometer bias estimate, m/s^2.
-        bg: (N,3) gyro bias estimate, rad/s.
-        std_p, std_v, std_att, std_ba, std_bg: (N,3) their 1-sigma (float32; attitude in the
-            filter's attitude frame, rad).
-        p_filter, v_filter: (N,3) forward filter's position and velocity.
-        rests: (K,2) the rests used, ``[i_start, i_end)``, sorted.
-        corner_index: (K,) middle sample of each rest.
-        corners: (K,3) positions there, m.
-        corner_cov: (3K,3K) their joint covariance, m^2 (None if K > ``max_joint_corners``).
-        corner_state_cov: (K,15,15) the full smoothed covariance at the corner epochs (the
-            forward filter's when not smoothed).
-        corners_filter: (K,3) the forward filter's corners, m.
-        corner_cov_filter: (K,3,3) their marginal covariances, m^2.
-        zupt_t: (M,) time of each ZUPT epoch, s.
-        zupt_innovations: (M,3) ZUPT innovations, m/s.
-        zupt_std: (M,3) their predicted 1-sigma, m/s.
-        epoch_index: (E,) sample index of each covariance epoch.
-        epoch_std_filter: (E,15) forward filter's error-state 1-sigma per epoch.
-        epoch_std_smoothed: (E,15) smoothed 1-sigma per epoch (None when not smoothed).
-        chain: (K,15,15) smoother gain products between consecutive corners (None when not
-            smoothed), see :meth:`rest_cross_cov`.
-        meta: config, noise numbers, per-rest ZUPT sigma, counts of impacts and bridged spans,
-            timings, ``P0``, ``R0``, ``P_final`` (and ``epoch_P_filter`` when asked for).
-    """
-
-    t: np.ndarray
-    p: np.ndarray
-    v: np.ndarray
-    q: np.ndarray
-    ba: np.ndarray
-    bg: np.ndarray
-    std_p: np.ndarray
-    std_v: np.ndarray
-    std_att: np.ndarray
-    std_ba: np.ndarray
-    std_bg: np.ndarray
-    p_filter: np.ndarray
-    v_filter: np.ndarray
-    rests: np.ndarray
-    corner_index: np.ndarray
-    corners: np.ndarray
-    corner_cov: np.ndarray | None
-    corner_state_cov: np.ndarray
-    corners_filter: np.ndarray
-    corner_cov_filter: np.ndarray  # (K, 3, 3)
-    zupt_t: np.ndarray
-    zupt_innovations: np.ndarray
-    zupt_std: np.ndarray
-    epoch_index: np.ndarray
-    epoch_std_filter: np.ndarray
-    epoch_std_smoothed: np.ndarray | None
-    chain: np.ndarray | None = None
-    meta: dict = field(default_factory=dict)
-
-    @property
-    def R(self) -> np.ndarray:
-        """(N,3,3) ``R_nb``."""
-        return quat_to_dcm(self.q)
-
-    def rest_cross_cov(self, i: int, j: int) -> np.ndarray:
-        """Smoothed 15x15 ``Cov(dx at rest i, dx at rest j)`` (middle samples), ``Cov(x_i, x_j)``.
-
-        Args:
-            i: first rest (index into ``corner_index``).
-            j: second rest.
-        """
-        if self.chain is None:
-            raise ValueError("cross-covariances need the smoother (smooth=True)")
-        if i == j:
-            return self.corner_state_cov[i].copy()
-        lo, hi = min(i, j), max(i, j)
-        A = np.eye(NX)
-        for m in range(lo, hi):
-            A = A @ self.chain[m]
-        C = A @ self.corner_state_cov[hi]
-        return C if i < j else C.T

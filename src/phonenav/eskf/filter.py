@@ -9,7 +9,8 @@ import numpy as np
 
 from ..data import ImuData
 from .bundles import EpochStore, Inputs, KernelModel, Measurements, Nominal, Schedule, Smoothed, Trajectory
-from .config import MODES, FilterConfig, Solution
+from .config import MODES, FilterConfig
+from .solution import FilterDiagnostics, FilterTiming, Solution
 from .forward import forward
 from .initial import initial_state
 from .linalg import packed_diagonal, unpack
@@ -199,7 +200,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         aiding: list of ``(sample_index, H (m,15), y (m,), R (m,m))``: ``y = H s + w`` with
             ``s = [p, v, 0, b_a, b_g]``; the filter uses ``y - H s~ = H dx + w``.
         store_covariances: keep the forward filter's (E,15,15) covariance at every epoch in
-            ``meta["epoch_P_filter"]`` (memory: 1.8 kB per epoch).
+            ``diagnostics.epoch_P_filter`` (memory: 1.8 kB per epoch).
         zupt_sigma: per rest, aligned with ``rests``, the 1-sigma of the phone's true velocity
             during that rest, m/s (hand tremor; ``RestResult.zupt_sigma``), or a (m,) array of
             one sigma per sample of the rest (a foot's stance-motion model); None entries (or
@@ -348,17 +349,14 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         corner_cov=corner_cov, corner_state_cov=Pc, corners_filter=corners_f, corner_cov_filter=cov_f,
         zupt_t=t[ep_idx[zsel]], zupt_innovations=ep_innov[zsel], zupt_std=np.sqrt(ep_ivar[zsel]),
         epoch_index=ep_idx, epoch_std_filter=ep_sd_f, epoch_std_smoothed=ep_sd_s, chain=chain,
-        meta={"config": cfg, "n_epochs": int(E), "smoothed": bool(smooth),
-              "sigma_zupt": sig_zupt, "zupt_sigma_per_rest": np.sqrt(np.array([float(np.max(x[1], initial=0.0)) if isinstance(x, tuple) else x
-                                                          for x in rest_sig]) ** 2 + zupt_floor_var),
-              "n_impacts": int(np.count_nonzero(schedule.noise_index >= 0)),
-              "n_bridged": int(np.count_nonzero(ep_flag & BRIDGED)), "sigma_zaru": math.sqrt(meas.zaru_var[0]),
-              "q_accel": qa, "q_gyro": qg, "q_bias_accel": noise.accel_bias_drive,
-              "q_bias_gyro": noise.gyro_bias_drive,
-              "k_unmodelled": math.sqrt(noise.unmodelled2), "P0": init.P, "R0": R0,
-              "attitude_std_frame": cfg.attitude,
-              "timing": {"filter_s": t_filter, "smoother_s": t_smooth,
-                         "filter_cpu_s": c_filter, "smoother_cpu_s": c_smooth},
-              **extra,
-              "initialised_at_rest": bool(len(rp) and rp[0, 0] <= 1)},
+        diagnostics=FilterDiagnostics(
+            config=cfg, n_epochs=int(E), smoothed=bool(smooth), sigma_zupt=sig_zupt,
+            zupt_sigma_per_rest=np.sqrt(np.array([float(np.max(x[1], initial=0.0)) if isinstance(x, tuple) else x
+                                                  for x in rest_sig]) ** 2 + zupt_floor_var),
+            n_impacts=int(np.count_nonzero(schedule.noise_index >= 0)),
+            n_bridged=int(np.count_nonzero(ep_flag & BRIDGED)), sigma_zaru=math.sqrt(meas.zaru_var[0]),
+            q_accel=qa, q_gyro=qg, q_bias_accel=noise.accel_bias_drive, q_bias_gyro=noise.gyro_bias_drive,
+            k_unmodelled=math.sqrt(noise.unmodelled2), P0=init.P, R0=R0, attitude_std_frame=cfg.attitude,
+            timing=FilterTiming(filter_s=t_filter, smoother_s=t_smooth, filter_cpu_s=c_filter, smoother_cpu_s=c_smooth),
+            initialised_at_rest=bool(len(rp) and rp[0, 0] <= 1), **extra),
     )
