@@ -19,7 +19,14 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class FilterTiming:
-    """Wall-clock and CPU seconds of the forward filter and of the smoother."""
+    """Wall-clock and CPU seconds of the forward filter and of the smoother.
+
+    Attributes:
+        filter_s: the forward filter's wall-clock time, s.
+        smoother_s: the smoother's (and the output's) wall-clock time, s.
+        filter_cpu_s: the forward filter's CPU time, s.
+        smoother_cpu_s: the smoother's CPU time, s.
+    """
 
     filter_s: float
     smoother_s: float
