@@ -158,7 +158,9 @@ def height() -> None:
 @contextlib.contextmanager
 def _fixed_stances(imu, cfg):
     """Keep ``track``'s stances at the ones found on ``imu`` (transformed copies keep them)."""
-    import phonenav.track as tr
+    import importlib
+
+    tr = importlib.import_module("phonenav.track")  # the module (phonenav.track is the function)
 
     orig = tr._foot_rests
     found = orig(imu, cfg)

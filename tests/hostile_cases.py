@@ -225,8 +225,8 @@ def option_cases(rec: dict, tmp: str, rng: np.random.Generator) -> list[tuple[li
 OUTPUTS = {
     "measure": (["measure", "{rec}", "--shape", "box"], ["--json", "--report"]),
     "track": (["track", "{rec}", "--mount", "foot"], ["--json", "--csv", "--report"]),
-    "characterize": (["characterize", "{rec}"], ["--json", "--profile", "--report"]),
-    "calibrate": (["calibrate", "{cal}"], ["--json", "--profile", "--corrected"]),
+    "characterize": (["characterize", "{rec}"], ["--json", "--profile-out", "--report"]),
+    "calibrate": (["calibrate", "{cal}"], ["--json", "--profile-out", "--corrected"]),
     "simulate": (["simulate"], ["OUT", "--truth"]),
     "record": (["record", "--phyphox", "127.0.0.1:9"], ["--out", "--json"]),
     "phyphox-experiment": (["phyphox-experiment"], ["OUT", "--html"]),

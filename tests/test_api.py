@@ -10,7 +10,7 @@ import phonenav
 from phonenav.cli.main import main
 
 PUBLIC = ("read_recording", "ImuData", "SensorProfile", "preset", "simulate", "detect_rests", "run_filter",
-          "measure", "MeasureConfig", "MeasureResult", "characterize", "calibrate", "StudyConfig", "run_study")
+          "measure", "MeasureConfig", "MeasureResult", "characterize", "calibrate", "StudyConfig", "run_study", "track", "TrackResult")
 
 
 def test_public_names_are_the_functions_even_after_their_modules_load():
@@ -20,7 +20,7 @@ def test_public_names_are_the_functions_even_after_their_modules_load():
     for name in PUBLIC:
         assert name in phonenav.__all__ and getattr(phonenav, name) is not None, name
     assert callable(phonenav.measure) and phonenav.measure.__module__ == "phonenav.measure"
-    assert callable(phonenav.characterize) and phonenav.characterize.__module__.startswith("phonenav.characterize")
+    assert callable(phonenav.characterize) and phonenav.characterize.__module__ == "phonenav.api"
     with pytest.raises(AttributeError):
         phonenav.no_such_name  # noqa: B018
 
@@ -51,3 +51,34 @@ def test_config_refuses_non_physical_options():
         phonenav.MeasureConfig(placement_sigma=-0.001)
     with pytest.raises(ValueError, match="unknown shape"):
         phonenav.MeasureConfig(shape="sphere")
+
+
+def test_characterize_calibrate_and_track_take_a_path(tmp_path):
+    import os
+    import pathlib
+
+    import phonenav
+    from phonenav.cli.main import main
+
+    still, poses, walk = tmp_path / "still.zip", tmp_path / "poses.zip", tmp_path / "walk.csv"
+    assert main(["simulate", "--still", "2", str(still)]) == 0
+    assert main(["simulate", "--poses", "12", str(poses)]) == 0
+    assert main(["simulate", "--walk", "6", str(walk)]) == 0
+    c = phonenav.characterize(os.fsencode(still))  # bytes
+    assert isinstance(c, phonenav.Characterization) and c.gyro_kind in ("raw", None)
+    d = c.to_dict()
+    assert json.loads(c.to_json()) == json.loads(json.dumps(d)) and c.to_json_dict() == d
+    assert "accel_noise_density_mps2_rthz" in repr(c) or "accel_bias_mps2" in repr(c)
+    cal = phonenav.calibrate(pathlib.Path(poses))  # PathLike
+    assert isinstance(cal, phonenav.Calibration) and cal.n_poses == 12
+    assert cal.to_dict()["n_poses"] == 12 and "n_poses=12" in repr(cal)
+    t = phonenav.track(str(walk), mount="foot")
+    truth = json.load(open(tmp_path / "walk.truth.json"))
+    assert isinstance(t, phonenav.TrackResult)
+    assert abs(t.distance_m - truth["distance_m"]) < 0.05 * truth["distance_m"]
+    assert f"distance_m={t.distance_m:.4g}" in repr(t) and t.to_dict()["distance_m"] == t.distance_m
+    import phonenav.track  # noqa: F401  (the submodule import must not replace the function)
+
+    assert callable(phonenav.track) and phonenav.track.__module__ == "phonenav.api"
+    for name in ("find_rests", "RestResult", "FilterConfig", "Solution", "TrackConfig"):
+        assert getattr(phonenav, name).__name__ == name

@@ -140,7 +140,7 @@ def test_calibrate_cli(tmp_path, capsys):
     rec = tmp_path / "six.csv"
     write_recording(str(rec), _poses(5, FACES, s, b, bg))
     cj, pj, cor = tmp_path / "cal.json", tmp_path / "prof.json", tmp_path / "fixed.csv"
-    rc = main(["calibrate", str(rec), "--g", str(G), "--json", str(cj), "--profile", str(pj), "--corrected", str(cor)])
+    rc = main(["calibrate", str(rec), "--g", str(G), "--json", str(cj), "--profile-out", str(pj), "--corrected", str(cor)])
     assert rc == 0
     cal = Calibration.from_dict(json.loads(cj.read_text()))
     assert np.allclose(cal.accel_bias, b, atol=2e-3)
@@ -283,7 +283,7 @@ def test_characterize_cli_shows_both_figures_where_cleaning_changed_them(tmp_pat
     p = tmp_path / "nexus.csv"
     write_recording(str(p), imu)
     out, prof = tmp_path / "n.json", tmp_path / "p.json"
-    assert main(["characterize", str(p), "--g", str(G), "--json", str(out), "--profile", str(prof)]) == 0
+    assert main(["characterize", str(p), "--g", str(G), "--json", str(out), "--profile-out", str(prof)]) == 0
     text = capsys.readouterr().out
     lines = text.splitlines()
     k = next(i for i, ln in enumerate(lines) if ln.strip().startswith("noise density (deg/s/sqrt(Hz))"))

@@ -67,8 +67,8 @@ def test_simulate_truth_onto_its_own_recording_is_refused_before_simulating(tmp_
 
 @pytest.mark.parametrize("argv, match", [
     (["measure", "{rec}", "--shape", "box", "--json", "{d}/rep/index.html", "--report", "{d}/rep"], "writes itself"),
-    (["characterize", "{rec}", "--json", "{d}/p.json", "--profile", "{d}/p.json"], "name the same path"),
-    (["calibrate", "{rec}", "--profile", "{d}/cp.json", "--json", "{d}/cp.json"], "name the same path"),
+    (["characterize", "{rec}", "--json", "{d}/p.json", "--profile-out", "{d}/p.json"], "name the same path"),
+    (["calibrate", "{rec}", "--profile-out", "{d}/cp.json", "--json", "{d}/cp.json"], "name the same path"),
     (["track", "{rec}", "--mount", "foot", "--csv", "{d}/t", "--json", "{d}/t"], "name the same path"),
     (["characterize", "{rec}", "--report", "{d}/r", "--json", "{d}/r/characterization.json"], "writes itself"),
     (["track", "{rec}", "--mount", "foot", "--report", "{d}/r", "--json", "{d}/r"], "name the same path"),

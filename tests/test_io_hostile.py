@@ -344,7 +344,7 @@ def test_output_inside_a_zip_or_folder_input_refused(tmp_path, capsys):
 def test_output_through_a_symlink_to_the_input_refused(rec, tmp_path, capsys):
     link = tmp_path / "alias.json"
     os.symlink(rec, link)
-    cli_refuses(["characterize", str(rec), "--profile", str(link)], capsys, "choose another")
+    cli_refuses(["characterize", str(rec), "--profile-out", str(link)], capsys, "choose another")
     assert rec.read_text().startswith("Time (s)")
 
 

@@ -6,9 +6,12 @@
 
 Conventions (frames, signs, units) are written once, in :mod:`phonenav.frames`; the map of the
 package is ARCHITECTURE.md. The names below are imported on first use, so ``import phonenav``
-stays fast (numba and scipy load only when needed). ``phonenav.measure`` and
-``phonenav.characterize`` are the functions even though modules of the same names exist (import
-those as ``from phonenav.measure import ...`` or ``importlib.import_module``).
+stays fast (numba and scipy load only when needed). ``phonenav.measure``, ``phonenav.characterize``
+and ``phonenav.track`` are the functions even though modules of the same names exist (import
+those as ``from phonenav.measure import ...`` or ``importlib.import_module``). ``measure``,
+``characterize``, ``calibrate`` and ``track`` take an :class:`ImuData` or a path (``str``, ``bytes``
+or ``os.PathLike``); their results have ``to_dict()``, ``to_json()`` (a string) and a ``repr``
+with the numbers.
 """
 
 from __future__ import annotations
@@ -30,14 +33,23 @@ _EXPORTS = {
     "preset": "phonenav.imu",
     "simulate": "phonenav.imu",
     "detect_rests": "phonenav.rests",
+    "find_rests": "phonenav.rests",
+    "RestResult": "phonenav.rests",
     "run_filter": "phonenav.eskf",
+    "FilterConfig": "phonenav.eskf",
+    "Solution": "phonenav.eskf",
     "measure": "phonenav.measure",
     "MeasureConfig": "phonenav.measure",
     "MeasureResult": "phonenav.measure",
     "Shape": "phonenav.shapes",
     "SHAPES": "phonenav.shapes",
-    "characterize": "phonenav.characterize",
-    "calibrate": "phonenav.characterize",
+    "characterize": "phonenav.api",
+    "calibrate": "phonenav.api",
+    "Characterization": "phonenav.characterize",
+    "Calibration": "phonenav.characterize",
+    "track": "phonenav.api",
+    "TrackResult": "phonenav.track",
+    "TrackConfig": "phonenav.track",
     "StudyConfig": "phonenav.accuracy",
     "run_study": "phonenav.accuracy",
     "run_budget": "phonenav.accuracy",
@@ -45,12 +57,12 @@ _EXPORTS = {
 }
 
 #: Public names whose object has another name in its module.
-_ALIASES = {"simulate": "simulate_imu", "calibrate": "calibrate_multiposition"}
+_ALIASES = {"simulate": "simulate_imu"}
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 #: Public functions whose module has the same name: the package attribute stays the function.
-_FUNCTION_OVER_MODULE = ("measure", "characterize")
+_FUNCTION_OVER_MODULE = ("measure", "characterize", "track")
 
 
 class _Package(types.ModuleType):

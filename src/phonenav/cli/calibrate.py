@@ -1,4 +1,4 @@
-"""``phonenav calibrate RECORDING [--json OUT] [--profile OUT] [--corrected OUT]``: multi-position calibration.
+"""``phonenav calibrate RECORDING [--json OUT] [--profile-out OUT] [--corrected OUT]``: multi-position calibration.
 
 The phone rests (>= 2 s each) in 6 or more orientations, e.g. on each face. Estimates the
 accelerometer bias, scale factors (and misalignment when the poses allow) against |g|, and the
@@ -12,7 +12,7 @@ import numpy as np
 
 from ..characterize import AXES, DEG, G0, calibrate_multiposition
 from ..io import read_recording, write_json, write_profile, write_recording
-from .common import add_reader_options, load_profile, protect_outputs, reader_options
+from .common import add_profile_out, add_reader_options, load_profile, protect_outputs, reader_options, say_deprecated
 from .numbers import check_number, gravity_from_args
 
 
@@ -30,7 +30,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("recording", help="phone export: folder, .zip or CSV (format detected)")
     p.add_argument("--json", metavar="OUT", help="write the calibration (correction + sigmas) as JSON")
-    p.add_argument("--profile", metavar="OUT", help="write the calibrated sensor profile (JSON)")
+    add_profile_out(p, "write the calibrated sensor profile (JSON)")
     p.add_argument("--corrected", metavar="OUT", help="write the corrected recording (phonenav format)")
     p.add_argument("--base", default="uncalibrated-phone",
                    help="preset or profile JSON whose noise model the calibrated profile keeps (default: uncalibrated-phone)")
@@ -87,8 +87,9 @@ def run(args) -> int:
     """
     check_number(args.min_rest, "--min-rest", 0.0, 600.0, "s", lo_open=True)
     g, g_sigma = gravity_from_args(args)
-    protect_outputs(args, ("recording", "base"), ("json", "profile", "corrected"), recordings=("corrected",),
-                    folders=())
+    say_deprecated(args, "calibrate")
+    protect_outputs(args, ("recording", "base"), ("json", "profile_out", "corrected"), recordings=("corrected",),
+                    folders=(), kinds={"profile_out": ".json"})
     base = load_profile(args.base, "--base")
     imu = read_recording(args.recording, reader_options(args))
     cal = calibrate_multiposition(imu, g=g, min_rest_s=args.min_rest, model=args.model, g_sigma=g_sigma)
@@ -99,12 +100,12 @@ def run(args) -> int:
 
         block = metadata_block("calibrate", args, inputs=[input_ref("recording", args.recording)],
                                profile=profile_entry(args.base, base),
-                               drop=("recording", "json", "profile", "corrected", "base"))
+                               drop=("recording", "json", "profile_out", "corrected", "base"))
         write_json(args.json, with_metadata(block, cal.to_dict()))
         print(f"\n  wrote {args.json}")
-    if args.profile:
-        write_profile(args.profile, cal.to_profile(base))
-        print(f"  wrote calibrated sensor profile {args.profile} (measure --profile {args.profile} applies the correction)")
+    if args.profile_out:
+        write_profile(args.profile_out, cal.to_profile(base))
+        print(f"  wrote calibrated sensor profile {args.profile_out} (measure --profile {args.profile_out} applies the correction)")
     if args.corrected:
         write_recording(args.corrected, cal.apply(imu), fmt="phonenav")
         print(f"  wrote corrected recording {args.corrected}")

@@ -1,4 +1,4 @@
-"""``phonenav characterize RECORDING [--json OUT] [--report DIR] [--profile OUT]``: a phone lying still.
+"""``phonenav characterize RECORDING [--json OUT] [--report DIR] [--profile-out OUT]``: a phone lying still.
 
 Reads the recording (the uncalibrated gyro file where the export holds two, unless ``--gyro``
 says otherwise), checks that the phone did not move, leaves out the spikes, bias steps and bumps
@@ -16,7 +16,7 @@ from ..characterize import AXES, DEG, G0, characterize, integrated_spread
 from ..data import RecordingError
 from ..io import read_recording, write_json, write_profile
 from ..provenance import with_metadata
-from .common import add_reader_options, load_profile, protect_outputs, reader_options
+from .common import add_profile_out, add_reader_options, load_profile, protect_outputs, reader_options, say_deprecated
 from .numbers import check_number, gravity_from_args
 
 
@@ -35,7 +35,7 @@ def register(subparsers) -> None:
     p.add_argument("recording", help="phone export: folder, .zip or CSV (format detected)")
     p.add_argument("--json", metavar="OUT", help="write the result as JSON")
     p.add_argument("--report", metavar="DIR", help="write figures, the detailed JSON and the profile into DIR")
-    p.add_argument("--profile", metavar="OUT", help="write the measured sensor profile (JSON) here (default: DIR/profile.json with --report)")
+    add_profile_out(p, "write the measured sensor profile (JSON) here (default: DIR/profile.json with --report)")
     p.add_argument("--base", default="smartphone", help="preset name or profile JSON whose values fill the fields not measured (default: smartphone)")
     p.add_argument("--name", help="name of the written profile")
     add_reader_options(p)
@@ -168,7 +168,7 @@ def _metadata(args, base) -> dict:
     from .common import input_ref, metadata_block, profile_entry
 
     return metadata_block("characterize", args, inputs=[input_ref("recording", args.recording)],
-                          profile=profile_entry(args.base, base), drop=("recording", "json", "report", "profile", "base"))
+                          profile=profile_entry(args.base, base), drop=("recording", "json", "report", "profile_out", "base"))
 
 
 def run(args) -> int:
@@ -182,8 +182,10 @@ def run(args) -> int:
 
     check_number(args.window, "--window", 0.0, 3600.0, "s", lo_open=True)
     g, _ = gravity_from_args(args)
-    report_files = ("characterization.json", "*.png") + (() if args.profile else ("profile.json",))
-    protect_outputs(args, ("recording", "base"), ("json", "profile", "report"), folder_files={"report": report_files})
+    say_deprecated(args, "characterize")
+    report_files = ("characterization.json", "index.html", "*.png") + (() if args.profile_out else ("profile.json",))
+    protect_outputs(args, ("recording", "base"), ("json", "profile_out", "report"), folder_files={"report": report_files},
+                    kinds={"profile_out": ".json"})
     base = load_profile(args.base, "--base")
     opts = reader_options(args)
     imu = read_recording(args.recording, opts if args.gyro else opts.with_(gyro="raw"))
@@ -194,7 +196,7 @@ def run(args) -> int:
     if args.json:
         write_json(args.json, with_metadata(block, char.to_dict()))
         print(f"\n  wrote {args.json}")
-    prof_path = args.profile
+    prof_path = args.profile_out
     if prof_path:
         write_profile(prof_path, profile)
         print(f"  wrote sensor profile {prof_path} (use with --profile)")
@@ -215,15 +217,15 @@ def run(args) -> int:
                                            "angle_spread_rad": spread["ang_spread"].tolist(),
                                            "n_windows": spread["n_windows"], "window_s": spread["window_s"]}
         with staged_folder(args.report) as tmp:
-            if not args.profile:
+            if not args.profile_out:
                 prof_path = os.path.join(args.report, "profile.json")
                 write_profile(os.path.join(tmp, "profile.json"), profile)
             write_json(os.path.join(tmp, "characterization.json"), with_metadata(block, detail))
             paths = save_figures(tmp, figures(char.analysed, char, spread), tight=True)
-        if not args.profile:
+        if not args.profile_out:
             print(f"  wrote sensor profile {in_final(os.path.join(tmp, 'profile.json'), tmp, args.report)} "
                   "(use with --profile)")
-        print(f"  wrote {len(paths) + 1 + (0 if args.profile else 1)} files into {args.report}")
+        print(f"  wrote {len(paths) + 1 + (0 if args.profile_out else 1)} files into {args.report}")
     if not prof_path:
-        print("  (add --profile OUT.json to save the measured sensor profile)")
+        print("  (add --profile-out OUT.json to save the measured sensor profile)")
     return 0

@@ -226,3 +226,37 @@ def metadata_block(command: str, args, inputs=(), profile: dict | None = None, d
 
     opts = options_dict(vars(args), drop=set(drop) | {"func", "command", "cmd"})
     return metadata(command, inputs=inputs, outputs=outputs, profile=profile, options=opts)
+
+
+def add_profile_out(p, help_text: str) -> None:
+    """Add ``--profile-out OUT`` (where a command writes the sensor profile it measured) and the old
+    name ``--profile OUT`` as a deprecated alias (:func:`say_deprecated` prints its one-line notice).
+
+    Args:
+        p: an ``argparse`` parser.
+        help_text: the option's help.
+    """
+    import argparse
+
+    class _Old(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            namespace.profile_out = values
+            namespace._deprecated = [*getattr(namespace, "_deprecated", []), ("--profile", "--profile-out")]
+
+    p.add_argument("--profile-out", metavar="OUT", help=help_text)
+    p.add_argument("--profile", metavar="OUT", dest="profile_out", action=_Old,
+                   help="deprecated name of --profile-out (elsewhere --profile is the profile read)")
+
+
+def say_deprecated(args, command: str) -> None:
+    """One line on stderr for each deprecated option name used in ``args``.
+
+    Args:
+        args: the parsed command line.
+        command: the command's name.
+    """
+    import sys
+
+    for old, new in getattr(args, "_deprecated", []):
+        print(f"phonenav {command}: note: {old} OUT is now {new} OUT ({old} is what a command reads elsewhere); "
+              f"the old name will be removed", file=sys.stderr)

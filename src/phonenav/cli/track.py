@@ -14,9 +14,7 @@ import numpy as np
 from ..data import RecordingError
 from .common import add_reader_options, load_profile, protect_outputs, reader_options
 
-#: Time steps up to this long (s) are not gaps for a walk: the filter integrates across them
-#: (an 18 ms drop-out moves a foot by < 3 cm, within the stride's own uncertainty).
-TRACK_MAX_GAP_S = 0.05
+from ..api import TRACK_MAX_GAP_S  # noqa: F401 - time steps a walk bridges, s (benchmarks import it from here)
 
 #: Largest --zupt-speed, m/s (a foot at stance moves far slower; a walk is ~1.4 m/s).
 MAX_ZUPT_SPEED = 10.0
