@@ -34,7 +34,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("recording", help="phone export: folder, .zip or CSV (format detected)")
     p.add_argument("--json", metavar="OUT", help="write the result as JSON")
-    p.add_argument("--report", metavar="DIR", help="write figures, the detailed JSON and the profile into DIR")
+    p.add_argument("--report", metavar="DIR", help="write index.html, figures, the detailed JSON and the profile into DIR")
     add_profile_out(p, "write the measured sensor profile (JSON) here (default: DIR/profile.json with --report)")
     p.add_argument("--base", default="smartphone", help="preset name or profile JSON whose values fill the fields not measured (default: smartphone)")
     p.add_argument("--name", help="name of the written profile")
@@ -190,7 +190,8 @@ def run(args) -> int:
     opts = reader_options(args)
     imu = read_recording(args.recording, opts if args.gyro else opts.with_(gyro="raw"))
     char = characterize(imu, g=g)
-    print(summary(char, args.recording, imu.meta.get("start_time_unix")))
+    text = summary(char, args.recording, imu.meta.get("start_time_unix"))
+    print(text)
     profile = char.to_profile(base, name=args.name)
     block = _metadata(args, base)
     if args.json:
@@ -222,10 +223,17 @@ def run(args) -> int:
                 write_profile(os.path.join(tmp, "profile.json"), profile)
             write_json(os.path.join(tmp, "characterization.json"), with_metadata(block, detail))
             paths = save_figures(tmp, figures(char.analysed, char, spread), tight=True)
+            from ..io.outputs import write_text
+            from ..report_characterize import render_html
+
+            index = os.path.join(tmp, "index.html")
+            write_text(index, render_html(char, [os.path.basename(p) for p in paths], text,
+                                          title=f"phonenav characterize: {os.path.basename(os.fsdecode(args.recording))}"))
         if not args.profile_out:
             print(f"  wrote sensor profile {in_final(os.path.join(tmp, 'profile.json'), tmp, args.report)} "
                   "(use with --profile)")
-        print(f"  wrote {len(paths) + 1 + (0 if args.profile_out else 1)} files into {args.report}")
+        print(f"  wrote {len(paths) + 2 + (0 if args.profile_out else 1)} files into {args.report}: "
+              f"{in_final(index, tmp, args.report)}")
     if not prof_path:
         print("  (add --profile-out OUT.json to save the measured sensor profile)")
     return 0

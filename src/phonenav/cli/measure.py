@@ -23,26 +23,22 @@ MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 10000.0
 PROGRESS_MIN_S = 20.0
 
 
-def register(sub) -> None:
-    """Add the ``measure`` sub-command to the sub-parsers.
+def add_measure_options(p, profile_help: str = "") -> None:
+    """Add the options that shape a measurement (``measure`` and ``record`` share them): ``--json``,
+    ``--report``, ``--profile``, ``--lever-arm``, ``--placement-sigma`` and local gravity
+    (``--latitude``, ``--height``, ``--g``).
 
     Args:
-        sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
+        p: an ``argparse`` parser.
+        profile_help: words added to ``--profile``'s help.
     """
     from ..sensors import DEFAULT_PROFILE
 
-    p = sub.add_parser("measure", help="measure an object from a recording (sides, area, volume +- sigma)",
-                       description="Measure an object from a phone IMU recording: rest the phone ~2 s on "
-                                   "each corner (rectangle: A B C D A; box: then the floor corner below A).")
-    p.add_argument("recording", metavar="RECORDING", help="phone export: folder, .zip or CSV file")
-    p.add_argument("--shape", choices=NAMES, default="rectangle",
-                   help="rectangle (5 rests, default), box (6), polygon (closed, >= 4), path (>= 2)")
     p.add_argument("--json", metavar="OUT", help="write the measurement as JSON")
     p.add_argument("--report", metavar="DIR", help="write figures and index.html to DIR")
     p.add_argument("--profile", metavar="SENSOR", default=DEFAULT_PROFILE,
                    help="sensor profile: a JSON file (phonenav calibrate / characterize) or a preset name "
-                   "(default uncalibrated-phone: datasheet-typical errors of a phone nobody calibrated)")
-    p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
+                   "(default uncalibrated-phone: datasheet-typical errors of a phone nobody calibrated)" + profile_help)
     p.add_argument("--lever-arm", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="from the phone's point that touches the corners to its IMU, m, phone axes "
                         "(x right, y up the screen, z out of it); corrects corners for heading changes")
@@ -52,6 +48,67 @@ def register(sub) -> None:
     g.add_argument("--latitude", type=float, metavar="DEG", help="geodetic latitude of the site, deg (WGS-84 normal gravity)")
     g.add_argument("--height", type=float, metavar="M", help="height above sea level, m (free-air correction; default 0)")
     g.add_argument("--g", type=float, metavar="M/S2", help="local gravity itself, m/s^2")
+
+
+def check_measure_options(args, shape: str):
+    """The local gravity of ``args`` (m/s^2, or None), after checking every measurement option
+    (UsageError: one line, before any work).
+
+    Args:
+        args: the parsed command line (:func:`add_measure_options`).
+        shape: the shape measured.
+    """
+    from ..measure import MeasureConfig
+    from .main import UsageError
+    from .numbers import gravity_from_args
+
+    gravity, _ = gravity_from_args(args)
+    try:
+        MeasureConfig(shape=shape, lever_arm=args.lever_arm, placement_sigma=args.placement_sigma, gravity=gravity)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return gravity
+
+
+def write_outputs(m, command: str, args, recording, profile) -> None:
+    """Write ``--json`` (with its metadata) and ``--report`` of measurement ``m``, saying where.
+
+    Args:
+        m: the :class:`~phonenav.measure.MeasureResult`.
+        command: ``measure`` or ``record``.
+        args: the parsed command line.
+        recording: the recording measured.
+        profile: the loaded profile (``args.profile`` names it).
+    """
+    from ..io import write_json
+    from ..io.outputs import staged_folder
+    from .common import in_final
+
+    if args.json:
+        write_json(args.json, measure_output(m, command, args, recording, args.profile, profile))
+        print(f"wrote {args.json}")
+    if args.report:
+        from ..report import write_report
+
+        with staged_folder(args.report) as tmp:
+            index = write_report(tmp, m, title=f"phonenav {command}: {os.path.basename(os.fsdecode(recording))}")
+        print(f"wrote {in_final(index, tmp, args.report)}")
+
+
+def register(sub) -> None:
+    """Add the ``measure`` sub-command to the sub-parsers.
+
+    Args:
+        sub: the ``add_subparsers()`` object of the ``phonenav`` parser.
+    """
+    p = sub.add_parser("measure", help="measure an object from a recording (sides, area, volume +- sigma)",
+                       description="Measure an object from a phone IMU recording: rest the phone ~2 s on "
+                                   "each corner (rectangle: A B C D A; box: then the floor corner below A).")
+    p.add_argument("recording", metavar="RECORDING", help="phone export: folder, .zip or CSV file")
+    p.add_argument("--shape", choices=NAMES, default="rectangle",
+                   help="rectangle (5 rests, default), box (6), polygon (closed, >= 4), path (>= 2)")
+    add_measure_options(p)
+    p.add_argument("--rate", metavar="HZ", type=float, help="resample to this rate (or the rate of a file without times)")
     add_reader_options(p)
     p.set_defaults(func=run)
 
@@ -161,9 +218,7 @@ def run(args) -> int:
     Args:
         args: the parsed arguments.
     """
-    from ..io import write_json
-    from ..io.outputs import staged_folder
-    from .common import MEASURE_REPORT_FILES, in_final
+    from .common import MEASURE_REPORT_FILES
     from .numbers import gravity_from_args
 
     protect_outputs(args, ("recording", "profile"), ("json", "report"), folder_files={"report": MEASURE_REPORT_FILES})
@@ -172,16 +227,9 @@ def run(args) -> int:
     m = measure_file(args.recording, args.shape, profile, args.rate, read_options=reader_options(args),
                      lever_arm=args.lever_arm, placement_sigma=args.placement_sigma, gravity=gravity)
     print(m.summary())
-    if args.json:
-        write_json(args.json, measure_output(m, "measure", args, args.recording, args.profile, profile))
-        print(f"wrote {args.json}")
-    if args.report:
-        from ..report import write_report
-
-        with staged_folder(args.report) as tmp:
-            index = write_report(tmp, m, title=f"phonenav measure: {os.path.basename(os.fsdecode(args.recording))}")
-        print(f"wrote {in_final(index, tmp, args.report)}")
+    write_outputs(m, "measure", args, args.recording, profile)
     return 0
 
 
-__all__ = ["register", "run", "measure_file", "measure_output"]
+__all__ = ["register", "run", "measure_file", "measure_output", "add_measure_options", "check_measure_options",
+           "write_outputs"]

@@ -51,7 +51,7 @@ def register(sub) -> None:
     Args:
         sub: the ``argparse`` sub-parsers object of ``phonenav``.
     """
-    from ..sensors import DEFAULT_PROFILE
+    from .measure import add_measure_options
 
     p = sub.add_parser("record", help="record live from phyphox's remote access, guided, then measure",
                        description="Record from a phone running phyphox with remote access on: phonenav starts "
@@ -63,10 +63,7 @@ def register(sub) -> None:
                    "polygon or path (give --rests, or stop with Ctrl-C)")
     p.add_argument("--rests", type=int, metavar="N", help="rests to collect for a polygon (corners + 1) or a path")
     p.add_argument("--out", metavar="REC.zip", help="where to save the recording (default phonenav-live-DATE.zip)")
-    p.add_argument("--json", metavar="OUT", help="write the measurement as JSON")
-    p.add_argument("--profile", metavar="SENSOR", default=DEFAULT_PROFILE,
-                   help="sensor profile: a JSON file (phonenav calibrate / characterize) or a preset name "
-                   "(default uncalibrated-phone, as measure)")
+    add_measure_options(p, "; the same measurement options as phonenav measure")
     p.add_argument("--poll", type=float, default=0.1, metavar="S", help="seconds between reads (default 0.1)")
     p.add_argument("--timeout", type=float, default=2.0, metavar="S",
                    help="seconds for each whole answer (default 2)")
@@ -497,7 +494,14 @@ def _check_args(args):
     check_output(args.out, [], "--out", recording=True, must_exist_folder=True)
     if args.json and os.path.realpath(args.json) == os.path.realpath(args.out):
         raise UsageError(f"--json {args.json}: that is where the recording goes (--out); choose another file")
-    protect_outputs(args, ("profile",), ("out", "json"), recordings=("out",), folders=(), labels={"out": "--out"})
+    if args.report and os.path.realpath(args.report) == os.path.realpath(args.out):
+        raise UsageError(f"--report {args.report}: that is where the recording goes (--out); choose another folder")
+    from .common import MEASURE_REPORT_FILES
+    from .measure import check_measure_options
+
+    args.gravity = check_measure_options(args, args.shape)
+    protect_outputs(args, ("profile",), ("out", "json", "report"), recordings=("out",), folders=("report",),
+                    folder_files={"report": MEASURE_REPORT_FILES}, labels={"out": "--out"})
     return host, port
 
 
@@ -509,11 +513,10 @@ def run(args) -> int:
         args: the parsed command line.
     """
     from ..data import RecordingError
-    from ..io import write_json
     from ..io.phyphox_remote import PhyphoxClient
     from .common import load_profile
     from .main import Terminated
-    from .measure import measure_file, measure_output
+    from .measure import measure_file, write_outputs
 
     host, port = _check_args(args)
     out = args.out
@@ -554,11 +557,10 @@ def run(args) -> int:
         raise RecordingError(c.label, "nothing was received: is the experiment measuring on the phone?")
     if args.no_measure:
         return 0
-    m = measure_file(out, args.shape, profile, progress=False)
+    m = measure_file(out, args.shape, profile, progress=False, lever_arm=args.lever_arm,
+                     placement_sigma=args.placement_sigma, gravity=args.gravity)
     print(m.summary())
-    if args.json:
-        write_json(args.json, measure_output(m, "record", args, out, args.profile, profile))
-        print(f"wrote {args.json}")
+    write_outputs(m, "record", args, out, profile)
     return 0
 
 
