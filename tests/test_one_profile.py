@@ -19,6 +19,18 @@ def box(tmp_path_factory):
     return d
 
 
+def _validate(path, command):
+    """The output at ``path`` against its JSON Schema (skipped without jsonschema)."""
+    jsonschema = pytest.importorskip("jsonschema")
+    from referencing import Registry, Resource
+
+    from phonenav.provenance import schema_path
+
+    schemas = [json.loads(open(schema_path(n)).read()) for n in ("metadata", command)]
+    registry = Registry().with_resources((s["$id"], Resource.from_contents(s)) for s in schemas)
+    jsonschema.Draft202012Validator(schemas[1], registry=registry).validate(json.loads(path.read_text()))
+
+
 def _measure_json(d, rec, *extra):
     out = d / f"m{len(list(d.glob('m*.json')))}.json"
     assert main(["measure", str(rec), "--shape", "box", "--json", str(out), *extra]) == 0
@@ -52,6 +64,9 @@ def test_demo_measures_as_measure_does(box, capsys):
     printed = capsys.readouterr().out
     assert f"profile {DEFAULT_PROFILE}" in printed
     demo = json.loads((box / "demo" / "measurement.json").read_text())
+    _validate(box / "demo" / "measurement.json", "measure")
+    _validate(box / "demo" / "truth.json", "simulate")
+    assert demo["metadata"]["command"] == "demo" and demo["metadata"]["inputs"][0]["path"].endswith("box.zip")
     m = _measure_json(box, box / "demo" / "box.zip", "--lever-arm", *map(str, LEVER_ARM))
     for q in ("length", "width", "height", "volume"):
         unit = "m3" if q == "volume" else "m"
