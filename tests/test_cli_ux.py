@@ -85,3 +85,24 @@ def test_characterize_report_has_an_index_page(tmp_path, capsys):
         assert f'src="{png.name}"' in page
     for w in d["warnings"]:
         assert f"<code>{w['code']}</code>" in page
+
+
+def test_a_signal_inside_an_extension_import_ends_as_the_signal(monkeypatch, capsys):
+    from phonenav.cli import main as cli_main
+
+    def broken(args):
+        try:
+            raise cli_main.Terminated()
+        except KeyboardInterrupt:
+            raise ImportError("initialization failed")  # what a pybind11 module says when a signal cuts its init
+
+    monkeypatch.setattr(cli_main, "_main", lambda argv: broken(None))
+    assert cli_main.main(["measure", "x.zip"]) == 143
+    assert capsys.readouterr().err.strip() == "phonenav: terminated"
+
+    def other(argv):
+        raise ImportError("no module named nothing")
+
+    monkeypatch.setattr(cli_main, "_main", other)
+    with pytest.raises(ImportError):
+        cli_main.main(["measure", "x.zip"])

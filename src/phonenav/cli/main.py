@@ -117,6 +117,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("phonenav: interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # a signal inside an extension module's initialisation surfaces as this
+        if isinstance(exc.__context__, Terminated):
+            print("phonenav: terminated", file=sys.stderr)
+            return 143
+        if isinstance(exc.__context__, KeyboardInterrupt):
+            print("phonenav: interrupted", file=sys.stderr)
+            return 130
+        raise
     finally:
         _release_for_sure()  # again: a signal may have cut the command's own release short
         if main_thread:
