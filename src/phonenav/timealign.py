@@ -198,7 +198,7 @@ def find_moves(imu: ImuData, k_sigma: float = 5.0, min_rest_s: float = 0.5) -> l
         s = m0 + int(np.argmax(off0)) - 2
         e = m0 + len(off1) - int(np.argmax(off1[::-1])) + 2
         if e - s > 0.2 * rate:
-            moves.append((max(s, 0), min(e, len(imu))))
+            moves.append((max(int(s), 0), min(int(e), len(imu))))
     return moves
 
 

@@ -271,7 +271,7 @@ def dominant(entry: dict) -> tuple[str, float]:
     parts = {k: v for k, v in entry.items() if k != "total"}
     if not parts or entry.get("total", 0.0) <= 0:
         return "", 0.0
-    k = max(parts, key=parts.get)
+    k = max(parts, key=lambda name: parts[name])
     return k, parts[k] ** 2 / entry["total"] ** 2
 
 
@@ -432,7 +432,7 @@ def _if_calibrated(corners, fixed, nuisances, sh, config, B, profile, offset) ->
         combine(0.0, cal.accel_gyro_offset_sigma, offset.moves_s, offset.moves_sigma_s)[1]
     nuisances = [(n[0], n[1], [sd] if n[0] == "time_offset" else n[2]) + tuple(n[3:]) for n in nuisances]
     fit, *_ = fit_with_nuisances(corners, fixed, nuisances, sh, use_redundancy=config.time_align)
-    out = {"profile": cal.name, "sides_sigma_m": [float(x) for x in fit.sides_sigma]}
+    out: dict[str, object] = {"profile": cal.name, "sides_sigma_m": [float(x) for x in fit.sides_sigma]}
     for q in ("length", "width", "height", "area", "volume"):
         v = getattr(fit, f"{q}_sigma")
         if v is not None:

@@ -38,7 +38,7 @@ def plot_path(p, corners, sides, sides_sigma, shape: str = "rectangle", fitted=N
     if fitted is not None:
         F = np.asarray(fitted, float)
         ax.plot(F[:, 0] * 100, F[:, 1] * 100, "--", color="C0", lw=1, label=f"fitted {shape}")
-    seen = {}
+    seen: dict[tuple[float, float], int] = {}
     for k, (x, y) in enumerate(C[:, :2] * 100):
         key = (round(x, 1), round(y, 1))
         off = seen.get(key, 0)
