@@ -6,20 +6,20 @@ VENV_STAMP := $(VENV)/.installed
 
 $(VENV_STAMP): pyproject.toml
 	@echo "setting up .venv: installing phonenav and its dependencies (first run only, about a minute)"
-	test -d .venv || python3 -m venv .venv
+	test -d $(VENV) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test]'
 	@echo "compiling the numba kernels into their cache by measuring a simulated box (first run only)"
-	$(PY) -m phonenav.cli.main demo --out .venv/warmup > /dev/null
+	$(PY) -m phonenav.cli.main demo --out $(VENV)/warmup > /dev/null
 	touch $(VENV_STAMP)
 
 install: $(VENV_STAMP)
 
 demo: $(VENV_STAMP)
-	.venv/bin/phonenav demo --out demo-out
+	$(VENV)/bin/phonenav demo --out demo-out
 
 seed: $(VENV_STAMP)
-	.venv/bin/phonenav seed --out phonenav-seed
+	$(VENV)/bin/phonenav seed --out phonenav-seed
 
 # The import contracts (pyproject.toml [tool.importlinter], the layers of ARCHITECTURE.md) and the
 # type checker on src/. Order-only on the install, so that `make static VENV=...` with another
