@@ -91,7 +91,8 @@ def test_a_profile_file_is_named_and_hashed(work, tmp_path):
 def test_track_output_validates(work):
     rec = work / "walk.csv"
     assert main(["simulate", "--walk", "6", str(rec)]) == 0
-    _check(work / "walk.truth.json", "simulate", outputs=[("recording", rec)])
+    truth = _check(work / "walk.truth.json", "simulate", outputs=[("recording", rec)])
+    assert truth["metadata"]["options"] == {"seed": 0, "walk": 6, "walk_rate": 100.0}
     assert main(["track", str(rec), "--mount", "foot", "--json", str(work / "t.json")]) == 0
     _check(work / "t.json", "track", inputs=[("recording", rec)])
 

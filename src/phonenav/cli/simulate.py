@@ -167,7 +167,8 @@ def default_truth_path(out: str) -> str:
     return (root if ext.lower() in (".zip", ".csv") else base) + ".truth.json"
 
 
-def truth_metadata(args, recording, profile_spec=None, profile=None, shown_as=None, command: str = "simulate") -> dict:
+def truth_metadata(args, recording, profile_spec=None, profile=None, shown_as=None, command: str = "simulate",
+                   only=None) -> dict:
     """The metadata block of a truth JSON: the recording it describes (hashed) as its output, the
     profile simulated, the options of ``args`` except output paths.
 
@@ -178,14 +179,17 @@ def truth_metadata(args, recording, profile_spec=None, profile=None, shown_as=No
         profile: the loaded profile, or None.
         shown_as: the recording's path as the truth names it (default ``recording``).
         command: the command that simulated.
+        only: the option names that shaped this simulation, where only some did (a walk), or None: all.
     """
     from ..provenance import FileRef
     from .common import file_sha256, metadata_block, profile_entry
 
     ref = FileRef("recording", os.fsdecode(shown_as or recording), file_sha256(recording))
     prof = profile_entry(profile_spec, profile) if profile is not None else None
-    return metadata_block(command, args, outputs=[ref], profile=prof,
-                          drop=("out", "truth", "truth_out", "profile"))
+    drop = {"out", "truth", "truth_out", "profile"}
+    if only is not None:
+        drop |= set(vars(args)) - set(only)
+    return metadata_block(command, args, outputs=[ref], profile=prof, drop=drop)
 
 
 def write_run(out: str, fmt: str, motion, sim, shape: str, profile, seed: int, truth_path: str | None = None,
@@ -285,7 +289,7 @@ def _walk_run(args) -> int:
     h = np.hypot(*(truth.p[:, :2] - truth.p[0, :2]).T)
     from ..provenance import with_metadata
 
-    write_json(args.truth_out, with_metadata(truth_metadata(args, args.out), {"shape": "foot walk", "n_strides": args.walk, "seed": int(args.seed), "format": "phonenav",
+    write_json(args.truth_out, with_metadata(truth_metadata(args, args.out, only=("walk", "walk_rate", "seed")), {"shape": "foot walk", "n_strides": args.walk, "seed": int(args.seed), "format": "phonenav",
                                 "recording": args.out, "rests_s": np.asarray(truth.rests, float).tolist(),
                                 "distance_m": truth.meta["distance_m"], "footprints_m": truth.meta["footprints"],
                                 "final_displacement_xyz_m": (truth.p[-1] - truth.p[0]).tolist(),
