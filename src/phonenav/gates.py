@@ -126,9 +126,9 @@ def fit_gate(sh: Shape, config: MeasureConfig, fit) -> list[Notice]:
     """
     if fit.chi2 is None or not fit.dof or not np.isfinite(fit.chi2):
         return []
-    from scipy import stats
+    from .quantiles import chi2_isf
 
-    limit = float(stats.chi2.isf(config.fit_refuse_p, fit.dof))
+    limit = float(chi2_isf(config.fit_refuse_p, fit.dof))
     if fit.chi2 <= limit:
         return []
     return [Notice("fit-far-outside-model", f"the corners are not those of a {sh.name}: the fit's chi2 = "

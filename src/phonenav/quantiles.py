@@ -1,8 +1,8 @@
-"""Chi-square and normal quantiles from :mod:`scipy.special` (scipy.stats takes most of a second to import).
+"""Chi-square, normal and Student's t quantiles from :mod:`scipy.special` (scipy.stats takes most of a second to import).
 
 The same functions scipy.stats evaluates for these distributions, so the values are identical:
 ``chi2.isf(p, k) = chdtri(k, p)``, ``chi2.ppf(q, k) = 2 gammaincinv(k/2, q)``,
-``norm.isf(p) = -ndtri(p)``.
+``norm.isf(p) = -ndtri(p)``, ``norm.ppf(q) = ndtri(q)``, ``t.ppf(q, k) = stdtrit(k, q)``.
 """
 
 from __future__ import annotations
@@ -38,3 +38,22 @@ def norm_isf(p):
         p: upper-tail probability (scalar or array), in (0, 1).
     """
     return -special.ndtri(p)
+
+
+def norm_ppf(q):
+    """``x`` with ``P(Z <= x) = q`` for a standard normal ``Z``.
+
+    Args:
+        q: lower-tail probability (scalar or array), in (0, 1).
+    """
+    return special.ndtri(q)
+
+
+def t_ppf(q, k):
+    """``x`` with ``P(T <= x) = q`` for Student's ``T`` with ``k`` degrees of freedom.
+
+    Args:
+        q: lower-tail probability (scalar or array), in (0, 1).
+        k: degrees of freedom (scalar or array), > 0.
+    """
+    return special.stdtrit(k, q)

@@ -59,9 +59,8 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
-from scipy import stats
-
 from .data import ImuData, RecordingError
+from .quantiles import norm_ppf, t_ppf
 
 POLY_DEGREE = 4
 """Degree of the per-move polynomial that absorbs the translational acceleration (minimum jerk: 3)."""
@@ -311,7 +310,7 @@ def estimate_time_offset(imu: ImuData, moves: list[tuple[int, int]] | None = Non
         d_hat = d + num.sum() / D
         # the spread of M per-move values is known to M - 1 degrees of freedom: scaled by the ratio of
         # Student's t to the normal quantile (97.5 %), so that a few moves do not give a sigma too small
-        t_ratio = float(stats.t.ppf(0.975, M - 1) / stats.norm.ppf(0.975))
+        t_ratio = float(t_ppf(0.975, M - 1) / norm_ppf(0.975))
         spread = t_ratio * math.sqrt(M / (M - 1) * np.sum(den**2 * (per - d_hat) ** 2)) / D
     else:
         spread = 0.0

@@ -29,9 +29,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.stats import chi2
 
 from .data import Notice
+from .quantiles import chi2_ppf
 
 #: Swing-end velocity error (m/s) no walking foot makes, and the share of swings that may show it.
 SWING_ERROR_MPS = 3.0
@@ -137,7 +137,7 @@ def monitor_innovations(imu, sol, pairs, speed, cfg, share: float = 1.0) -> Moni
         # about STANCE_CORRELATION_S, so the window has that many independent samples per axis
         span = float(imu.t[k[e[-1]]] - imu.t[k[e[1]]])
         n_eff = float(np.clip(span / STANCE_CORRELATION_S + 1.0, 1.0, e.size - 1))
-        if wnis[j] > chi2.ppf(q_stance, 3 * n_eff) / (3 * n_eff):
+        if wnis[j] > chi2_ppf(q_stance, 3 * n_eff) / (3 * n_eff):
             inflation[j] = float(np.sqrt(wnis[j]))
             nis_bad[j] = True
         if over.size:
@@ -156,7 +156,7 @@ def monitor_innovations(imu, sol, pairs, speed, cfg, share: float = 1.0) -> Moni
                               f"its chi-square quantile of {100 * q_stance:.1f} %; worst at {wt[w] - imu.t[0]:.2f} s: "
                               f"chi2 = {wnis[w]:.1f} per degree of freedom): their sigma was inflated by "
                               f"sqrt(NIS/dof), up to {inflation[nis_bad].max():.1f} times", "warning"))
-    bad_swing = snis[1:] > chi2.ppf(q_stance, 3)
+    bad_swing = snis[1:] > chi2_ppf(q_stance, 3)
     if bad_swing.any():
         w = 1 + int(np.argmax(snis[1:]))
         notices.append(Notice("swing-inconsistent",
