@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -231,16 +232,76 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     cfg = config or FilterConfig()
     cfg.validate()
     n = len(imu)
-    t, acc, gyr = imu.t, imu.accel, imu.gyro
     rest_sig = _rest_sigmas(rests, zupt_sigma, cfg.rest_velocity_sigma)
     refs = _rest_references(rests, zupt_velocity)
     rp, both = rest_pairs(rests, n, list(zip(rest_sig, refs)))
     rest_sig, refs = [x for x, _ in both], [y for _, y in both]
-    mode = Mode(MODES.index(cfg.mode))
-    fs = imu.rate_hz
     if progress:
         progress("setup", 0.0)
+    su = _setup(imu, rp, rest_sig, refs, profile, cfg, aiding)
+    schedule, mids = _schedule(imu, rp, rest_sig, cfg, su.meas.aid_k, impacts,
+                               imu.bridged if bridged is None else bridged, su.zupt_floor_var, refs, su.init, su.R0)
+    if progress:
+        progress("filter", 0.0)
+    store, nominal, fw = _forward_pass(imu, profile, cfg, su, schedule, mids, store_covariances)
+    if progress:
+        progress("smoother", 0.0)
+    tic = time.perf_counter()
+    cpu = time.process_time()
+    sm = _smooth(imu.t, profile, su.model, store, schedule.index, fw, smooth)
+    del store  # the packed covariances are the bulk of the memory
+    sol = _solution(imu, cfg, su, schedule, mids, nominal, fw, sm, smooth, rp, rest_sig, (tic, cpu))
+    if progress:
+        progress("done", 1.0)
+    return sol
 
+
+class _Setup(NamedTuple):
+    """What :func:`run_filter` sets up before the forward pass."""
+
+    noise: object
+    model: KernelModel
+    meas: Measurements
+    init: object
+    R0: np.ndarray
+    zupt_floor_var: float
+    sig_zupt: float
+
+
+class _Forward(NamedTuple):
+    """The forward pass's outputs besides its epoch store and nominal trajectory."""
+
+    ep_sd: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+    corner_ep: np.ndarray
+    corner_P: np.ndarray
+    extra: dict
+    seconds: float
+    cpu_seconds: float
+
+
+class _Smoothing(NamedTuple):
+    """The errors :func:`~phonenav.eskf.smoother.apply_errors` applies to the nominal (smoothed,
+    or the forward filter's), the corners' state covariance and chain, and the epoch store's
+    small arrays."""
+
+    err0: np.ndarray
+    err1: np.ndarray
+    sd: np.ndarray
+    corner_P: np.ndarray
+    chain: object
+    ep_sd: object
+    bias: np.ndarray
+    innovation: np.ndarray
+    innovation_var: np.ndarray
+
+
+def _setup(imu: ImuData, rp, rest_sig, refs, profile, cfg: FilterConfig, aiding) -> _Setup:
+    """The noise and kernel model, the measurement noise and aiding rows, the ZUPT floor and the
+    initial state (leveled on the first rest)."""
+    n = len(imu)
+    fs = imu.rate_hz
     noise = noise_model(profile, cfg.bias_model == "gauss_markov", cfg.unmodelled)
     if cfg.unmodelled and cfg.unmodelled_density is not None:
         noise = noise._replace(unmodelled2=float(cfg.unmodelled_density) ** 2)
@@ -261,20 +322,26 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
                         heading_rate_var=qg * qg, heading_floor_var=cfg.heading_floor_sigma**2,
                         aid_k=aid_k, aid_h=aid_h, aid_z=aid_z, aid_r=aid_r)
     with np.errstate(over="ignore", invalid="ignore"):  # an absurd profile: reported below
-        init, R0 = initial_state(acc, gyr, rp, fs, cfg, noise, first_sig, _first_motion(rp, refs, cfg))
+        init, R0 = initial_state(imu.accel, imu.gyro, rp, fs, cfg, noise, first_sig, _first_motion(rp, refs, cfg))
     if not np.all(np.isfinite(init.P)):
-        raise diverged(profile, float(t[0]), "initial")
-    schedule, mids = _schedule(imu, rp, rest_sig, cfg, aid_k, impacts,
-                               imu.bridged if bridged is None else bridged, zupt_floor_var, refs, init, R0)
-    ep_idx, ep_flag = schedule.index, schedule.flag
+        raise diverged(profile, float(imu.t[0]), "initial")
+    return _Setup(noise, model, meas, init, R0, zupt_floor_var, sig_zupt)
+
+
+def _forward_pass(imu: ImuData, profile, cfg: FilterConfig, su: _Setup, schedule: Schedule, mids,
+                  store_covariances: bool):
+    """The forward filter (:func:`~phonenav.eskf.forward.forward`), its trajectory's position and
+    velocity, and its covariance at the corners: ``(store, nominal, _Forward)``."""
+    n = len(imu)
+    t = imu.t
+    mode = Mode(MODES.index(cfg.mode))
+    ep_idx = schedule.index
     E = ep_idx.size
     store = _epoch_store(E)
     nominal = Nominal(np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)))
-    if progress:
-        progress("filter", 0.0)
     tic = time.perf_counter()
     cpu = time.process_time()
-    P_final, bad = forward(Inputs(t, acc, gyr), model, meas, schedule, init,
+    P_final, bad = forward(Inputs(t, imu.accel, imu.gyro), su.model, su.meas, schedule, su.init,
                            mode != Mode.LINEARIZED, mode == Mode.EXTENDED, nominal, store)
     if bad >= 0:
         raise diverged(profile, float(t[ep_idx[bad]]), "filter")
@@ -288,43 +355,53 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     p_f = np.empty((n, 3))
     v_f = np.empty((n, 3))
     empty3 = np.zeros((0, 3))
-    apply_errors(ep_idx, store.dx, store.dx_prior, ep_sd_f, store.bias, model.attitude_body, nominal,
+    apply_errors(ep_idx, store.dx, store.dx_prior, ep_sd_f, store.bias, su.model.attitude_body, nominal,
                  Trajectory(np.zeros((0, 4)), v_f, p_f, empty3, empty3, np.zeros((0, NX), np.float32)))  # one signature with the smoothed call
     corner_ep = np.searchsorted(ep_idx, mids).astype(np.int64)
-    t_filter = time.perf_counter() - tic
-    c_filter = time.process_time() - cpu
-    tic = time.perf_counter()
-    cpu = time.process_time()
+    seconds = time.perf_counter() - tic
+    cpu_seconds = time.process_time() - cpu
     K = mids.size
     Pf = np.empty((K, NX, NX))
     for m in range(K):
         unpack(store.P_post[corner_ep[m]], Pf[m])
-    corners_f = p_f[mids] if K else np.zeros((0, 3))
-    cov_f = np.ascontiguousarray(Pf[:, IP:IP + 3, IP:IP + 3])
-    if progress:
-        progress("smoother", 0.0)
+    return store, nominal, _Forward(ep_sd_f, p_f, v_f, corner_ep, Pf, extra, seconds, cpu_seconds)
 
-    chain = None
-    ep_sd_s = None
+
+def _smooth(t, profile, model: KernelModel, store: EpochStore, ep_idx, fw: _Forward, smooth: bool) -> _Smoothing:
+    """The RTS smoother's errors and corner covariances (:func:`~phonenav.eskf.smoother.backward`),
+    or the forward filter's when not ``smooth``."""
     if smooth:
+        E, K = ep_idx.size, fw.corner_ep.size
         sm = Smoothed(np.zeros((E, NX)), np.zeros((E, NX)), np.zeros((K, NX, NX)), np.zeros((K, NX, NX)))
-        backward(store, model, corner_ep, sm)
+        backward(store, model, fw.corner_ep, sm)
         ok = finite_rows(sm.dx)
         if not ok.all():
             raise diverged(profile, float(t[ep_idx[np.argmin(ok)]]), "smoother")
-        Pc, chain, ep_sd_s = sm.corner_P, sm.chain, sm.std
-        err0, err1, sd_src = sm.dx, sm.dx + store.fed_back, sm.std
-        del sm
-    else:
-        Pc = Pf
-        err0, err1, sd_src = store.dx, store.dx_prior, ep_sd_f
-    ep_bias, ep_innov, ep_ivar = store.bias, store.innovation, store.innovation_var
-    del store  # the packed covariances are the bulk of the memory
+        return _Smoothing(sm.dx, sm.dx + store.fed_back, sm.std, sm.corner_P, sm.chain, sm.std,
+                          store.bias, store.innovation, store.innovation_var)
+    return _Smoothing(store.dx, store.dx_prior, fw.ep_sd, fw.corner_P, None, None,
+                      store.bias, store.innovation, store.innovation_var)
+
+
+def _solution(imu: ImuData, cfg: FilterConfig, su: _Setup, schedule: Schedule, mids, nominal: Nominal,
+              fw: _Forward, sm: _Smoothing, smooth: bool, rp, rest_sig, clock) -> Solution:
+    """The errors applied to the nominal trajectory (in place), the corners and their joint
+    covariance, as a :class:`Solution`."""
+    t = imu.t
+    n = len(imu)
+    ep_idx, ep_flag = schedule.index, schedule.flag
+    E = ep_idx.size
+    model, meas, noise, init = su.model, su.meas, su.noise, su.init
+    K = mids.size
+    corners_f = fw.p[mids] if K else np.zeros((0, 3))
+    cov_f = np.ascontiguousarray(fw.corner_P[:, IP:IP + 3, IP:IP + 3])
+    Pc, chain, ep_sd_s = sm.corner_P, sm.chain, sm.ep_sd
+    ep_innov, ep_ivar = sm.innovation, sm.innovation_var
     ba = np.empty((n, 3))
     bg = np.empty((n, 3))
     sd = np.empty((n, NX), np.float32)
     out = Trajectory(nominal.q, nominal.v, nominal.p, ba, bg, sd)  # in place over the nominal
-    apply_errors(ep_idx, err0, err1, sd_src, ep_bias, model.attitude_body, nominal, out)
+    apply_errors(ep_idx, sm.err0, sm.err1, sm.sd, sm.bias, model.attitude_body, nominal, out)
     q, v, p = out.q, out.v, out.p
     corners = p[mids] if K else np.zeros((0, 3))
     corner_cov = None
@@ -337,26 +414,26 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
         for m in range(K):
             corner_cov[3 * m:3 * m + 3, 3 * m:3 * m + 3] = cov_f[m]
     zsel = (ep_flag & ZUPT) > 0
-    t_smooth = time.perf_counter() - tic
-    c_smooth = time.process_time() - cpu
-    if progress:
-        progress("done", 1.0)
+    t_smooth = time.perf_counter() - clock[0]
+    c_smooth = time.process_time() - clock[1]
     return Solution(
         t=t, p=p, v=v, q=q, ba=ba, bg=bg,
         std_p=sd[:, IP:IP + 3], std_v=sd[:, IV:IV + 3], std_att=sd[:, IE:IE + 3], std_ba=sd[:, IBA:IBA + 3],
         std_bg=sd[:, IBG:IBG + 3],
-        p_filter=p_f, v_filter=v_f, rests=rp, corner_index=mids, corners=corners,
+        p_filter=fw.p, v_filter=fw.v, rests=rp, corner_index=mids, corners=corners,
         corner_cov=corner_cov, corner_state_cov=Pc, corners_filter=corners_f, corner_cov_filter=cov_f,
         zupt_t=t[ep_idx[zsel]], zupt_innovations=ep_innov[zsel], zupt_std=np.sqrt(ep_ivar[zsel]),
-        epoch_index=ep_idx, epoch_std_filter=ep_sd_f, epoch_std_smoothed=ep_sd_s, chain=chain,
+        epoch_index=ep_idx, epoch_std_filter=fw.ep_sd, epoch_std_smoothed=ep_sd_s, chain=chain,
         diagnostics=FilterDiagnostics(
-            config=cfg, n_epochs=int(E), smoothed=bool(smooth), sigma_zupt=sig_zupt,
+            config=cfg, n_epochs=int(E), smoothed=bool(smooth), sigma_zupt=su.sig_zupt,
             zupt_sigma_per_rest=np.sqrt(np.array([float(np.max(x[1], initial=0.0)) if isinstance(x, tuple) else x
-                                                  for x in rest_sig]) ** 2 + zupt_floor_var),
+                                                  for x in rest_sig]) ** 2 + su.zupt_floor_var),
             n_impacts=int(np.count_nonzero(schedule.noise_index >= 0)),
             n_bridged=int(np.count_nonzero(ep_flag & BRIDGED)), sigma_zaru=math.sqrt(meas.zaru_var[0]),
-            q_accel=qa, q_gyro=qg, q_bias_accel=noise.accel_bias_drive, q_bias_gyro=noise.gyro_bias_drive,
-            k_unmodelled=math.sqrt(noise.unmodelled2), P0=init.P, R0=R0, attitude_std_frame=cfg.attitude,
-            timing=FilterTiming(filter_s=t_filter, smoother_s=t_smooth, filter_cpu_s=c_filter, smoother_cpu_s=c_smooth),
-            initialised_at_rest=bool(len(rp) and rp[0, 0] <= 1), **extra),
+            q_accel=noise.accel_white, q_gyro=noise.gyro_white, q_bias_accel=noise.accel_bias_drive,
+            q_bias_gyro=noise.gyro_bias_drive, k_unmodelled=math.sqrt(noise.unmodelled2), P0=init.P, R0=su.R0,
+            attitude_std_frame=cfg.attitude,
+            timing=FilterTiming(filter_s=fw.seconds, smoother_s=t_smooth, filter_cpu_s=fw.cpu_seconds,
+                                smoother_cpu_s=c_smooth),
+            initialised_at_rest=bool(len(rp) and rp[0, 0] <= 1), **fw.extra),
     )
