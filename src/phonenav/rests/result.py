@@ -265,8 +265,45 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
         A :class:`RestResult`.
     """
     cfg = config or RestConfig()
-    fs = imu.rate_hz
     notices: list[Notice] = []
+    data, noise, profile, tremor = _noise_levels(imu, cfg, profile, adapt_noise, notices)
+    t = imu.t
+    clip = clipped_samples(imu)
+    hits = find_impacts(imu, clip)
+    impacts = tuple(Impact(float(t[i]), peak, c, i, end, d) for i, peak, c, end, d in hits)
+
+    def grouped(rs):
+        return group_jolts(list(rs), jolt_max_s, [x.t for x in impacts], IMPACT_MERGE_S)
+
+    rejected: tuple = ()
+    velocity_check = True
+    built = None
+    if rests is None:
+        rests, noise, rejected, velocity_check, built = _detect(imu, cfg, noise, impacts, tremor, profile,
+                                                                n_expected, exact, still_s, grouped, notices)
+    rests = tuple(rests)
+    groups = tuple(tuple(g) for g in grouped(rests))
+    corners = tuple(max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups)
+    jolts = tuple(Jolt(rests[k].t_end, rests[k + 1].t_start, gi)
+                  for gi, g in enumerate(groups) for k in g[:-1])
+    struck = {k for k, r in enumerate(rests) if any(x.i_settled == r.i_start for x in impacts)}
+    still = tuple(refine_rests(imu, rests)) if margin_s > 0 else rests  # the parts that agree with their core
+    zupt = tuple(trim_rests(still, imu.t, margin_s, keep_start=struck)) if margin_s > 0 else rests
+    windows = _hand_held(imu, cfg, tremor, rests, still, zupt, built, noise, notices)
+    _rest_notices(imu, rests, groups, impacts, clip, notices)
+    sigma, hold, reference, held_var, offset = windows
+    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=sigma, hold_sigma=hold, zupt_velocity=reference,
+                      hold_variance=held_var, hold_offset=offset, groups=groups,
+                      corners=corners, jolts=jolts, rejected=rejected, impacts=impacts, noise=noise, noise_data=data,
+                      profile=profile, velocity_check=velocity_check, notices=tuple(notices))
+
+
+def _noise_levels(imu: ImuData, cfg: RestConfig, profile, adapt_noise: bool, notices: list):
+    """``(data, noise, profile, tremor)``: the noise estimated from the data (the tremor's
+    excess removed, :func:`_without_tremor`), the noise the detector uses (the profile's, adapted
+    to the data's, or the data's), the profile (adapted) and the :class:`~.handheld.Tremor`
+    model (None when not sought). Appends the noise notices to ``notices``."""
+    fs = imu.rate_hz
     data = noise_from_data(imu, cfg)
     tremor = None
     if cfg.tremor_smooth_s > 0 and len(imu) > 16:
@@ -282,102 +319,122 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     else:
         noise = scaled(data, cfg.noise_scale)
         notices += [Notice("noise-implausible", w) for w in data.warnings]
+    return data, noise, profile, tremor
+
+
+def _detect(imu: ImuData, cfg: RestConfig, noise, impacts, tremor, profile, n_expected, exact: bool,
+            still_s: float, grouped, notices: list):
+    """Detect the rests: ``(rests, noise, rejected, velocity_check, built)``.
+
+    The full-rate detector; where its velocity check dropped still periods, the retry without it
+    (:func:`_retry_unchecked`); the hand-held rests of the low-passed stream (``built``: per rest,
+    whether it was found there); rests after an impact start where the phone settled. Appends the
+    detection's notices to ``notices``.
+    """
     t = imu.t
     t0 = float(t[0])
-    clip = clipped_samples(imu)
-    hits = find_impacts(imu, clip)
-    impacts = tuple(Impact(float(t[i]), peak, c, i, end, d) for i, peak, c, end, d in hits)
     hit_idx = [x.i for x in impacts]
-
-    def grouped(rs):
-        return group_jolts(list(rs), jolt_max_s, [x.t for x in impacts], IMPACT_MERGE_S)
-
-    rejected: tuple = ()
+    st = rest_statistic(imu, cfg, noise=noise, impacts=hit_idx)
+    found = rests_of(imu, st, cfg)
+    flagged = st.rejected
+    dropped = [(a, b, why) for a, b, why, gone in flagged if gone]
     velocity_check = True
+    if dropped and (not count_fits(len(grouped(found)), n_expected, exact) or not exact):
+        st, found, dropped, velocity_check = _retry_unchecked(imu, cfg, noise, hit_idx, st, found, dropped,
+                                                              n_expected, exact, still_s, grouped, notices)
     built = None
-    if rests is None:
-        st = rest_statistic(imu, cfg, noise=noise, impacts=hit_idx)
-        found = rests_of(imu, st, cfg)
-        flagged = st.rejected
-        dropped = [(a, b, why) for a, b, why, gone in flagged if gone]
-        fits = count_fits(len(grouped(found)), n_expected, exact)
-        if dropped and (not fits or not exact):
-            cfg_off = replace(cfg, p_velocity=0.0)
-            st_off = rest_statistic(imu, cfg_off, noise=noise, impacts=hit_idx)
-            retry = rests_of(imu, st_off, cfg_off)
-            if exact:
-                if count_fits(len(grouped(retry)), n_expected, exact) and len(retry) > len(found):
-                    notices.append(Notice(
-                        "velocity-check-off",
-                        f"{len(retry) - len(found)} rest(s) were found only without the detector's velocity "
-                        "check (a large accelerometer bias turning with the phone, or a very slow move): "
-                        "check the rest times"))
-                    st, found, velocity_check = st_off, retry, False
-                    dropped = []
-            else:
-                # no count to check: a dropped still period comes back on its own evidence
-                still = [(a, b, why) for a, b, why in dropped if t[b - 1] - t[a] >= still_s]
-                back = [r for r in retry if _overlaps(r, [(a, b) for a, b, _ in still])]
-                if back:
-                    when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s" for r in back)
-                    notices.append(Notice(
-                        "rest-restored",
-                        f"{len(back)} rest(s) failed the detector's velocity check but the phone was clearly "
-                        f"still there for >= {still_s:.1f} s ({when}): used as rests; check the rest times"))
-                    found = sorted([r for r in retry if _overlaps(r, [(x.i_start, x.i_end) for x in found])] + back,
-                                   key=lambda r: r.i_start)
-                    dropped = [d for d in dropped if d not in still]
-        if tremor is not None:
-            found, built = tremor.combine(list(found), [(a, b) for a, b, _ in dropped], cfg, profile, impacts,
-                                          st.noise)
-        rests = _after_impacts(found, impacts, st, cfg, fs)
-        noise = st.noise
-        rejected = tuple(RejectedRest(float(t[a]), float(t[b - 1]), a, b, why) for a, b, why in dropped)
-        if rejected:
-            when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s ({r.reason})" for r in rejected[:12])
+    if tremor is not None:
+        found, built = tremor.combine(list(found), [(a, b) for a, b, _ in dropped], cfg, profile, impacts,
+                                      st.noise)
+    rests = _after_impacts(found, impacts, st, cfg, imu.rate_hz)
+    rejected = tuple(RejectedRest(float(t[a]), float(t[b - 1]), a, b, why) for a, b, why in dropped)
+    if rejected:
+        when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s ({r.reason})" for r in rejected[:12])
+        notices.append(Notice(
+            "rest-rejected",
+            f"{len(rejected)} still period(s) were not used as rests because the phone was still moving "
+            f"by the velocity check: {when}{', ...' if len(rejected) > 12 else ''}"))
+    doubt = [(a, b, why) for a, b, why, gone in flagged if not gone]
+    if doubt and velocity_check:
+        when = ", ".join(f"{t[a] - t0:.1f}-{t[b - 1] - t0:.1f} s" for a, b, _ in doubt[:12])
+        notices.append(Notice(
+            "velocity-check-inconclusive",
+            f"the detector's velocity check could not decide whether {len(doubt)} rest(s) were still "
+            f"({when}; a large accelerometer bias turning with the phone?): used as rests"))
+    return rests, st.noise, rejected, velocity_check, built
+
+
+def _retry_unchecked(imu: ImuData, cfg: RestConfig, noise, hit_idx, st, found, dropped, n_expected, exact: bool,
+                     still_s: float, grouped, notices: list):
+    """The detector again without its velocity check: ``(statistic, rests, dropped, velocity_check)``.
+
+    With an exact count, its rests replace the checked ones when they fit the count and are more
+    (notice ``velocity-check-off``); without one, each dropped still period lasting ``still_s``
+    or more comes back on its own evidence (notice ``rest-restored``).
+    """
+    t = imu.t
+    t0 = float(t[0])
+    cfg_off = replace(cfg, p_velocity=0.0)
+    st_off = rest_statistic(imu, cfg_off, noise=noise, impacts=hit_idx)
+    retry = rests_of(imu, st_off, cfg_off)
+    if exact:
+        if count_fits(len(grouped(retry)), n_expected, exact) and len(retry) > len(found):
             notices.append(Notice(
-                "rest-rejected",
-                f"{len(rejected)} still period(s) were not used as rests because the phone was still moving "
-                f"by the velocity check: {when}{', ...' if len(rejected) > 12 else ''}"))
-        doubt = [(a, b, why) for a, b, why, gone in flagged if not gone]
-        if doubt and velocity_check:
-            when = ", ".join(f"{t[a] - t0:.1f}-{t[b - 1] - t0:.1f} s" for a, b, _ in doubt[:12])
-            notices.append(Notice(
-                "velocity-check-inconclusive",
-                f"the detector's velocity check could not decide whether {len(doubt)} rest(s) were still "
-                f"({when}; a large accelerometer bias turning with the phone?): used as rests"))
-    rests = tuple(rests)
-    groups = tuple(tuple(g) for g in grouped(rests))
-    corners = tuple(max(g, key=lambda k: rests[k].t_end - rests[k].t_start) for g in groups)
-    jolts = tuple(Jolt(rests[k].t_end, rests[k + 1].t_start, gi)
-                  for gi, g in enumerate(groups) for k in g[:-1])
-    struck = {k for k, r in enumerate(rests) if any(x.i_settled == r.i_start for x in impacts)}
-    still = tuple(refine_rests(imu, rests)) if margin_s > 0 else rests  # the parts that agree with their core
-    zupt = tuple(trim_rests(still, imu.t, margin_s, keep_start=struck)) if margin_s > 0 else rests
-    sigma, hold = (None,) * len(rests), (0.0,) * len(rests)
-    reference = (None,) * len(rests)
-    held_var = (0.0,) * len(rests)
-    offset = (None,) * len(rests)
-    if tremor is not None and rests:
-        sa = noise.sigma_accel
-        held = [bool(built and built[k]) or tremor.trembles(z, sa) for k, z in enumerate(zupt)]
-        sigma = tuple(tremor.velocity_sigma(z, r) if h else None for z, r, h in zip(zupt, still, held))
-        hold = tuple(tremor.displacement_sigma(z, r) if h else 0.0 for z, r, h in zip(zupt, still, held))
-        # every rest's ZUPT measures the velocity its accelerometer shows above f_c: for a still
-        # phone that is the sensor noise's own (the filter integrates the same), for a held one the
-        # tremor; only a held rest's mean velocity is uncertain (the hand's slow wander)
-        reference = tuple(tremor.velocity_reference(z, cfg.hand_drift_m if h else 0.0, r)
-                          for z, r, h in zip(zupt, still, held))
-        offset = tuple(tremor.corner_offset(z, (z.i_start + z.i_end - 1) // 2, r) for z, r in zip(zupt, still))
-        held_var = tuple(cfg.hand_drift_m**2 if h else 0.0 for h in held)
-        shaky = [k for k, s in enumerate(sigma) if s is not None]
-        if shaky:
-            when = ", ".join(f"{rests[k].t_start - t0:.1f}-{rests[k].t_end - t0:.1f} s" for k in shaky[:12])
-            notices.append(Notice(
-                "hand-held",
-                f"{len(shaky)} rest(s) were held by hand ({when}{', ...' if len(shaky) > 12 else ''}; tremor "
-                f"velocity {min(sigma[k] for k in shaky) * 1e3:.1f}-{max(sigma[k] for k in shaky) * 1e3:.1f} mm/s "
-                "rms): their zero-velocity updates allow that velocity", "info"))
+                "velocity-check-off",
+                f"{len(retry) - len(found)} rest(s) were found only without the detector's velocity "
+                "check (a large accelerometer bias turning with the phone, or a very slow move): "
+                "check the rest times"))
+            return st_off, retry, [], False
+        return st, found, dropped, True
+    # no count to check: a dropped still period comes back on its own evidence
+    still = [(a, b, why) for a, b, why in dropped if t[b - 1] - t[a] >= still_s]
+    back = [r for r in retry if _overlaps(r, [(a, b) for a, b, _ in still])]
+    if back:
+        when = ", ".join(f"{r.t_start - t0:.1f}-{r.t_end - t0:.1f} s" for r in back)
+        notices.append(Notice(
+            "rest-restored",
+            f"{len(back)} rest(s) failed the detector's velocity check but the phone was clearly "
+            f"still there for >= {still_s:.1f} s ({when}): used as rests; check the rest times"))
+        found = sorted([r for r in retry if _overlaps(r, [(x.i_start, x.i_end) for x in found])] + back,
+                       key=lambda r: r.i_start)
+        dropped = [d for d in dropped if d not in still]
+    return st, found, dropped, True
+
+
+def _hand_held(imu: ImuData, cfg: RestConfig, tremor, rests, still, zupt, built, noise, notices: list):
+    """Per rest, what its hand's tremor allows: ``(zupt_sigma, hold_sigma, zupt_velocity,
+    hold_variance, hold_offset)`` as in :class:`RestResult` (a still rest: None, 0.0, the sensor
+    noise's own velocity, 0.0, its offset; all None/0.0 without a tremor model). Appends the
+    ``hand-held`` notice to ``notices``."""
+    n = len(rests)
+    if tremor is None or not rests:
+        return (None,) * n, (0.0,) * n, (None,) * n, (0.0,) * n, (None,) * n
+    t0 = float(imu.t[0])
+    sa = noise.sigma_accel
+    held = [bool(built and built[k]) or tremor.trembles(z, sa) for k, z in enumerate(zupt)]
+    sigma = tuple(tremor.velocity_sigma(z, r) if h else None for z, r, h in zip(zupt, still, held))
+    hold = tuple(tremor.displacement_sigma(z, r) if h else 0.0 for z, r, h in zip(zupt, still, held))
+    # every rest's ZUPT measures the velocity its accelerometer shows above f_c: for a still
+    # phone that is the sensor noise's own (the filter integrates the same), for a held one the
+    # tremor; only a held rest's mean velocity is uncertain (the hand's slow wander)
+    reference = tuple(tremor.velocity_reference(z, cfg.hand_drift_m if h else 0.0, r)
+                      for z, r, h in zip(zupt, still, held))
+    offset = tuple(tremor.corner_offset(z, (z.i_start + z.i_end - 1) // 2, r) for z, r in zip(zupt, still))
+    held_var = tuple(cfg.hand_drift_m**2 if h else 0.0 for h in held)
+    shaky = [k for k, s in enumerate(sigma) if s is not None]
+    if shaky:
+        when = ", ".join(f"{rests[k].t_start - t0:.1f}-{rests[k].t_end - t0:.1f} s" for k in shaky[:12])
+        notices.append(Notice(
+            "hand-held",
+            f"{len(shaky)} rest(s) were held by hand ({when}{', ...' if len(shaky) > 12 else ''}; tremor "
+            f"velocity {min(sigma[k] for k in shaky) * 1e3:.1f}-{max(sigma[k] for k in shaky) * 1e3:.1f} mm/s "
+            "rms): their zero-velocity updates allow that velocity", "info"))
+    return sigma, hold, reference, held_var, offset
+
+
+def _rest_notices(imu: ImuData, rests, groups, impacts, clip, notices: list) -> None:
+    """Append the notices about the rests found: doubtful rests, impacts, slow moves."""
+    t0 = float(imu.t[0])
     for k, r in enumerate(rests):
         if r.confidence < LOW_CONFIDENCE:
             notices.append(Notice(
@@ -399,7 +456,3 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
             f"{longest:.1f} s, {', '.join(f'{a - t0:.1f}-{b - t0:.1f} s' for a, b in slow[:6])}): the position "
             f"error from the sensor biases and the tilt grows as T^1.5 ({(longest / 1.5) ** 1.5:.1f} times that of a "
             "1.5 s move); move briskly from corner to corner (1-2 s)"))
-    return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=sigma, hold_sigma=hold, zupt_velocity=reference, hold_variance=held_var, hold_offset=offset,
-                      groups=groups,
-                      corners=corners, jolts=jolts, rejected=rejected, impacts=impacts, noise=noise, noise_data=data,
-                      profile=profile, velocity_check=velocity_check, notices=tuple(notices))
