@@ -164,6 +164,34 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
         raise TypeError("realistic: pass a numpy Generator (or an int seed) as rng")
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)
+    W, info = _waypoints(shape, size, points)
+    moves, rests, amp, cyc, phase, dpsi, bulge, tilt = _draw_moves(
+        W, rng, move_range, rest_range, wobble_deg, wobble_cycles, heading_deg, bulge_side_m, bulge_up_m, tilt_deg)
+    info.update({"shape": shape, "realistic": True})
+    style = _pick_style(style, rng)
+    move_style = None
+    if style != "cycles":
+        move_style, moves, dpsi = draw_style(style, rng, moves, amp, cyc, phase, dpsi)
+        info["style_params"] = move_style.params
+    info["style"] = style
+    motion = scenario(W, moves, rests, "minjerk", heading_changes=dpsi, wobble=amp, bulge=bulge,
+                      tilt=tilt, wobble_cycles=cyc, wobble_phase=phase, lever_arm=lever_arm,
+                      rate_hz=rate_hz, meta=info, style=move_style)
+    if clack_lift_m > 0:
+        peak = float(clack_peak_g) if clack_contact_s is None else Clack.peak_for_contact(clack_lift_m, clack_contact_s)
+        clack = Clack(motion.moves, motion.rests, float(clack_lift_m), peak)
+        motion.perturb(clack)
+        motion.meta["clack"] = {"lift_m": float(clack_lift_m), "peak_g": peak, "contact_s": clack.pulse_s}
+    if tremor_m is not None or drift_m > 0:
+        tm = (0.0, 0.0) if tremor_m is None else tuple(float(x) for x in tremor_m)
+        motion.perturb(RestTremor.draw(motion.rests, rng, tm, tuple(tremor_hz), float(drift_m)))
+        motion.meta["hand_held"] = {"tremor_m": list(tm), "tremor_hz": list(tremor_hz), "drift_m": float(drift_m)}
+    return motion
+
+
+def _waypoints(shape: str, size, points):
+    """``(W, info)``: the rest positions (K, 3) of ``shape`` in the scene frame, m (a polygon
+    closed back to its first corner), and the metadata naming them."""
     from ..shapes import SHAPES
 
     spec = SHAPES.get(shape)
@@ -171,16 +199,23 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
         need = len(spec.size_names)
         if len(size) < need:
             raise ValueError(f"realistic: shape {shape!r} needs size ({', '.join(spec.size_names)}), got {size!r}")
-        W = spec.waypoints(size)
-        info = {"size": [float(x) for x in size[:need]]}
-    elif shape in ("polygon", "path"):
+        return spec.waypoints(size), {"size": [float(x) for x in size[:need]]}
+    if shape in ("polygon", "path"):
         if points is None:
             raise ValueError(f"realistic: shape {shape!r} needs points")
         P = _points3(points)
-        W = np.vstack([P, P[:1]]) if shape == "polygon" else P
-        info = {"points": P.tolist()}
-    else:
-        raise ValueError(f"realistic: unknown shape {shape!r} (rectangle, box, polygon, path)")
+        return (np.vstack([P, P[:1]]) if shape == "polygon" else P), {"points": P.tolist()}
+    raise ValueError(f"realistic: unknown shape {shape!r} (rectangle, box, polygon, path)")
+
+
+def _draw_moves(W, rng, move_range, rest_range, wobble_deg, wobble_cycles, heading_deg, bulge_side_m, bulge_up_m,
+                tilt_deg):
+    """The draws of :func:`realistic`, in its order: ``(moves s, rests s, wobble amplitude rad (M,3),
+    cycles (M,3), phase rad (M,3), heading changes rad (M,), bulges m (M,3), tilt rad (2,))``.
+
+    A bulge is sideways (horizontal, perpendicular to the move) plus up for a horizontal move;
+    sideways in a random horizontal direction for a vertical one.
+    """
     K = len(W)
     M = K - 1
     moves = rng.uniform(*move_range, size=M)
@@ -201,27 +236,14 @@ def realistic(shape: str = "box", size=(0.40, 0.30, 0.20), rng=None, *, points=N
             bulge[k] = side[k] * np.array([-d[1], d[0], 0.0]) / h + [0.0, 0.0, up[k]]
         else:
             bulge[k] = side[k] * np.array([np.cos(az[k]), np.sin(az[k]), 0.0])
-    info.update({"shape": shape, "realistic": True})
-    if not isinstance(style, str):
-        choices = [str(x) for x in style]
-        if not choices:
-            raise ValueError("style: an empty set of styles")
-        style = choices[int(rng.integers(len(choices)))] if len(choices) > 1 else choices[0]
-    move_style = None
-    if style != "cycles":
-        move_style, moves, dpsi = draw_style(style, rng, moves, amp, cyc, phase, dpsi)
-        info["style_params"] = move_style.params
-    info["style"] = style
-    motion = scenario(W, moves, rests, "minjerk", heading_changes=dpsi, wobble=amp, bulge=bulge,
-                      tilt=tilt, wobble_cycles=cyc, wobble_phase=phase, lever_arm=lever_arm,
-                      rate_hz=rate_hz, meta=info, style=move_style)
-    if clack_lift_m > 0:
-        peak = float(clack_peak_g) if clack_contact_s is None else Clack.peak_for_contact(clack_lift_m, clack_contact_s)
-        clack = Clack(motion.moves, motion.rests, float(clack_lift_m), peak)
-        motion.perturb(clack)
-        motion.meta["clack"] = {"lift_m": float(clack_lift_m), "peak_g": peak, "contact_s": clack.pulse_s}
-    if tremor_m is not None or drift_m > 0:
-        tm = (0.0, 0.0) if tremor_m is None else tuple(float(x) for x in tremor_m)
-        motion.perturb(RestTremor.draw(motion.rests, rng, tm, tuple(tremor_hz), float(drift_m)))
-        motion.meta["hand_held"] = {"tremor_m": list(tm), "tremor_hz": list(tremor_hz), "drift_m": float(drift_m)}
-    return motion
+    return moves, rests, amp, cyc, phase, dpsi, bulge, tilt
+
+
+def _pick_style(style, rng) -> str:
+    """``style`` itself, or one name drawn uniformly from ``rng`` when it is a sequence of several."""
+    if isinstance(style, str):
+        return style
+    choices = [str(x) for x in style]
+    if not choices:
+        raise ValueError("style: an empty set of styles")
+    return choices[int(rng.integers(len(choices)))] if len(choices) > 1 else choices[0]
