@@ -9,7 +9,7 @@ every 0.1 s over HTTP exactly as it polls a phone. Reported:
 - "move on" lag: from the moment the phone has been still 2.0 s on a corner to the line telling the
   user to move on, s (max over the corners);
 - "rest found" lag: from the end of a rest (the phone leaves the corner) to the line counting it, s
-  (includes the deliberate wait of JOLT_MAX_S + 0.1 = 0.45 s that tells a move from a jolt);
+  (includes the deliberate wait of RestConfig.jolt_max_s + LiveConfig.settle_margin_s = 0.45 s that tells a move from a jolt);
 - tracker update time (trailing window) vs the detector on the whole recording, ms, for the box and
   for a 10-minute recording (the box repeated).
 

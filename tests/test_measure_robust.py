@@ -12,9 +12,11 @@ import pytest
 from phonenav.imu import preset, simulate_imu
 from phonenav.motion import realistic
 from phonenav.measure import MeasureConfig, measure
-from phonenav.rests import JOLT_MAX_S, group_jolts
+from phonenav.rests import RestConfig, group_jolts
 from phonenav.shapes import ShapeError
 from phonenav.data import ImuData
+
+JOLT_MAX_S = RestConfig().jolt_max_s
 
 
 def rest(a, b):

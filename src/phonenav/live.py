@@ -11,7 +11,8 @@ move and the current rest (~1000 samples at 100 Hz, a few ms), whatever the reco
 final measurement re-runs everything on the whole saved recording.
 
 A rest counts (is "settled") once the phone has moved for ``settle_s`` after it, longer than a jolt
-(:data:`phonenav.rests.JOLT_MAX_S`), so a tap on the screen does not split a corner in two.
+(``RestConfig.jolt_max_s``), so a tap on the screen does not split a corner in two. The tracker's
+policy numbers are :class:`LiveConfig`'s.
 :class:`Recorder` is one guided session: the phone (a client object the caller makes), the
 incremental reader, the tracker, the retry policy; what arrives goes to journals the caller
 makes (``journal``) and is saved through the caller's writer. No file I/O here.
@@ -19,6 +20,7 @@ makes (``journal``) and is saved through the caller's writer. No file I/O here.
 
 from __future__ import annotations
 
+import math
 import signal
 import time
 from dataclasses import dataclass
@@ -44,11 +46,34 @@ NOT_MEASURING_S = 1.0
 STOP_WAIT_S = 5.0
 
 
-#: Hold the phone still this long on each corner before moving on, s (the protocol's ~2 s).
-TARGET_REST_S = 2.0
 
-#: The window starts this long before the last counted rest, s.
-WINDOW_MARGIN_S = 0.5
+@dataclass(frozen=True)
+class LiveConfig:
+    """Policy of the live rest counting (:class:`RestTracker`).
+
+    Attributes:
+        target_rest_s: hold the phone still this long on each corner before moving on, s (the
+            protocol's ~2 s).
+        window_margin_s: the detector's trailing window starts this long before the last
+            counted rest, s.
+        settle_margin_s: a rest counts once the phone has moved for the jolt length
+            (``RestConfig.jolt_max_s``) plus this, s.
+        short_rest_share: a counted rest shorter than this share of ``target_rest_s`` gets a
+            "short" hint.
+    """
+
+    target_rest_s: float = 2.0
+    window_margin_s: float = 0.5
+    settle_margin_s: float = 0.1
+    short_rest_share: float = 0.75
+
+    def __post_init__(self):
+        for name in ("target_rest_s", "window_margin_s", "settle_margin_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"LiveConfig.{name}: a duration >= 0 s, got {v!r}")
+        if not 0 <= self.short_rest_share <= 1:
+            raise ValueError(f"LiveConfig.short_rest_share: in [0, 1], got {self.short_rest_share!r}")
 
 
 def corner_labels(shape: str, n: int, total: int | None = None) -> list[str]:
@@ -87,7 +112,7 @@ class LiveEvent:
 
     Attributes:
         kind: ``"rest-start"`` (the phone is still on a corner), ``"rest-long-enough"`` (it was
-            still ``TARGET_REST_S``: move on), ``"rest-found"`` (the rest ended and is counted),
+            still ``LiveConfig.target_rest_s``: move on), ``"rest-found"`` (the rest ended and is counted),
             ``"complete"`` (all the shape's rests are in).
         index: 0-based rest (corner) number.
         label: its name (A, B, ..., A').
@@ -112,12 +137,13 @@ class RestTracker:
         profile: sensor profile (:class:`~phonenav.imu.SensorProfile`; default the smartphone preset).
         n_rests: rests to collect (polygon/path); None: the shape's own count, or open-ended.
         rest_config: :class:`~phonenav.rests.RestConfig` (default the phone defaults, as ``measure``).
-        target_rest_s: how long to hold still on each corner, s.
+        target_rest_s: how long to hold still on each corner, s (None: ``config.target_rest_s``).
+        config: :class:`LiveConfig` (defaults if None).
     """
 
     def __init__(self, shape: str, profile=None, n_rests: int | None = None, rest_config=None,
-                 target_rest_s: float = TARGET_REST_S):
-        from .rests import JOLT_MAX_S
+                 target_rest_s: float | None = None, config: LiveConfig | None = None):
+        from .rests import RestConfig
 
         if profile is None:
             from .sensors import preset
@@ -127,8 +153,9 @@ class RestTracker:
         self.profile = profile
         self.rest_config = rest_config
         self.needed = rests_needed(shape, n_rests)
-        self.target_rest_s = float(target_rest_s)
-        self.settle_s = JOLT_MAX_S + 0.1
+        self.config = config or LiveConfig()
+        self.target_rest_s = float(self.config.target_rest_s if target_rest_s is None else target_rest_s)
+        self.settle_s = (rest_config or RestConfig()).jolt_max_s + self.config.settle_margin_s
         self.counted: list[tuple[float, float]] = []  # (start, end) of each counted rest, recording time
         self.current: tuple[float, float] | None = None  # the rest the phone is in now
         self._said_start = False
@@ -154,7 +181,7 @@ class RestTracker:
         return self._labels(len(self.counted) + (1 if self.current else 0))
 
     def _window(self, ta, a, tg, w) -> ImuData | None:
-        start = self.counted[-1][0] - WINDOW_MARGIN_S if self.counted else -np.inf
+        start = self.counted[-1][0] - self.config.window_margin_s if self.counted else -np.inf
         start += self.t0
         ia, ig = np.searchsorted(ta, start), np.searchsorted(tg, start)
         if len(ta) - ia < 10 or len(tg) - ig < 10:
@@ -185,7 +212,7 @@ class RestTracker:
         self.updates += 1
         t_now = float(imu.t[-1]) - self.t0
         found = find_rests(imu, self.rest_config, profile=self.profile, margin_s=0.0,
-                           jolt_max_s=self.settle_s - 0.1)
+                           jolt_max_s=self.settle_s - self.config.settle_margin_s)
         rests = found.rests
         spans = [(rests[g[0]].t_start - self.t0, rests[g[-1]].t_end - self.t0) for g in found.groups]
         last_end = self.counted[-1][1] if self.counted else -np.inf
@@ -233,7 +260,7 @@ class RestTracker:
         self.counted.append((a, b))
         self.current = None
         self._said_start = self._said_enough = False
-        note = "" if b - a >= 0.75 * self.target_rest_s else \
+        note = "" if b - a >= self.config.short_rest_share * self.target_rest_s else \
             f" - short: hold still ~{self.target_rest_s:.0f} s on each corner"
         out.append(LiveEvent("rest-found", k, label, b, b - a, f"rest {label} found ({b - a:.1f} s){note}"))
         if self.needed is not None and len(self.counted) >= self.needed:
@@ -564,4 +591,4 @@ class Recorder:
         return saved
 
 
-__all__ = ["TARGET_REST_S", "corner_labels", "rests_needed", "LiveEvent", "RestTracker", "Recorder"]
+__all__ = ["LiveConfig", "corner_labels", "rests_needed", "LiveEvent", "RestTracker", "Recorder"]

@@ -17,15 +17,15 @@ rests split by jolts, gives the intervals a zero-velocity update may use, and re
 from ._windows import _csum, _moving_sum, _window_bounds
 from .config import Rest, RestConfig
 from .detector import RestStatistic, detect_rests, gyro_compensated_accel, rest_statistic, rests_of
-from .noise import (MAX_ACCEL_DENSITY, MAX_GYRO_DENSITY, NOISE_TOLERANCE, NoiseLevels, adapt_profile,
+from .noise import (MAX_ACCEL_DENSITY, MAX_GYRO_DENSITY, NoiseLevels, adapt_profile,
                     estimate_noise, noise_from_data, noise_from_profile)
-from .post import JOLT_MAX_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
+from .post import group_jolts, refine_rests, trim_rests
 from .report import RestSummary, rest_problems, summarize
 from .result import Impact, Jolt, RejectedRest, RestResult, count_fits, find_rests
 
 __all__ = [
-    "Impact", "JOLT_MAX_S", "Jolt", "LOW_CONFIDENCE", "MAX_ACCEL_DENSITY", "MAX_GYRO_DENSITY",
-    "NOISE_TOLERANCE", "NoiseLevels", "REST_MARGIN_S", "RejectedRest", "Rest", "RestConfig",
+    "Impact", "Jolt", "MAX_ACCEL_DENSITY", "MAX_GYRO_DENSITY",
+    "NoiseLevels", "RejectedRest", "Rest", "RestConfig",
     "RestResult", "RestStatistic", "RestSummary", "adapt_profile", "count_fits", "detect_rests",
     "estimate_noise", "find_rests", "group_jolts", "gyro_compensated_accel", "noise_from_data",
     "noise_from_profile", "refine_rests", "rest_problems", "rest_statistic", "rests_of", "summarize",

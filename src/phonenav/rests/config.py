@@ -60,6 +60,51 @@ class RestConfig:
             rest's mean velocity is known (:meth:`.handheld.Tremor.velocity_reference`).
         hand_drift_s: the time scale of that wander, s: the low-passed stream's rests allow an
             acceleration of ``hand_drift_m (2 pi / hand_drift_s)^2`` (:mod:`.handheld`).
+        margin_s: zero-velocity updates are applied only this far (s) inside each rest
+            (:func:`.post.trim_rests`; 0: the detector's boundaries, no refinement).
+        jolt_max_s: two rests closer than this (s) are one corner with a jolt between them (a
+            tap on the screen, a knock on the table): no hand moves a phone between corners so fast.
+        refine_edge_s: :func:`.post.refine_rests` cuts at most this much (s) of a rest's edge;
+            each edge is compared with the next ``2 refine_edge_s`` of the rest.
+        still_evidence_s: a still period this long (s) is a rest even when the velocity check
+            drops it, where no rest count can decide (path, polygon).
+        slow_move_s: a move between corners longer than this (s) is slow (notice ``slow-move``:
+            its error grows as T^1.5).
+        low_confidence: rests whose detector confidence is below this get a notice.
+        impact_g: a specific force this far (g0) above 1 g0 is an impact, not a hand's move or tremor.
+        free_fall_g: a specific force below this (g0) for ``free_fall_s`` is the phone falling.
+        free_fall_s: shortest free fall taken for a drop, s (a 10 mm drop falls 45 ms).
+        impact_gap_s: impact samples closer than this (s) are one impact.
+        clip_min_g: an axis is only called clipped when its largest ``|f|`` is at least this (g0):
+            phones' ranges are 2-16 g.
+        impact_merge_s: two rests of one corner may be this far apart (s) when an impact lies
+            between them (lifted and dropped, or bounced).
+        settle_g: after an impact the phone has settled at the first of ``settle_samples``
+            samples in a row whose ``|f|`` is within this (g0) of 1 g0.
+        settle_samples: consecutive settled samples that end an impact.
+        impact_reach_s: a rest whose start is within this (s) of where an impact settled starts
+            there (the detector's windows see the impact for half their length).
+        settle_ref_s: the rest after an impact gives its specific force over this long (s): the
+            impulse's reference (:func:`.impacts.impulse_direction`).
+        tremor_variance_ratio: high-passed accelerometer variance above this many times the
+            sensor's noise: the phone trembles (a hand-held rest).
+        tremor_present_ratio: ... above this many times: something moves the phone above the
+            tremor band's edge, so a rest of the low-passed data the full-rate detector missed is
+            taken (a gentle hand).
+        tremor_band_hz: (lo, hi) the band a hand's tremor lies in, Hz (physiological 4-12 Hz,
+            with margin).
+        tremor_band_contrast: a rest's high band shows tremor when its power per hertz in the
+            band is this many times that above it (white noise: ~1).
+        tremor_band_ratio: a data noise estimate over this many times its low-passed band's is
+            tremor, not sensor noise.
+        tremor_edge_s: inner edges of a rest found on the low-passed data are pulled in by this, s.
+        tremor_p_seed: a rest of the low-passed stream must somewhere reach
+            ``T < chi2.isf(tremor_p_seed)`` (its windows have few degrees of freedom).
+        tremor_step_s: the low-passed stream is decimated to this step, s.
+        noise_tolerance: a profile's noise density is raised to the data's only where the data's
+            is more than this many times higher (:func:`.noise.adapt_profile`).
+        onset_null_factor: a walked boundary's onset must beat this many times the largest
+            statistic of windows further inside the same rest.
     """
 
     window_s: float = 0.1
@@ -100,6 +145,32 @@ class RestConfig:
     gyro_bias_wander: float = 3.0e-4
     hand_drift_m: float = 1.0e-3
     hand_drift_s: float = 2.0
+    margin_s: float = 0.1
+    jolt_max_s: float = 0.35
+    refine_edge_s: float = 1.0
+    still_evidence_s: float = 1.0
+    slow_move_s: float = 3.0
+    low_confidence: float = 0.5
+    impact_g: float = 2.0
+    free_fall_g: float = 0.3
+    free_fall_s: float = 0.02
+    impact_gap_s: float = 0.05
+    clip_min_g: float = 1.5
+    impact_merge_s: float = 1.0
+    settle_g: float = 0.3
+    settle_samples: int = 3
+    impact_reach_s: float = 0.4
+    settle_ref_s: float = 0.2
+    tremor_variance_ratio: float = 4.0
+    tremor_present_ratio: float = 1.3
+    tremor_band_hz: tuple = (2.0, 15.0)
+    tremor_band_contrast: float = 3.0
+    tremor_band_ratio: float = 3.0
+    tremor_edge_s: float = 0.0
+    tremor_p_seed: float = 0.5
+    tremor_step_s: float = 0.25
+    noise_tolerance: float = 1.3
+    onset_null_factor: float = 3.0
 
     def __post_init__(self):
         if not (np.isfinite(self.gyro_bias_wander) and self.gyro_bias_wander >= 0):
@@ -116,6 +187,25 @@ class RestConfig:
         if int(self.onset_degree) < 1 or int(self.onset_ar_order) < 0:
             raise ValueError(f"RestConfig: onset_degree >= 1 and onset_ar_order >= 0, got "
                              f"{self.onset_degree!r}, {self.onset_ar_order!r}")
+        for name in ("margin_s", "refine_edge_s", "still_evidence_s", "slow_move_s", "free_fall_s", "impact_gap_s",
+                     "impact_merge_s", "impact_reach_s", "settle_ref_s", "tremor_edge_s", "jolt_max_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0) and not (name == "still_evidence_s" and v == np.inf):
+                raise ValueError(f"RestConfig.{name}: a duration >= 0 s, got {v!r}")
+        for name in ("impact_g", "free_fall_g", "clip_min_g", "settle_g", "tremor_variance_ratio",
+                     "tremor_present_ratio", "tremor_band_contrast", "tremor_band_ratio", "noise_tolerance",
+                     "onset_null_factor", "tremor_step_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"RestConfig.{name}: a number > 0, got {v!r}")
+        if int(self.settle_samples) < 1:
+            raise ValueError(f"RestConfig.settle_samples: >= 1, got {self.settle_samples!r}")
+        lo, hi = self.tremor_band_hz
+        if not 0 < lo < hi:
+            raise ValueError(f"RestConfig.tremor_band_hz: (lo, hi) Hz with 0 < lo < hi, got {self.tremor_band_hz!r}")
+        if not 0 <= self.low_confidence <= 1 or not 0 < self.tremor_p_seed < 1:
+            raise ValueError(f"RestConfig: low_confidence in [0, 1] and tremor_p_seed in (0, 1), got "
+                             f"{self.low_confidence!r}, {self.tremor_p_seed!r}")
         for name in ("onset_p", "onset_walk_p", "onset_move_p"):
             if not 0 < getattr(self, name) < 1:
                 raise ValueError(f"RestConfig.{name}: a probability in (0, 1), got {getattr(self, name)!r}")

@@ -7,10 +7,10 @@ phone is as still as on a table (a hand move between corners lives at 0.3-1 Hz).
 detector runs a second time on the gyro-compensated specific force and the gyro smoothed by a
 Gaussian of ``s = tremor_smooth_s`` (response ``exp(-2 pi^2 s^2 f^2)``: for ``s`` = 0.12 s, 1 mm
 at 5 Hz, 0.99 m/s^2, is left at 8e-4 m/s^2, below the noise in that band; no ringing, so a
-move's end leaks only ~3 s into the rest) and decimated to ``TREMOR_STEP_S``; its noise is the
+move's end leaks only ~3 s into the rest) and decimated to ``RestConfig.tremor_step_s``; its noise is the
 sensor's density over the smoothed band (:func:`effective_rate`). A rest found there that the
 full-rate detector missed, and whose high-passed accelerometer variance exceeds the noise's
-``TREMOR_VARIANCE_RATIO`` times, is a hand-held rest.
+``RestConfig.tremor_variance_ratio`` times, is a hand-held rest.
 
 In each rest the tremor is measured from the rest's own samples only (a smoother that reached
 into the moves next to it would put their acceleration into the tremor just where the move's
@@ -24,7 +24,7 @@ it is the tremor displacement ``x`` (m): where the phone was, at any instant, ab
 position over the rest (the corner taken at one instant is moved back by it,
 :meth:`Tremor.corner_offset`). Near an end the local fit sees one side only and lets part of the
 tremor through, so all of it is computed over the whole rest and used on its ZUPT interval, which
-keeps ``REST_MARGIN_S`` from each move (over 16 hand-held boxes the reference's error in a rest's
+keeps ``RestConfig.margin_s`` from each move (over 16 hand-held boxes the reference's error in a rest's
 mean velocity fell from 0.21 to 0.03 mm/s rms, its slope's from 0.56 to 0.10 mm/s^2: a tilt of
 6e-5 rad less).
 
@@ -48,37 +48,6 @@ from ..data import ImuData
 from .config import Rest, RestConfig
 from .detector import _rotate_to_first, gyro_compensated_accel, rest_statistic, rests_of
 from .noise import NoiseLevels, noise_from_data, noise_from_profile, scaled
-
-#: High-passed accelerometer variance above this many times the sensor's noise: the phone trembles.
-TREMOR_VARIANCE_RATIO = 4.0
-
-#: High-passed accelerometer variance above this many times the sensor's noise: something moves the
-#: phone above the tremor band's edge (the window test fails from ~1.7 times at 0.1 s windows), so a
-#: rest of the low-passed data that the full-rate detector missed is taken (a gentle hand).
-TREMOR_PRESENT_RATIO = 1.3
-
-#: A hand's tremor lies in this band (Hz; physiological tremor 4-12 Hz, with margin).
-TREMOR_BAND_HZ = (2.0, 15.0)
-
-#: ... and a rest's high band shows it when its power per hertz there is this many times that above
-#: the band (white noise: ~1, a 2-3 times noisier sensor than the profile says too).
-TREMOR_BAND_CONTRAST = 3.0
-
-#: A data noise estimate over this many times its low-passed band's is tremor, not sensor noise.
-TREMOR_BAND_RATIO = 3.0
-
-#: Inner edges of a rest found on smoothed data are pulled in by this much (s): the smoothing
-#: smears a move's start over ~3 kernel sigmas, the decimation adds half a step.
-TREMOR_EDGE_S = 0.0
-
-#: A rest of the low-passed stream must somewhere reach ``T < chi2.isf(TREMOR_P_SEED)``: its windows
-#: have 9 degrees of freedom, its rests a handful of samples, and its noise is estimated from a few
-#: dozen, so the full rate's 0.5 would drop a rest whose noise is 1.3 times the estimate.
-TREMOR_P_SEED = 0.5
-
-#: The smoothed stream is decimated to this step (s).
-TREMOR_STEP_S = 0.25
-
 
 def _lowpass(x: np.ndarray, fs: float, smooth_s: float) -> np.ndarray:
     """Gaussian smoothing along time; the ends padded with the mean of their last 4 sigmas (a
@@ -145,7 +114,7 @@ def tremor_config(config: RestConfig, rate_hz: float) -> RestConfig:
         rate_hz: rate of the decimated stream, Hz.
     """
     step = 1.0 / rate_hz
-    return replace(config, window_s=2 * step, ref_window_s=2 * step, p_seed=TREMOR_P_SEED, ref_span_s=max(config.ref_span_s, 8 * step),
+    return replace(config, window_s=2 * step, ref_window_s=2 * step, p_seed=config.tremor_p_seed, ref_span_s=max(config.ref_span_s, 8 * step),
                    min_rest_s=max(config.min_rest_s, 2.5 * step), refine_s=0.0, quiet_window_s=4 * step,
                    ref_samples=max(2, int(round(2.0 * rate_hz))), tremor_smooth_s=0.0, onset_reach_s=0.0)
 
@@ -157,10 +126,12 @@ class Tremor:
         imu: the recording.
         gyro_bias: (3,) gyro bias, rad/s, removed before the specific force is compensated.
         smooth_s: sigma of the Gaussian smoothing, s.
+        config: the tremor thresholds and band (:class:`~.config.RestConfig`; defaults if None).
     """
 
-    def __init__(self, imu: ImuData, gyro_bias: np.ndarray, smooth_s: float):
+    def __init__(self, imu: ImuData, gyro_bias: np.ndarray, smooth_s: float, config: RestConfig | None = None):
         self.imu = imu
+        self.config = config or RestConfig()
         self.fs = imu.rate_hz
         self.smooth_s = float(smooth_s)
         self.gyro_bias = np.zeros(3) if gyro_bias is None else np.asarray(gyro_bias, float)
@@ -168,7 +139,7 @@ class Tremor:
         self.F = gyro_compensated_accel(imu, gyro_bias)
         self.F_lp = _lowpass(self.F, self.fs, self.smooth_s)
         self.w_lp = _lowpass(imu.gyro, self.fs, self.smooth_s)
-        self.step = max(1, int(round(self.fs * TREMOR_STEP_S)))
+        self.step = max(1, int(round(self.fs * self.config.tremor_step_s)))
         self.idx = np.arange(self.step // 2, len(imu), self.step)
         self.low = None
         if len(self.idx) >= 8:
@@ -222,8 +193,8 @@ class Tremor:
         t = self.imu.t
         out = []
         for r in rests_of(low, st, cfg):
-            a = 0 if r.i_start == 0 else int(np.searchsorted(t, r.t_start + TREMOR_EDGE_S))
-            b = n if r.i_end == len(idx) else int(np.searchsorted(t, r.t_end - TREMOR_EDGE_S, side="right"))
+            a = 0 if r.i_start == 0 else int(np.searchsorted(t, r.t_start + config.tremor_edge_s))
+            b = n if r.i_end == len(idx) else int(np.searchsorted(t, r.t_end - config.tremor_edge_s, side="right"))
             if b - a >= 2:
                 out.append(Rest(float(t[a]), float(t[b - 1]), a, b, r.confidence))
         return out
@@ -262,8 +233,8 @@ class Tremor:
             inside = [j for j, r in enumerate(found) if r.i_start < L.i_end and r.i_end > L.i_start]
             if not inside:
                 if (not any(L.i_start < b and L.i_end > a for a, b in blocked)
-                        and L.i_end - L.i_start >= 8 and self.variance_ratio(L, sa) > TREMOR_PRESENT_RATIO
-                        and self.band_contrast(L) > TREMOR_BAND_CONTRAST):
+                        and L.i_end - L.i_start >= 8 and self.variance_ratio(L, sa) > self.config.tremor_present_ratio
+                        and self.band_contrast(L) > self.config.tremor_band_contrast):
                     new.append(L)
                 continue
             a = min(L.i_start, found[inside[0]].i_start)
@@ -303,7 +274,7 @@ class Tremor:
     def trembles_mostly(self, rest, sigma_accel: float, window_s: float = 0.25) -> bool:
         """Whether the hand trembles in most of ``rest``: the median over its windows of
         ``window_s`` of the high-passed accelerometer variance over the white noise's share
-        exceeds :data:`TREMOR_VARIANCE_RATIO` (one knock on a still phone does not).
+        exceeds ``RestConfig.tremor_variance_ratio`` (one knock on a still phone does not).
 
         Args:
             rest: a rest on the full-rate samples.
@@ -319,10 +290,10 @@ class Tremor:
         m = n // w
         v = hp[:m * w].reshape(m, w, 3).var(axis=1).mean(axis=1)
         share = max(1.0 - 1.0 / (2.0 * np.sqrt(np.pi) * self.smooth_s * self.fs), 0.05)
-        return bool(np.median(v) / (sigma_accel**2 * share) > TREMOR_VARIANCE_RATIO)
+        return bool(np.median(v) / (sigma_accel**2 * share) > self.config.tremor_variance_ratio)
 
     def band_contrast(self, rest) -> float:
-        """Power per hertz of the high-passed specific force in the tremor band (``TREMOR_BAND_HZ``)
+        """Power per hertz of the high-passed specific force in the tremor band (``RestConfig.tremor_band_hz``)
         over that above it, up to 0.8 times the Nyquist frequency: ~1 for white noise, whatever
         its level; a hand's tremor lives in the band. ``inf`` when there is no band above (a
         rate under ~40 Hz) or the rest is too short to tell.
@@ -330,7 +301,7 @@ class Tremor:
         Args:
             rest: a rest on the full-rate samples.
         """
-        lo, hi = TREMOR_BAND_HZ
+        lo, hi = self.config.tremor_band_hz
         top = 0.8 * 0.5 * self.fs
         n = rest.i_end - rest.i_start
         if top <= hi * 1.25 or n < 32:
@@ -360,13 +331,13 @@ class Tremor:
 
     def trembles(self, rest, sigma_accel: float) -> bool:
         """Whether ``rest`` shows a hand's tremor: at least 8 samples and a :meth:`variance_ratio`
-        above :data:`TREMOR_VARIANCE_RATIO`.
+        above ``RestConfig.tremor_variance_ratio``.
 
         Args:
             rest: a rest on the full-rate samples.
             sigma_accel: the accelerometer's white-noise per-sample sigma, m/s^2.
         """
-        return rest.i_end - rest.i_start >= 8 and self.variance_ratio(rest, sigma_accel) > TREMOR_VARIANCE_RATIO
+        return rest.i_end - rest.i_start >= 8 and self.variance_ratio(rest, sigma_accel) > self.config.tremor_variance_ratio
 
     def motion(self, zupt, span=None):
         """The tremor on ``zupt``'s samples: ``(v, u, x)``, each (n, 3) in the first sample's

@@ -18,10 +18,6 @@ MAX_ACCEL_DENSITY = 2e-3 * 9.81  # 2 mg/sqrt(Hz)
 MAX_GYRO_DENSITY = np.deg2rad(0.1)  # 0.1 deg/s/sqrt(Hz)
 
 
-#: The recording's own noise may exceed the profile's by this factor before the profile is adapted.
-NOISE_TOLERANCE = 1.3
-
-
 @dataclass(frozen=True)
 class NoiseLevels:
     """Per-sample noise sigmas of the rest tests, the gyro bias, and where they came from.
@@ -162,7 +158,7 @@ def estimate_noise(imu: ImuData, config: RestConfig | None = None, profile=None)
     return scaled(noise, cfg.noise_scale)
 
 
-def adapt_profile(profile, data: NoiseLevels, rate_hz: float, tolerance: float = NOISE_TOLERANCE):
+def adapt_profile(profile, data: NoiseLevels, rate_hz: float, tolerance: float = RestConfig.noise_tolerance):
     """The profile, with its white-noise densities raised to the recording's where it is noisier.
 
     A profile that claims less noise than the phone has would make the rest detector find no rest

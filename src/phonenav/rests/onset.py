@@ -39,10 +39,6 @@ from ..quantiles import chi2_isf
 #: whitens its own core and little else).
 AR_SAMPLES = 10
 
-#: A walked boundary's onset must beat this many times the largest statistic of windows further
-#: inside the same rest.
-NULL_FACTOR = 3.0
-
 #: The channels of ``E`` (accelerometer x, y, z, gyro x, y, z) whose onset may not change sign.
 NO_SWING = np.array([True, True, True, False, False, False])
 
@@ -257,7 +253,7 @@ def refine_onset(E, t, b, end, rest, fs, cfg, order=0, walk=False, limit=None):
         inner = [bb - sgn * (reach + wtail + j * reach) for j in range(3)]  # windows short of bb
         null = [fit(x, rest, wtail)[1] for x in inner if rest[0] + reach + 8 <= x <= rest[1] - reach - 8]
         if null:
-            thr = max(thr, NULL_FACTOR * max(null))
+            thr = max(thr, cfg.onset_null_factor * max(null))
     while True:
         nb, lam, at_b = fit(bb, rest, wtail)
         if lam > thr:

@@ -14,30 +14,9 @@ import numpy as np
 
 from ..data import ImuData
 from ..quantiles import chi2_ppf
+from .config import RestConfig
 
-#: Zero-velocity updates are applied only this far (s) inside each detected rest (see :func:`trim_rests`).
-REST_MARGIN_S = 0.1
-
-#: Two rests closer than this (s) are one corner with a jolt between them (a tap on the screen to
-#: start or stop the logger, a knock on the table): no hand moves a phone between corners so fast.
-JOLT_MAX_S = 0.35
-
-#: :func:`refine_rests` may cut at most this much (s) of a rest's edge; each edge is compared
-#: with the next ``2 REFINE_EDGE_S`` of the rest (rests up to ``4 REFINE_EDGE_S``: the middle half).
-REFINE_EDGE_S = 1.0
-
-#: A still period (accelerometer and gyro both at noise level) this long (s) is a rest even when
-#: the velocity check drops it, where no rest count can decide (path, polygon).
-STILL_EVIDENCE_S = 1.0
-
-#: A move between corners longer than this (s) is slow: its error grows as T^1.5.
-SLOW_MOVE_S = 3.0
-
-#: Rests whose detector confidence is below this get a notice.
-LOW_CONFIDENCE = 0.5
-
-
-def group_jolts(rests, max_gap_s: float = JOLT_MAX_S, impacts=(), impact_gap_s: float = 1.0) -> list[list[int]]:
+def group_jolts(rests, max_gap_s: float = RestConfig.jolt_max_s, impacts=(), impact_gap_s: float = 1.0) -> list[list[int]]:
     """Consecutive rests separated by less than ``max_gap_s`` of motion, as groups of indices.
 
     Each group is one corner of the protocol; a group of two or more means the phone was jolted
@@ -78,7 +57,7 @@ def with_bounds(r, a: int, b: int, t: np.ndarray):
     return replace(r, i_start=a, i_end=b, t_start=float(t[a]), t_end=float(t[b - 1]))
 
 
-def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S, keep_start=()) -> list:
+def trim_rests(rests, t: np.ndarray, margin_s: float = RestConfig.margin_s, keep_start=()) -> list:
     """Rests shortened by ``margin_s`` at every edge that touches a move (not the recording's ends).
 
     A detector's window reaches a few tens of ms into the slow ends of a move; a zero-velocity
@@ -108,7 +87,7 @@ def trim_rests(rests, t: np.ndarray, margin_s: float = REST_MARGIN_S, keep_start
 
 
 def refine_rests(imu: ImuData, rests, window_s: float = 0.05, p_false: float = 1e-3,
-                 edge_s: float = REFINE_EDGE_S) -> list:
+                 edge_s: float = RestConfig.refine_edge_s) -> list:
     """Rests cut back to where the data agree with the still core of each rest next to each edge.
 
     Each edge is searched over the outer quarter of the rest, at most ``edge_s``; its reference

@@ -17,10 +17,10 @@ from ..data import ImuData, Notice
 from .config import Rest, RestConfig
 from .detector import _confidence, rest_statistic, rests_of
 from ..units import G0
-from .handheld import TREMOR_BAND_RATIO, TREMOR_VARIANCE_RATIO, Tremor
+from .handheld import Tremor
 from .noise import NoiseLevels, adapt_profile, noise_from_data, noise_from_profile, scaled
-from .impacts import IMPACT_G, IMPACT_MERGE_S, IMPACT_REACH_S, clipped_samples, find_impacts
-from .post import JOLT_MAX_S, SLOW_MOVE_S, STILL_EVIDENCE_S, LOW_CONFIDENCE, REST_MARGIN_S, group_jolts, refine_rests, trim_rests
+from .impacts import clipped_samples, find_impacts
+from .post import group_jolts, refine_rests, trim_rests
 
 if TYPE_CHECKING:
     from ..sensors import SensorProfile
@@ -155,25 +155,25 @@ class RestResult:
         return [[self.rests[g[0]].t_start - t0, self.rests[g[-1]].t_end - t0] for g in self.groups]
 
 
-def _without_tremor(data: NoiseLevels, band: NoiseLevels | None):
+def _without_tremor(data: NoiseLevels, band: NoiseLevels | None, ratio: float):
     """``(data, for_adapting)``: ``data`` with each sigma replaced by its low-passed band's where
-    it exceeds that :data:`~.handheld.TREMOR_BAND_RATIO` times (the excess is a hand's tremor, not
+    it exceeds that ``ratio`` (``RestConfig.tremor_band_ratio``) times (the excess is a hand's tremor, not
     sensor noise), and the same with those sigmas 0 (such rests cannot show the sensor's noise, so
     the profile is not adapted to them)."""
     if band is None:
         return data, data
     out, adapt = data, data
     for name in ("sigma_accel", "sigma_gyro"):
-        if getattr(data, name) > TREMOR_BAND_RATIO * getattr(band, name):
+        if getattr(data, name) > ratio * getattr(band, name):
             out = replace(out, **{name: getattr(band, name)}, warnings=())
             adapt = replace(adapt, **{name: 0.0}, warnings=())
     return out, adapt
 
 
-def _impact_text(x: Impact) -> str:
+def _impact_text(x: Impact, impact_g: float) -> str:
     if x.clipped:
         return f">= {x.peak_g:.1f} g, clipped"
-    if x.peak_g >= 1.0 + IMPACT_G:
+    if x.peak_g >= 1.0 + impact_g:
         return f"{x.peak_g:.1f} g"
     return "a free fall; the impact fell between samples"
 
@@ -186,8 +186,8 @@ def _overlaps(rest, spans) -> bool:
 def _after_impacts(rests, impacts, st, cfg: RestConfig, fs: float) -> list:
     """Rests that begin just after an impact begin where the phone settled (the impact's
     ``i_settled``): the velocity after the impact is zero from there on, and the ZUPTs reach the
-    impact (the filter bridges it). An impact within :data:`IMPACT_REACH_S` before a rest's start
-    (or inside its first :data:`IMPACT_REACH_S`) moves that start; the rest's confidence leaves out
+    impact (the filter bridges it). An impact within ``cfg.impact_reach_s`` before a rest's start
+    (or inside its first ``impact_reach_s``) moves that start; the rest's confidence leaves out
     the windows that still see the impact.
 
     Args:
@@ -199,7 +199,7 @@ def _after_impacts(rests, impacts, st, cfg: RestConfig, fs: float) -> list:
     """
     if not impacts:
         return list(rests)
-    reach = int(round(IMPACT_REACH_S * fs))
+    reach = int(round(cfg.impact_reach_s * fs))
     half = max(1, int(round(0.5 * cfg.window_s * fs)))
     out = []
     for k, r in enumerate(rests):
@@ -230,8 +230,8 @@ def count_fits(n_corners: int, n_expected: int | None, exact: bool) -> bool:
 
 def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
                n_expected: int | None = None, exact: bool = False, rests=None,
-               adapt_noise: bool = True, margin_s: float = REST_MARGIN_S,
-               jolt_max_s: float = JOLT_MAX_S, still_s: float = STILL_EVIDENCE_S) -> RestResult:
+               adapt_noise: bool = True, margin_s: float | None = None,
+               jolt_max_s: float | None = None, still_s: float | None = None) -> RestResult:
     """Find the rests of ``imu`` and everything a measurement needs to know about them.
 
     Steps: the noise from the data (once, :func:`~.noise.noise_from_data`); with a ``profile``
@@ -256,24 +256,29 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
         exact: the protocol needs exactly ``n_expected`` (rectangle, box), else at least.
         rests: use these rests instead of detecting them (e.g. the true ones in a study).
         adapt_noise: raise the profile's noise densities to the recording's.
-        margin_s: ZUPT intervals keep this far (s) from every move.
-        jolt_max_s: rests closer than this (s) are one corner.
+        margin_s: ZUPT intervals keep this far (s) from every move (None: ``config.margin_s``).
+        jolt_max_s: rests closer than this (s) are one corner (None: ``config.jolt_max_s``).
         still_s: without an exact count, a still period the velocity check dropped is used as a
-            rest when it lasts at least this long, s.
+            rest when it lasts at least this long, s (None: ``config.still_evidence_s``).
 
     Returns:
         A :class:`RestResult`.
     """
     cfg = config or RestConfig()
+    given = {k: v for k, v in (("margin_s", margin_s), ("jolt_max_s", jolt_max_s), ("still_evidence_s", still_s))
+             if v is not None}
+    if given:
+        cfg = replace(cfg, **given)
+    margin_s, jolt_max_s, still_s = cfg.margin_s, cfg.jolt_max_s, cfg.still_evidence_s
     notices: list[Notice] = []
     data, noise, profile, tremor = _noise_levels(imu, cfg, profile, adapt_noise, notices)
     t = imu.t
-    clip = clipped_samples(imu)
-    hits = find_impacts(imu, clip)
+    clip = clipped_samples(imu, cfg)
+    hits = find_impacts(imu, clip, cfg)
     impacts = tuple(Impact(float(t[i]), peak, c, i, end, d) for i, peak, c, end, d in hits)
 
     def grouped(rs):
-        return group_jolts(list(rs), jolt_max_s, [x.t for x in impacts], IMPACT_MERGE_S)
+        return group_jolts(list(rs), jolt_max_s, [x.t for x in impacts], cfg.impact_merge_s)
 
     rejected: tuple = ()
     velocity_check = True
@@ -290,7 +295,7 @@ def find_rests(imu: ImuData, config: RestConfig | None = None, *, profile=None,
     still = tuple(refine_rests(imu, rests)) if margin_s > 0 else rests  # the parts that agree with their core
     zupt = tuple(trim_rests(still, imu.t, margin_s, keep_start=struck)) if margin_s > 0 else rests
     windows = _hand_held(imu, cfg, tremor, rests, still, zupt, built, noise, notices)
-    _rest_notices(imu, rests, groups, impacts, clip, notices)
+    _rest_notices(imu, cfg, rests, groups, impacts, clip, notices)
     sigma, hold, reference, held_var, offset = windows
     return RestResult(rests=rests, zupt_rests=zupt, zupt_sigma=sigma, hold_sigma=hold, zupt_velocity=reference,
                       hold_variance=held_var, hold_offset=offset, groups=groups,
@@ -307,12 +312,12 @@ def _noise_levels(imu: ImuData, cfg: RestConfig, profile, adapt_noise: bool, not
     data = noise_from_data(imu, cfg)
     tremor = None
     if cfg.tremor_smooth_s > 0 and len(imu) > 16:
-        tremor = Tremor(imu, data.gyro_bias, cfg.tremor_smooth_s)
-        data, for_adapting = _without_tremor(data, tremor.band_noise(cfg))
+        tremor = Tremor(imu, data.gyro_bias, cfg.tremor_smooth_s, cfg)
+        data, for_adapting = _without_tremor(data, tremor.band_noise(cfg), cfg.tremor_band_ratio)
     else:
         for_adapting = data
     if profile is not None and adapt_noise:
-        profile, adapted = adapt_profile(profile, for_adapting, fs)
+        profile, adapted = adapt_profile(profile, for_adapting, fs, cfg.noise_tolerance)
         notices += adapted
     if profile is not None:
         noise = scaled(noise_from_profile(profile, fs, data.gyro_bias), cfg.noise_scale)
@@ -432,27 +437,27 @@ def _hand_held(imu: ImuData, cfg: RestConfig, tremor, rests, still, zupt, built,
     return sigma, hold, reference, held_var, offset
 
 
-def _rest_notices(imu: ImuData, rests, groups, impacts, clip, notices: list) -> None:
+def _rest_notices(imu: ImuData, cfg: RestConfig, rests, groups, impacts, clip, notices: list) -> None:
     """Append the notices about the rests found: doubtful rests, impacts, slow moves."""
     t0 = float(imu.t[0])
     for k, r in enumerate(rests):
-        if r.confidence < LOW_CONFIDENCE:
+        if r.confidence < cfg.low_confidence:
             notices.append(Notice(
                 "rest-doubtful", f"rest {k + 1} ({r.t_start - t0:.1f}-{r.t_end - t0:.1f} s) is doubtful "
                 f"(confidence {r.confidence:.2f}): the phone may not have been still"))
     if impacts:
-        what = ", ".join(f"{x.t - t0:.2f} s ({_impact_text(x)})" for x in impacts[:12])
+        what = ", ".join(f"{x.t - t0:.2f} s ({_impact_text(x, cfg.impact_g)})" for x in impacts[:12])
         clipped_note = (f"; {int(clip.sum())} accelerometer sample(s) at its range "
                         f"(+-{np.abs(imu.accel[clip]).max() / G0:.1f} g)") if clip.any() else ""
         notices.append(Notice(
             "impact", f"{len(impacts)} impact(s) at {what}{', ...' if len(impacts) > 12 else ''}{clipped_note}: "
             "the phone was set down hard; the velocity across an impact is not measured (set it down gently)"))
     slow = [(rests[g[-1]].t_end, rests[h[0]].t_start) for g, h in zip(groups[:-1], groups[1:])
-            if rests[h[0]].t_start - rests[g[-1]].t_end > SLOW_MOVE_S]
+            if rests[h[0]].t_start - rests[g[-1]].t_end > cfg.slow_move_s]
     if slow:
         longest = max(b - a for a, b in slow)
         notices.append(Notice(
-            "slow-move", f"{len(slow)} move(s) between corners took over {SLOW_MOVE_S:.0f} s (longest "
+            "slow-move", f"{len(slow)} move(s) between corners took over {cfg.slow_move_s:.0f} s (longest "
             f"{longest:.1f} s, {', '.join(f'{a - t0:.1f}-{b - t0:.1f} s' for a, b in slow[:6])}): the position "
             f"error from the sensor biases and the tilt grows as T^1.5 ({(longest / 1.5) ** 1.5:.1f} times that of a "
             "1.5 s move); move briskly from corner to corner (1-2 s)"))
