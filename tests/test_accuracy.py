@@ -24,6 +24,7 @@ def _json(result):
 # ------------------------------------------------------------------------------ determinism
 
 
+@pytest.mark.slow
 def test_same_seed_same_results_whatever_the_worker_count():
     cfg = acc.StudyConfig(n_runs=6, seed=11, size_range=(0.1, 0.5), motion=FAST)
     one = acc.run_study(cfg, workers=1)
@@ -156,6 +157,7 @@ def test_budget_switches_exactly_one_source_on():
     assert rng_a.bit_generator.state == rng_b.bit_generator.state
 
 
+@pytest.mark.slow
 def test_budget_of_a_tiny_study_has_sensible_ordering():
     cfg = acc.StudyConfig(n_runs=4, seed=2, motion=FAST)
     b = acc.run_budget(cfg, workers=2, sources=["white_noise", "scale_misalignment", "tilt"])
@@ -172,8 +174,10 @@ def test_budget_of_a_tiny_study_has_sensible_ordering():
 # ------------------------------------------------------------------------------ small Monte Carlo
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_small_monte_carlo_accuracy_and_coverage():
-    cfg = acc.StudyConfig(n_runs=10, seed=7, motion=FAST)
+    cfg = acc.StudyConfig(n_runs=30, seed=7, motion=FAST)
     r = acc.run_study(cfg, workers=2)
     s = r.summary()
     assert s["n_failed"] == 0 and s["rests"]["missed"] == 0 and s["rests"]["invented"] == 0
@@ -181,12 +185,19 @@ def test_small_monte_carlo_accuracy_and_coverage():
     # smartphone profile, 0.4 x 0.3 x 0.2 m box: ~1.5 mm RMS per side in longer studies
     assert 0.2e-3 < sides["rms"] < 5e-3
     assert abs(sides["mean"]) < 2e-3
-    # honest sigmas: 30 side errors, 1-sigma coverage 0.68 +- ~0.09 (binomial); loose bounds
-    assert 0.4 <= sides["coverage_1sigma"] <= 0.95
-    assert sides["coverage_2sigma"] >= 0.75
+    # honest sigmas, judged both ways on the 90 side errors: an honest Gaussian gives 1-sigma
+    # coverage 0.683 (binomial sd 0.049), 2-sigma 0.954 (sd 0.022) and median |e|/sigma 0.674 (sd
+    # of the sample median 1/(2 f(0.674) sqrt(90)) = 0.083); bands +-3 sd. Sigmas 2x too large
+    # (coverage 0.95, median 0.34) or too small (0.38, 1.35) fail. Measured 0.733, 0.978, 0.605.
+    z = np.abs(r.errors("sides") / r.sigma("sides"))
+    assert z.size == 90 and np.all(np.isfinite(z))
+    assert 0.54 <= sides["coverage_1sigma"] <= 0.83
+    assert 0.89 <= sides["coverage_2sigma"] <= 1.0
+    assert 0.425 <= float(np.median(z)) <= 0.92
     assert r.stats("volume", relative=True)["rms"] < 0.05
 
 
+@pytest.mark.slow
 def test_known_geometry_mode_matches_the_simulation_records():
     cfg = acc.StudyConfig(n_runs=2, seed=4, motion=FAST)
     imus, recs = [], []
@@ -232,6 +243,7 @@ def test_cli_simulation_json_and_usage_errors(tmp_path, capsys):
     assert err.count("phonenav: error:") == 5 and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_report_figures(tmp_path):
     from phonenav.io.figures import save_figures
     from phonenav.plots.accuracy import figures, plot_error_histograms
@@ -318,6 +330,7 @@ def test_artefact_options_parse_with_units_and_refuse_nonsense():
     assert all(k.doc and k.unit is not None for k in ARTEFACTS.values())
 
 
+@pytest.mark.slow
 def test_artefact_study_goes_through_the_reader_and_reports_refusals():
     """Clumped stamps reach the reader as a phyphox export: whatever it does with them (refuse as a
     gap, or re-time) is what the study counts; the same boxes without artefacts all measure."""
@@ -348,23 +361,25 @@ def test_cli_accuracy_artefact_option(capsys):
     assert "gyro_delay" in capsys.readouterr().err
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_clumped_stamps_measure_like_the_unclumped_recording():
-    """Issue 10: the same boxes, sensor values identical, once with clumped stamps. Re-timed from
-    the clumps' earliest stamps they measure like the clean recordings: median side error within
-    12 %, and the per-side differences from the clean errors well below the errors themselves (the
-    old least-squares clock through all stamps: ~2x the clean median). Measured on these 6 boxes
-    (36 sides): 1.085x before the filter's sampling-error model, 1.10x with it; over 100 boxes
+    """The same boxes, sensor values identical, once with clumped stamps. Re-timed from the
+    clumps' earliest stamps they measure like the clean recordings, judged per side (paired):
+    the rms of the clumped-minus-clean side errors over the rms of the clean ones is 0.27 on these
+    6 boxes (18 sides), bootstrap sd over the boxes 0.034; the band is +-4 sd, 0.13-0.41. Below it
+    the clumps did nothing (the artefact was not applied), above it the re-timing fails (the old
+    least-squares clock through all stamps: ~2x the clean median). The median ratio of the two
+    (0.93 here) has a bootstrap sd of 0.20 over 6 boxes: too wide to judge; over 100 boxes
     (``phonenav accuracy --runs 100 --size-range 0.1 0.6 --seed 0 --artefact clump=5``) the
-    clumped median is 1.04 mm with and without it (clean 0.965 / 0.966 mm): the 10 % this test
-    had is within the 6-box median's own spread."""
+    clumped median is 1.04 mm (clean 0.965 mm)."""
     from phonenav.artefacts import parse_artefacts
 
     cfg = acc.StudyConfig(n_runs=6, seed=0, size_range=(0.1, 0.6), motion=FAST)
     clean = acc.run_study(cfg, workers=2)
     clumped = acc.run_study(dataclasses.replace(cfg, artefacts=parse_artefacts(["clump=5"])), workers=2)
     assert clumped.summary()["n_measured"] == clean.summary()["n_measured"] == 6
-    e_clean = np.abs(clean.errors("sides"))
-    e_clump = np.abs(clumped.errors("sides"))
-    assert np.median(e_clump) == pytest.approx(np.median(e_clean), rel=0.12)
-    rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
-    assert rms(e_clump - e_clean) < 0.5 * rms(e_clean)
+    e_clean = clean.errors("sides")
+    d = clumped.errors("sides") - e_clean
+    ratio = float(np.sqrt(np.mean(d**2)) / np.sqrt(np.mean(e_clean**2)))
+    assert 0.13 < ratio < 0.41, ratio

@@ -104,6 +104,7 @@ def test_gm_adev_matches_simulated_gauss_markov():
     assert np.allclose(r.adev[sel], C.gm_adev(r.tau[sel], 1.0, 5.0), rtol=0.12)
 
 
+@pytest.mark.slow
 def test_allan_fit_white_plus_flicker_one_hour():
     rng = np.random.default_rng(3)
     n = 360000
@@ -138,6 +139,8 @@ def test_allan_fit_short_record_says_so():
     assert f.bias_instability >= BA / 10 * 0.9  # an upper bound
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_gauss_markov_fit_recovers_sigma_and_tau():
     rng = np.random.default_rng(6)
     n = int(3 * 3600 * FS)
@@ -151,6 +154,7 @@ def test_gauss_markov_fit_recovers_sigma_and_tau():
 # -------------------------------------------------------------------------- characterize()
 
 
+@pytest.mark.slow
 def test_characterize_validation_two_hours(two_hours):
     imu, c = two_hours
     d = c.to_json_dict()
@@ -165,6 +169,8 @@ def test_characterize_validation_two_hours(two_hours):
     assert d["temperature"] is None and c.gravity_axis == "+z"
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_bias_standard_error_is_honest_for_correlated_noise(two_hours):
     imu, c = two_hours
     naive = imu.accel.std(axis=0, ddof=1) / math.sqrt(len(imu))
@@ -185,6 +191,7 @@ def test_standard_error_of_white_noise_is_sigma_over_root_n():
     assert abs(np.median(se) * math.sqrt(20000) - 1) < 0.25 and np.all(se >= 1 / math.sqrt(20000) * 0.9)
 
 
+@pytest.mark.slow
 def test_profile_from_characterization(two_hours):
     _, c = two_hours
     p = c.to_profile()
@@ -436,6 +443,7 @@ def test_calibration_is_exact_on_noise_free_rests(b, s, seed):
     assert np.allclose(np.diag(cal.accel_T), 1 / (1 + np.array(s)), atol=1e-8)
 
 
+@pytest.mark.statistical
 def test_calibration_sigmas_are_consistent_with_errors():
     z = []
     for seed in range(20):
@@ -494,13 +502,26 @@ def test_white_noise_has_no_gauss_markov_model_not_a_tiny_T():
     assert p.accel_bias_tau == base.accel_bias_tau and p.sources["accel_bias_tau"] == base.sources["accel_bias_tau"]
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_gauss_markov_still_fitted_when_present():
-    rng = np.random.default_rng(41)
-    n = int(3600 * FS)
-    y = white(rng, n, NA, dim=1)[:, 0] + gauss_markov(rng, n, 3e-4, 60.0, dim=1)[:, 0]
-    r = C.allan_deviation(y, FS)
-    f = C.allan_fit(r.tau, r.adev, r.edf)
-    assert f.gm_tau is not None and 20.0 < f.gm_tau < 180.0
+    """A Gauss-Markov bias (sigma 3e-4, tau 60 s) under white noise, eight seeded 1 h records.
+
+    Over 24 other seeds one record's fit has log(tau) sd 0.46 (tau 28-124 s, mean 55 s) and sigma
+    sd 4.3e-5 (mean 3.06e-4): the median tau of eight lies within 60 s x exp(+-3 x 1.25 x
+    0.46 / sqrt(8)) = 33-111 s and the mean sigma within 3e-4 +- 3 x 4.3e-5 / sqrt(8)."""
+    taus, sigmas = [], []
+    for seed in range(41, 49):
+        rng = np.random.default_rng(seed)
+        n = int(3600 * FS)
+        y = white(rng, n, NA, dim=1)[:, 0] + gauss_markov(rng, n, 3e-4, 60.0, dim=1)[:, 0]
+        r = C.allan_deviation(y, FS)
+        f = C.allan_fit(r.tau, r.adev, r.edf)
+        assert f.gm_tau is not None and f.gm_sigma is not None, seed
+        taus.append(f.gm_tau)
+        sigmas.append(f.gm_sigma)
+    assert 33.0 < np.median(taus) < 111.0, taus
+    assert 2.54e-4 < np.mean(sigmas) < 3.46e-4, sigmas
 
 
 def test_spikes_and_gyro_bias_step_are_flagged():
@@ -607,6 +628,7 @@ def test_a_large_gyro_step_is_not_taken_for_motion():
     assert len(c.cleaning["gyro"].steps) == 1 and np.all(np.abs(np.array(c.gyro.arr("white")) / NG5 - 1) < 0.10)
 
 
+@pytest.mark.slow
 def test_long_record_bias_instability_is_not_wrecked_by_a_step(two_hours):
     """Two hours of white + flicker noise; a 0.2 deg/s gyro bias step at 40 % and accelerometer
     glitches added: the cleaned figures are those of the same noise without them."""
@@ -628,6 +650,7 @@ def test_long_record_bias_instability_is_not_wrecked_by_a_step(two_hours):
     assert not c.raw_differs("gyro", "white")
 
 
+@pytest.mark.slow
 def test_clean_record_is_not_changed_by_cleaning(two_hours):
     imu, c = two_hours
     assert c.before_cleaning is None and not any(s.changed for s in c.cleaning.values())

@@ -216,6 +216,7 @@ def test_extended_coincides_with_feedback():
     assert np.allclose(a.corner_cov, b.corner_cov, rtol=1e-6, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_covariance_stays_spd_over_one_hour(static_phone):
     rng = np.random.default_rng(5)
     d = static_phone(int(3600.0 * 100) + 1, rng, 100.0, SA, SG, accel_bias=(0.02, -0.03, 0.01), gyro_bias=(1e-3, -5e-4, 2e-4))
@@ -234,6 +235,8 @@ def test_covariance_stays_spd_over_one_hour(static_phone):
     assert np.mean(nees) < chi2.ppf(0.999, 3)
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_lkf_linearisation_error_grows_tkf_stays_consistent():
     """Moves between random points with a 2-s rest every 4 s. The LKF's nominal runs free (its
     tilt drifts with the gyro bias, its velocity and position diverge), so its linear error model
@@ -264,6 +267,8 @@ def test_lkf_linearisation_error_grows_tkf_stays_consistent():
     assert out[400.0][0] > 3 * band and out[400.0][0] > 10 * out[400.0][1]
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_nees_and_innovations_consistent_over_monte_carlo():
     """100 seeded boxes, smartphone preset, true rests.
 
@@ -308,6 +313,8 @@ def test_nees_and_innovations_consistent_over_monte_carlo():
     assert 0.95 < np.concatenate(zall).mean() < 1.05
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_smoother_is_better_than_forward():
     """40 seeded realistic boxes (wobble, heading changes), default config: the smoothed velocity
     in the middle of the moves beats the forward filter's by far, the corners measurably
@@ -328,10 +335,13 @@ def test_smoother_is_better_than_forward():
         cor_f.append(sol.corners_filter[1:] - true_c[1:])
         cor_s.append(sol.corners[1:] - true_c[1:])
     rms = lambda x: np.sqrt(np.mean(np.square(x)))  # noqa: E731
-    assert rms(mid_s) < 0.7 * rms(mid_f)
-    assert rms(cor_s) < 0.99 * rms(cor_f)
+    # two-sided: measured velocity RMS ratio 0.512 and corner RMS ratio 0.976, bootstrap sd over
+    # the 40 boxes 0.018 and 0.012; the bands are +-4 sd (a smoother far better than that is a bug
+    # too, e.g. one that sees the truth)
+    assert 0.44 < rms(mid_s) / rms(mid_f) < 0.58
+    assert 0.93 < rms(cor_s) / rms(cor_f) < 1.02
     # paired: the squared corner error is smaller after smoothing by > 2.5 standard errors
-    # (one-sided p < 0.6 %; measured: velocity RMS ratio 0.51, corner RMS ratio 0.976, z = 3.1)
+    # (one-sided p < 0.6 %; measured z = 3.16)
     dsq = (np.square(cor_f).sum(-1) - np.square(cor_s).sum(-1)).ravel()
     assert dsq.mean() > 2.5 * dsq.std(ddof=1) / np.sqrt(dsq.size)
 

@@ -7,6 +7,7 @@ almost as much as a still one; the first rest levels on the specific force minus
 acceleration."""
 
 import numpy as np
+import pytest
 
 from phonenav.accuracy.study import StudyConfig, build_run, simulate_run
 from phonenav.artefacts import parse_artefacts
@@ -40,10 +41,14 @@ def test_tremor_velocity_reference_is_the_phones_velocity():
     assert n == 12
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_hand_held_boxes_measure_to_a_few_mm_with_honest_sigmas():
     """Eight seeded hand-held boxes through detection and ``measure``: median |side error| <= 3 mm
-    (1.7 mm measured; 7.0 mm with white tremor ZUPTs and leveling on the tremor's mean
-    acceleration) and >= 85 % of the 24 sides within 2 reported sigma (100 % measured)."""
+    (1.14 mm measured) and the sigmas judged both ways on the 24 sides: >= 85 % within 2 sigma, and
+    median |e|/sigma within 0.674 +- 3 x 0.16 (an honest Gaussian's median and the sd of a median
+    of 24, 1/(2 f(0.674) sqrt(24))). Measured: 100 % within 1 sigma, median 0.37: on hand-held
+    boxes the sigmas are ~1.8x too large, inside what 24 sides can resolve at 3 sd."""
     err, z = [], []
     for i in range(8):
         rec = simulate_run(CONFIG, i)
@@ -55,3 +60,4 @@ def test_hand_held_boxes_measure_to_a_few_mm_with_honest_sigmas():
     err, z = np.array(err), np.array(z)
     assert np.median(err) <= 3.0e-3, np.median(err)
     assert np.mean(z <= 2.0) >= 0.85, np.mean(z <= 2.0)
+    assert 0.19 <= np.median(z) <= 1.16, np.median(z)
