@@ -234,6 +234,8 @@ def test_trim_rests_keeps_ends_and_core():
     assert out[2].i_start == 605 and out[2].i_end == 620  # short rest keeps its middle; end untouched
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_pipeline_seeded_monte_carlo():
     """30 seeded realistic boxes (0.1-0.6 m, smartphone preset, rests detected): every rest found,
     all 150 normalised errors |z| < 4, and 85-99.5 % of them within 2 sigma (honest sigmas give

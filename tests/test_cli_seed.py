@@ -26,6 +26,7 @@ def seed_run(tmp_path_factory):
     return rc, out, buf.getvalue(), json.loads((out / "summary.json").read_text())
 
 
+@pytest.mark.slow
 def test_figures_exist_and_are_not_blank(seed_run):
     from matplotlib.image import imread
 

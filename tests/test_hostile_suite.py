@@ -89,6 +89,7 @@ def test_output_paths_that_would_lose_data(recs, tmp_path):
     os.chmod(os.path.join(tmp_path, "readonly"), 0o700)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("part", [0, 1])
 def test_live_client_against_misbehaving_android_and_ios_phones(tmp_path, part):
     hc.warm_up()

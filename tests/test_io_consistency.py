@@ -132,6 +132,7 @@ def test_no_false_alarm_on_the_fixtures():
         assert not {n.code for n in read_recording(os.path.join(FIX, name)).notices} & CAUGHT, name
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not DATA, reason="the real walks are not here")
 def test_no_false_alarm_on_the_real_walks_and_a_swap_is_caught_on_most():
     files = sorted(glob.glob(os.path.join(DATA, "ipol-gait-s1-3", "*_?f.txt"))) + [

@@ -238,6 +238,7 @@ print(base, hwm(), len(imu), os.path.getsize(path))
 """
 
 
+@pytest.mark.slow
 def test_reading_a_20_minute_400hz_file_stays_near_its_arrays(tmp_path):
     """Peak memory above the warm-up of reading a 20-minute 400 Hz unit-labelled CSV (480 000 rows,
     ~38 MB): the final arrays are 27 MB (7 columns of float64); the list-of-lines path needed

@@ -175,6 +175,7 @@ def test_unwrap_and_interleaved_sample_numbers():
     assert kind == "dedicated" and n[-1] == 19
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir(IPOL), reason="the IPOL walks are not here")
 def test_all_ipol_walks_read_with_no_options():
     files = sorted(glob.glob(os.path.join(IPOL, "*_?f.txt")))

@@ -158,6 +158,7 @@ def test_bad_arguments(tmp_path, capsys):
         assert err.startswith("phonenav: error: ") and err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_tracker_counts_the_rests_the_detector_finds_on_the_whole_recording(box):
     streams, imu = box
     (ta, a), (tg, w) = streams["accel"], streams["gyro"]

@@ -131,6 +131,8 @@ def test_contact_points_and_heading_spread_analytic():
     assert heading_spread(R) == pytest.approx(np.radians(10.0))
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_lever_arm_correction_restores_accuracy_and_honest_sigmas():
     """12 seeded boxes, headings changing by up to 10 deg a move, IMU 6.7 cm from the contact
     corner: told the lever arm, the errors are those of a centred IMU and error/sigma has RMS ~1;

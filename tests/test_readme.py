@@ -119,6 +119,7 @@ def _provide(path: Path, seed: int) -> None:
     assert main(["simulate", "--shape", "box", "--size", "0.4", "0.3", "0.2", "--seed", str(seed), str(path)]) == 0
 
 
+@pytest.mark.slow
 def test_readme_commands_and_python_run(tmp_path, monkeypatch, capsys):
     from phonenav.cli.main import main
 

@@ -46,6 +46,8 @@ def _match(rests, true_rests):
     return np.array(errs)
 
 
+@pytest.mark.slow
+@pytest.mark.statistical
 def test_realistic_rectangles_and_boxes_all_rests_found_within_tolerance():
     errs = []
     for seed in range(56):

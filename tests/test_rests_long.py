@@ -74,6 +74,7 @@ def test_median_reference_statistic_is_about_chi2_3_under_rest():
         assert 0.6 * p < np.mean(D > stats.chi2.isf(p, 3)) < 1.5 * p, p
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wobble_deg", [0.0, 2.0])
 @pytest.mark.parametrize("first,last", [(2.0, 600.0), (60.0, 2.0), (60.0, 600.0)])
 def test_a_forgotten_stop_with_and_without_wobble(first, last, wobble_deg):
