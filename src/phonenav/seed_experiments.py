@@ -10,6 +10,9 @@
    and the start attitude from leveling at the first rest.
 
 Side errors: ``|corner_k - corner_{k-1}| - 0.3 m`` for the four sides (corner_0 = the start).
+
+And the seed's ch. 5 experiment (:func:`seed_navigation_runs`): the square mechanised by forward
+Euler and by the high-order integrator, noise-free and with ``seed2012`` noise.
 """
 
 from __future__ import annotations
@@ -95,3 +98,76 @@ def seed_filter_experiment(rng_seed: int = 0, runs: dict | None = None) -> dict:
         out[key] = _summary(r[key], r["truth"], start)
     out["smoothed_detected_rests"]["n_rests_true"] = int(len(r["true_rests"]))
     return out
+
+
+def _errors(sol, truth) -> dict:
+    e = np.linalg.norm(sol.p - truth.p, axis=1)
+    return {
+        "max_position_error_m": float(e.max()),
+        "final_position_error_m": float(e[-1]),
+        "max_velocity_error_m_s": float(np.linalg.norm(sol.v - truth.v, axis=1).max()),
+    }
+
+
+def _bias_drift(errors, t: float, g: float) -> float:
+    """Position error (m) after ``t`` s from constant biases alone, phone level and still-ish:
+    ``b_a t^2/2 + (b_g x [0, 0, g]) t^3/6`` (the gyro bias tilts the frame, leaking gravity)."""
+    b_a, b_g = np.asarray(errors.accel_bias), np.asarray(errors.gyro_bias)
+    return float(np.linalg.norm(b_a * t**2 / 2 + np.cross(b_g, [0.0, 0.0, g]) * t**3 / 6))
+
+
+def seed_navigation_runs(seed: int, runs: int, g: float, rate_hz: float, profile: str) -> dict:
+    """The seed's ch. 5 experiment: the 0.3 m square's noise-free and noisy IMU data mechanised
+    by forward Euler and by the high-order integrator from the true start state.
+
+    Args:
+        seed: seed of the ``numpy.random.Generator`` from which the noisy runs' generators are spawned.
+        runs: number of noisy runs (each its own spawned generator).
+        g: local gravity, m/s^2, used by the simulation and the mechanisation alike.
+        rate_hz: sample rate, Hz.
+        profile: preset name of the noisy runs' sensor.
+
+    Returns:
+        ``truth``, ``clean_solutions`` (per method), ``noisy`` (the runs' ImuData),
+        ``noisy_solutions`` (per run, per method) and ``summary``: ``noise_free`` (per method: max
+        and final position error norm over the 16 s, max velocity error) and ``runs`` (per noisy
+        run: the position error norm after 16 s per method, the Euler - high difference and what
+        the constant biases alone would give).
+    """
+    from .imu import simulate_imu
+    from .strapdown import mechanise
+
+    truth = seed_square().truth(rate_hz)
+    x0 = dict(p0=truth.p[0], v0=truth.v[0], R0=truth.R[0], g=g)
+    methods = ("euler", "high")
+
+    clean = simulate_imu(truth, preset("ideal"), np.random.default_rng(seed), g=g)
+    clean_sols = {m: mechanise(clean, method=m, **x0) for m in methods}
+
+    rngs = np.random.default_rng(seed).spawn(runs)
+    noisy, noisy_sols, run_summary = [], [], []
+    for k, rng in enumerate(rngs, start=1):
+        sim = simulate(truth, preset(profile), rng, g=g)
+        imu = sim.imu
+        sols = {m: mechanise(imu, method=m, **x0) for m in methods}
+        noisy.append(imu)
+        noisy_sols.append(sols)
+        drift = {m: float(np.linalg.norm(sols[m].p[-1] - truth.p[-1])) for m in methods}
+        run_summary.append({
+            "run": k,
+            "euler_drift_m": drift["euler"],
+            "high_drift_m": drift["high"],
+            "euler_minus_high_m": float(np.linalg.norm(sols["euler"].p[-1] - sols["high"].p[-1])),
+            "bias_drift_estimate_m": _bias_drift(sim.truth.errors, truth.t[-1] - truth.t[0], g),
+        })
+
+    summary = {
+        "seed": int(seed),
+        "profile": profile,
+        "rate_hz": rate_hz,
+        "duration_s": float(truth.t[-1] - truth.t[0]),
+        "noise_free": {m: _errors(s, truth) for m, s in clean_sols.items()},
+        "runs": run_summary,
+    }
+    return {"truth": truth, "clean_solutions": clean_sols, "noisy": noisy, "noisy_solutions": noisy_sols,
+            "summary": summary}

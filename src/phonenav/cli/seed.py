@@ -16,8 +16,6 @@ from __future__ import annotations
 import json
 import os
 
-import numpy as np
-
 from ..frames import GRAVITY
 
 DEFAULT_OUT = "phonenav-seed"
@@ -27,29 +25,9 @@ RATE_HZ = 100.0
 PROFILE = "seed2012"
 
 
-def _errors(sol, truth) -> dict:
-    e = np.linalg.norm(sol.p - truth.p, axis=1)
-    return {
-        "max_position_error_m": float(e.max()),
-        "final_position_error_m": float(e[-1]),
-        "max_velocity_error_m_s": float(np.linalg.norm(sol.v - truth.v, axis=1).max()),
-    }
-
-
-def _bias_drift(errors, t: float, g: float) -> float:
-    """Position error (m) after ``t`` s from constant biases alone, phone level and still-ish:
-    ``b_a t^2/2 + (b_g x [0, 0, g]) t^3/6`` (the gyro bias tilts the frame, leaking gravity)."""
-    b_a, b_g = np.asarray(errors.accel_bias), np.asarray(errors.gyro_bias)
-    return float(np.linalg.norm(b_a * t**2 / 2 + np.cross(b_g, [0.0, 0.0, g]) * t**3 / 6))
-
-
 def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float = GRAVITY):
-    """Seed ch. 5: the square, its noise-free and noisy IMU data, Euler vs high-order runs.
-
-    Returns ``(summary, figures)``. ``summary``: ``noise_free`` (per method: max and final
-    position error norm over the 16 s, max velocity error) and ``runs`` (per noisy run: the
-    position error norm after 16 s per method, the Euler - high difference and what the
-    constant biases alone would give).
+    """Seed ch. 5: the square, its noise-free and noisy IMU data, Euler vs high-order runs
+    (:func:`phonenav.seed_experiments.seed_navigation_runs`), and their figures.
 
     Args:
         seed: seed of the ``numpy.random.Generator`` from which the noisy runs' generators are spawned.
@@ -59,44 +37,11 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     Returns:
         ``(summary, figures)``: the JSON-ready summary and ``(file name, make() -> Figure)`` pairs.
     """
-    from ..imu import preset, simulate, simulate_imu
-    from ..motion import seed_square
     from ..plots import seed as plots
-    from ..strapdown import mechanise
+    from ..seed_experiments import seed_navigation_runs
 
-    truth = seed_square().truth(RATE_HZ)
-    x0 = dict(p0=truth.p[0], v0=truth.v[0], R0=truth.R[0], g=g)
-    methods = ("euler", "high")
-
-    clean = simulate_imu(truth, preset("ideal"), np.random.default_rng(seed), g=g)
-    clean_sols = {m: mechanise(clean, method=m, **x0) for m in methods}
-
-    rngs = np.random.default_rng(seed).spawn(runs)
-    noisy, noisy_sols, run_summary = [], [], []
-    for k, rng in enumerate(rngs, start=1):
-        sim = simulate(truth, preset(PROFILE), rng, g=g)
-        imu = sim.imu
-        sols = {m: mechanise(imu, method=m, **x0) for m in methods}
-        noisy.append(imu)
-        noisy_sols.append(sols)
-        drift = {m: float(np.linalg.norm(sols[m].p[-1] - truth.p[-1])) for m in methods}
-        run_summary.append({
-            "run": k,
-            "euler_drift_m": drift["euler"],
-            "high_drift_m": drift["high"],
-            "euler_minus_high_m": float(np.linalg.norm(sols["euler"].p[-1] - sols["high"].p[-1])),
-            "bias_drift_estimate_m": _bias_drift(sim.truth.errors, truth.t[-1] - truth.t[0], g),
-        })
-
-    summary = {
-        "seed": int(seed),
-        "profile": PROFILE,
-        "rate_hz": RATE_HZ,
-        "duration_s": float(truth.t[-1] - truth.t[0]),
-        "noise_free": {m: _errors(s, truth) for m, s in clean_sols.items()},
-        "runs": run_summary,
-    }
-
+    r = seed_navigation_runs(seed, runs, g, RATE_HZ, PROFILE)
+    truth, noisy, noisy_sols, clean_sols = r["truth"], r["noisy"], r["noisy_solutions"], r["clean_solutions"]
     figures = [
         ("fig_5_01_path.png", lambda: plots.fig_5_1_path(truth)),
         ("fig_5_02_position_x.png", lambda: plots.fig_5_2_position_x(truth)),
@@ -109,7 +54,7 @@ def navigation_experiment(seed: int = DEFAULT_SEED, runs: int = RUNS, g: float =
     for k in range(runs):
         figures.append((f"fig_5_{8 + k:02d}_navigation_run{k + 1}.png",
                         lambda k=k: plots.fig_nav_run(k + 1, truth, noisy_sols[k], clean_sols, profile=PROFILE)))
-    return summary, figures
+    return r["summary"], figures
 
 
 def filter_experiment(seed: int = DEFAULT_SEED):
