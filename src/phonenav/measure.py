@@ -385,17 +385,9 @@ def rests_gravity(imu: ImuData, rests) -> float:
 
 
 def _profile(spec: SensorProfile | str) -> SensorProfile:
-    from .sensors import PRESETS, SensorProfile, preset
+    from .io import resolve_profile
 
-    if isinstance(spec, SensorProfile):
-        return spec
-    if isinstance(spec, str) and spec in PRESETS:
-        return preset(spec)
-    if isinstance(spec, str):
-        from .io import read_profile
-
-        return read_profile(spec)
-    raise ValueError(f"profile {spec!r}: give a SensorProfile, a preset name ({', '.join(PRESETS)}) or a JSON path")
+    return resolve_profile(spec)
 
 
 def _read(source, options) -> ImuData:

@@ -49,15 +49,16 @@ def load_profile(spec: str, option: str = "--profile"):
         spec: a path to a profile JSON, or a preset name.
         option: the option named in the message.
     """
-    from ..imu import PRESETS, preset
-    from ..io import read_profile
+    from ..io import resolve_profile
+    from ..sensors import PRESETS
     from .main import UsageError
 
-    if os.path.exists(spec) or spec.endswith(".json"):
-        return read_profile(spec)
-    if spec in PRESETS:
-        return preset(spec)
-    raise UsageError(f"{option} {spec}: no such file, and not a preset ({', '.join(PRESETS)})")
+    try:
+        return resolve_profile(spec)
+    except ValueError:
+        if os.path.exists(spec) or spec.endswith(".json"):
+            raise  # a profile file that does not parse: its own message
+        raise UsageError(f"{option} {spec}: no such file, and not a preset ({', '.join(PRESETS)})") from None
 
 
 #: The outputs locked by :func:`protect_outputs` in this run (released by ``main`` at the end).

@@ -38,10 +38,10 @@ from __future__ import annotations
 
 from ..data import ImuData, Notice, RecordingError
 from .options import ReadOptions
-from .profile import jsonable, read_json, read_profile, read_truth, write_json, write_profile, write_truth
+from .profile import jsonable, read_json, read_profile, read_truth, resolve_profile, write_json, write_profile, write_truth
 from .registry import FORMATS, READERS, detect, read_recording
 from .writers import write_recording
 
 __all__ = ["FORMATS", "READERS", "ImuData", "Notice", "ReadOptions", "RecordingError", "detect", "jsonable",
-           "read_json", "read_profile", "read_recording", "read_truth", "write_json", "write_profile",
+           "read_json", "read_profile", "read_recording", "read_truth", "resolve_profile", "write_json", "write_profile",
            "write_recording", "write_truth"]

@@ -126,6 +126,26 @@ def read_json(path):
         raise RecordingError(path, f"not valid JSON ({type(exc).__name__})") from None
 
 
+def resolve_profile(spec) -> SensorProfile:
+    """The one profile lookup: a :class:`~phonenav.sensors.SensorProfile` as given, a profile JSON
+    (an existing path, or a name ending in ``.json``: :func:`read_profile`), or a preset name.
+
+    Raises:
+        ValueError: ``spec`` is none of these (the message names the presets).
+    """
+    from ..sensors import PRESETS, preset
+
+    if isinstance(spec, SensorProfile):
+        return spec
+    if isinstance(spec, (str, os.PathLike)):
+        path = os.fspath(spec)
+        if os.path.exists(path) or path.endswith(".json"):
+            return read_profile(path)
+        if path in PRESETS:
+            return preset(path)
+    raise ValueError(f"profile {spec!r}: no such file, and not a preset ({', '.join(PRESETS)})")
+
+
 def read_profile(path):
     """A :class:`phonenav.imu.SensorProfile` from a JSON file (written by :func:`write_profile`).
 
