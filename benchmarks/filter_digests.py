@@ -42,7 +42,7 @@ def _solution_digest(sol) -> str:
 def digests() -> dict[str, str]:
     """Name -> digest of every checked output."""
     from phonenav import measure, preset
-    from phonenav.cli.simulate import simulate_run
+    from phonenav.cli.simulate import simulate_recording
     from phonenav.eskf import FilterConfig, run_filter
     from phonenav.rests import find_rests
     from phonenav.strapdown import mechanise
@@ -51,7 +51,7 @@ def digests() -> dict[str, str]:
 
     out = {}
     profile = preset("smartphone")
-    _, sim = simulate_run("box", (0.4, 0.3, 0.2), profile, 7)
+    _, sim = simulate_recording("box", (0.4, 0.3, 0.2), profile, 7)
     imu = sim.imu
     rests = find_rests(imu, profile=profile, n_expected=6).rests
     spans = [(r.i_start, r.i_end) for r in rests]

@@ -42,7 +42,7 @@ def run(args) -> int:
     from .common import protect_outputs
     from .main import UsageError
     from .measure import measure_file, measure_output
-    from .simulate import MAX_SIZE_M, simulate_run, truth_dict, truth_metadata, write_run
+    from .simulate import MAX_SIZE_M, simulate_recording, truth_dict, truth_metadata, write_run
 
     if not all(0.05 <= v <= MAX_SIZE_M for v in args.size):
         raise UsageError(f"--size {' '.join(f'{v:g}' for v in args.size)}: give sides from 0.05 to {MAX_SIZE_M:g} m")
@@ -50,7 +50,7 @@ def run(args) -> int:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     protect_outputs(args, (), ("out",), folders=("out",), labels={"out": "--out"})
     profile = preset("smartphone")
-    motion, sim = simulate_run("box", args.size, profile, args.seed, lever_arm=LEVER_ARM)
+    motion, sim = simulate_recording("box", args.size, profile, args.seed, lever_arm=LEVER_ARM)
     imu = sim.imu
     final = {name: os.path.join(args.out, name) for name in ("box.zip", "truth.json", "measurement.json", "report")}
     L, W, H = args.size

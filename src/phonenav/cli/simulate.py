@@ -133,7 +133,7 @@ def truth_dict(motion, shape: str) -> dict:
     return d
 
 
-def simulate_run(shape: str, size, profile, seed: int, points=None, lever_arm=None, artefacts=None):
+def simulate_recording(shape: str, size, profile, seed: int, points=None, lever_arm=None, artefacts=None):
     """``(motion, simulation)`` of one seeded realistic run.
 
     Args:
@@ -358,7 +358,7 @@ def run(args) -> int:
             shape, motion, sim = _calibration_run(args, profile, artefacts)
         else:
             shape = args.shape
-            motion, sim = simulate_run(args.shape, size, profile, args.seed, points, args.lever_arm, artefacts)
+            motion, sim = simulate_recording(args.shape, size, profile, args.seed, points, args.lever_arm, artefacts)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     truth_path = write_run(args.out, args.format, motion, sim, shape, profile, args.seed, args.truth, artefacts,
