@@ -213,3 +213,23 @@ def test_long_last_rest_changes_nothing():
         e_long, s = _long_rest_box(seed, 2.0, 120.0)
         e_short, _ = _long_rest_box(seed, 2.0, 2.5)
         assert np.all(np.abs(e_long - e_short) < 0.3 * s), (seed, e_long, e_short, s)
+
+
+def test_one_zupt_window_per_rest_and_the_filter_takes_them():
+    """``RestResult.windows``: one record per rest carrying what the parallel tuples carry; the
+    filter given the windows is the filter given the intervals and the per-rest lists, to the bit."""
+    from phonenav.eskf import run_filter
+
+    rng = np.random.default_rng(12)
+    m = motion.realistic("box", size=(0.3, 0.2, 0.1), rng=rng, tremor_m=(3e-4, 6e-4))
+    d = imum.simulate_imu(m, PROFILE, rng)
+    found = find_rests(d, profile=PROFILE, n_expected=9, exact=True)
+    w = found.windows
+    assert len(w) == len(found.rests) > 0
+    assert [x.zupt for x in w] == list(found.zupt_rests) and [x.rest for x in w] == list(found.rests)
+    assert [x.sigma for x in w] == list(found.zupt_sigma) and [x.hold_variance for x in w] == list(found.hold_variance)
+    assert any(x.sigma is not None for x in w)  # the tremor made some rests hand-held
+    a = run_filter(d, w, PROFILE, impacts=found.impacts)
+    b = run_filter(d, list(found.zupt_rests), PROFILE, impacts=found.impacts, zupt_sigma=found.zupt_sigma,
+                   zupt_velocity=found.zupt_velocity)
+    assert np.array_equal(a.p, b.p) and np.array_equal(a.corner_cov, b.corner_cov)

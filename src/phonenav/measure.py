@@ -498,14 +498,15 @@ def _measure_imu(imu: ImuData, sh: Shape, config: MeasureConfig, rests, progress
     filter_config = config.filter or FilterConfig(unmodelled=not config.unobservable, g=gravity)
     if config.filter is not None and config.gravity is not None:
         filter_config = replace(filter_config, g=config.gravity)
-    sol = run_filter(imu, zupt, profile, config=filter_config, smooth=True, progress=progress,
-                     zupt_sigma=found.zupt_sigma, impacts=found.impacts, zupt_velocity=found.zupt_velocity)
+    windows = found.windows
+    sol = run_filter(imu, windows, profile, config=filter_config, smooth=True, progress=progress,
+                     impacts=found.impacts)
     R_nb = sol.R  # computed once: (N, 3, 3)
     pick = np.asarray(found.corners, int)
     R_corner = R_nb[np.asarray(sol.corner_index)[pick]]
     def rerun(gyro):
-        again = run_filter(dataclasses.replace(imu, gyro=gyro), zupt, profile, config=filter_config, smooth=True,
-                           zupt_sigma=found.zupt_sigma, impacts=found.impacts, zupt_velocity=found.zupt_velocity)
+        again = run_filter(dataclasses.replace(imu, gyro=gyro), windows, profile, config=filter_config, smooth=True,
+                           impacts=found.impacts)
         return np.asarray(again.corners, float)[pick]
 
     fit, errors = corners_fit(imu, sh, config, found, sol, pick, R_corner, profile, original_profile, offset, rerun)

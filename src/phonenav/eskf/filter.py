@@ -47,6 +47,15 @@ def _epoch_store(E: int) -> EpochStore:
         bias=np.zeros((E, 6)), innovation=np.zeros((E, 3)), innovation_var=np.ones((E, 3)))
 
 
+def _from_windows(rests, zupt_sigma, zupt_velocity):
+    """``(rests, zupt_sigma, zupt_velocity)`` with ZUPT windows (records with ``zupt``, ``sigma``,
+    ``velocity``) unpacked into their intervals and per-rest lists; anything else as given."""
+    if rests is None or len(rests) == 0 or not all(hasattr(w, "zupt") and hasattr(w, "velocity") for w in rests):
+        return rests, zupt_sigma, zupt_velocity
+    return ([w.zupt for w in rests], [w.sigma for w in rests] if zupt_sigma is None else zupt_sigma,
+            [w.velocity for w in rests] if zupt_velocity is None else zupt_velocity)
+
+
 def _rest_sigmas(rests, zupt_sigma, default: float) -> list:
     """Per rest (in the order given) its ZUPT velocity sigma, m/s (``default`` where None)."""
     rests = list(rests) if rests is not None else []
@@ -193,7 +202,9 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
 
     Args:
         imu: the recording (accel m/s^2, gyro rad/s, one time base).
-        rests: sequence of :class:`phonenav.rests.Rest` or ``(i_start, i_end)`` (end exclusive).
+        rests: sequence of :class:`phonenav.rests.Rest` or ``(i_start, i_end)`` (end exclusive), or
+            of :class:`phonenav.rests.ZuptWindow` (``RestResult.windows``): each its ZUPT interval,
+            with its ``sigma`` and ``velocity`` as ``zupt_sigma`` / ``zupt_velocity`` unless given.
         profile: :class:`phonenav.imu.SensorProfile` (noise densities, biases, ...).
         config: :class:`FilterConfig`.
         smooth: run the RTS smoother (else the output is the forward filter).
@@ -232,6 +243,7 @@ def run_filter(imu: ImuData, rests, profile, config: FilterConfig | None = None,
     cfg = config or FilterConfig()
     cfg.validate()
     n = len(imu)
+    rests, zupt_sigma, zupt_velocity = _from_windows(rests, zupt_sigma, zupt_velocity)
     rest_sig = _rest_sigmas(rests, zupt_sigma, cfg.rest_velocity_sigma)
     refs = _rest_references(rests, zupt_velocity)
     rp, both = rest_pairs(rests, n, list(zip(rest_sig, refs)))

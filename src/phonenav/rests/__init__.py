@@ -21,7 +21,7 @@ from .noise import (MAX_ACCEL_DENSITY, MAX_GYRO_DENSITY, NoiseLevels, adapt_prof
                     estimate_noise, noise_from_data, noise_from_profile)
 from .post import group_jolts, refine_rests, trim_rests
 from .report import RestSummary, rest_problems, summarize
-from .result import Impact, Jolt, RejectedRest, RestResult, count_fits, find_rests
+from .result import Impact, Jolt, RejectedRest, RestResult, ZuptWindow, count_fits, find_rests
 
 __all__ = [
     "Impact", "Jolt", "MAX_ACCEL_DENSITY", "MAX_GYRO_DENSITY",
@@ -29,5 +29,5 @@ __all__ = [
     "RestResult", "RestStatistic", "RestSummary", "adapt_profile", "count_fits", "detect_rests",
     "estimate_noise", "find_rests", "group_jolts", "gyro_compensated_accel", "noise_from_data",
     "noise_from_profile", "refine_rests", "rest_problems", "rest_statistic", "rests_of", "summarize",
-    "trim_rests",
+    "trim_rests", "ZuptWindow",
 ]

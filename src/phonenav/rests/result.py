@@ -85,6 +85,32 @@ class Impact:
 
 
 @dataclass(frozen=True)
+class ZuptWindow:
+    """One rest as the filter and the measurement use it (one record instead of the parallel
+    per-rest tuples of :class:`RestResult`).
+
+    Attributes:
+        rest: the detected rest (:class:`Rest`).
+        zupt: its ZUPT interval (refined and trimmed next to moves).
+        sigma: the tremor velocity sigma its ZUPTs allow, m/s per axis (None: still, the filter's
+            default applies).
+        velocity: None (still) or ``(u, s)``: the tremor velocity ``u`` ((m, 3), body frame, m/s)
+            on the ZUPT interval's samples and the 1-sigma ``s`` of its mean velocity, m/s.
+        hold_sigma: rms displacement of the tremor in the ZUPT interval, m per axis (0.0 still).
+        hold_variance: variance of the corner taken from the rest about the one held, m^2 per axis.
+        hold_offset: None or the tremor's displacement (3,) at the interval's middle sample, m.
+    """
+
+    rest: Rest
+    zupt: Rest
+    sigma: float | None = None
+    velocity: tuple | None = None
+    hold_sigma: float = 0.0
+    hold_variance: float = 0.0
+    hold_offset: tuple | None = None
+
+
+@dataclass(frozen=True)
 class RestResult:
     """Rests of one recording and everything known about them.
 
@@ -140,6 +166,18 @@ class RestResult:
     profile: SensorProfile | None = None
     velocity_check: bool = True
     notices: tuple = ()
+
+    @property
+    def windows(self) -> tuple:
+        """One :class:`ZuptWindow` per rest, in the order of ``rests``."""
+        n = len(self.rests)
+
+        def col(x, fill):
+            return tuple(x) if x else (fill,) * n
+
+        return tuple(ZuptWindow(r, z, sg, u, hs, hv, ho) for r, z, sg, u, hs, hv, ho in zip(
+            self.rests, self.zupt_rests, col(self.zupt_sigma, None), col(self.zupt_velocity, None),
+            col(self.hold_sigma, 0.0), col(self.hold_variance, 0.0), col(self.hold_offset, None)))
 
     @property
     def n_corners(self) -> int:
