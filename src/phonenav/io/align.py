@@ -83,6 +83,47 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, found: list, temp: _St
         raise RecordingError(meta.get("source"), f"accelerometer ({fmt_time(ta[0], 3)}..{fmt_time(ta[-1], 3)} s) "
                                                  f"and gyroscope ({fmt_time(tg[0], 3)}..{fmt_time(tg[-1], 3)} s) do not "
                                                  "overlap in time")
+    ta, a, tg, w, short = _longest_piece(acc, gyr, ta, a, tg, w, lo, hi, opts, meta, warnings)
+    ta, a, tg, w, bridged = _bridge_short_gaps(acc, gyr, ta, a, tg, w, short, warnings)
+    w, gu = _check_axes(acc, gyr, ta, a, tg, w, gu, warnings)
+    one_clock = ta.shape == tg.shape and np.array_equal(ta, tg)
+    for name, tt, src in ([("accelerometer and gyroscope", ta, acc.where)] if one_clock else
+                          [("accelerometer", ta, acc.where), ("gyroscope", tg, gyr.where)]):
+        note = _missing_samples_notice(tt, name, src)
+        if note is not None:
+            warnings.append(note)
+    meta["rates_hz"] = {"accel": _rate(ta), "gyro": _rate(tg)}
+    meta.setdefault("units", {}).update({"accel": au, "gyro": gu, "time": acc.time_unit})
+    meta["units_source"] = {"accel": acc.unit_src if acc.unit else "guessed",
+                            "gyro": gyr.unit_src if gyr.unit else "guessed"}
+    meta.setdefault("device", None)
+    meta.setdefault("platform", None)
+    for name, tt, other in (("accelerometer", ta, tg), ("gyroscope", tg, ta)):
+        lost = max(other[0] - tt[0], 0.0) + max(tt[-1] - other[-1], 0.0)
+        if lost > 1.0:
+            warnings.append(Notice("stream-trimmed", f"{lost:.2f} s of {name} data outside the common time span dropped"))
+    temp_pair = None
+    if temp is not None:
+        temp_pair = (temp.t + _offset(temp.origin, o), temp.xyz[:, 0])
+    same = ta.shape == tg.shape and np.array_equal(ta, tg)
+    rate = opts.rate_hz if acc.time_unit not in ("rate", "counter") else None
+    notices = _notices(warnings)
+    merged = _merge(bridged)
+    if same and rate is None:
+        meta["rate_hz"] = _rate(ta)
+        tt = None if temp_pair is None else np.interp(ta, *temp_pair)
+        return ImuData(ta, a, w, tt, meta, notices, merged)
+    notes.append("accelerometer and gyroscope resampled onto one time base (linear interpolation)")
+    imu = align_streams(ta, a, tg, w, rate_hz=rate, temperature=temp_pair, meta=meta)
+    imu.notices, imu.bridged = notices, merged
+    return imu
+
+
+def _longest_piece(acc: _Stream, gyr: _Stream, ta, a, tg, w, lo: float, hi: float, opts, meta: dict, warnings: list):
+    """The gaps inside the streams' common span ``[lo, hi]`` (s): those up to ``opts.bridge_gap_s``
+    are listed to bridge, longer ones refused, or (``gaps='longest'``) the longest piece without
+    one kept (notice ``gaps-longest-piece``). Returns ``(ta, a, tg, w, short)``: the streams kept
+    and, per stream name, the sample indices of the short gaps to bridge."""
     bridge_s = opts.bridge_gap_s if opts.bridge_gap_s is not None else 0.0
     spans, short = [], {}
     for name, s, tt in (("accelerometer", acc, ta), ("gyroscope", gyr, tg)):
@@ -118,6 +159,13 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, found: list, temp: _St
         ta, a, tg, w = ta[ka], a[ka], tg[kg], w[kg]
         if ta.size < 2 or tg.size < 2:
             raise RecordingError(meta.get("source"), "the longest piece without a gap has fewer than 2 samples")
+    return ta, a, tg, w, short
+
+
+def _bridge_short_gaps(acc: _Stream, gyr: _Stream, ta, a, tg, w, short: dict, warnings: list):
+    """Bridge the short gaps ``short`` (per stream, sample indices) by linear interpolation, with
+    a ``gap-bridged`` notice per stream (one when both have the same gaps). Returns ``(ta, a, tg,
+    w, bridged)``, ``bridged`` the ``(t0, t1)`` intervals bridged, s."""
     bridged, found = [], {}
     for name in ("accelerometer", "gyroscope"):
         idx = short[name]
@@ -138,38 +186,7 @@ def _finish(acc: _Stream, gyr: _Stream, meta: dict, opts, found: list, temp: _St
             ta, a = bridge(ta, a, short["accelerometer"])
         if "gyroscope" in found:
             tg, w = bridge(tg, w, short["gyroscope"])
-    w, gu = _check_axes(acc, gyr, ta, a, tg, w, gu, warnings)
-    one_clock = ta.shape == tg.shape and np.array_equal(ta, tg)
-    for name, tt, src in ([("accelerometer and gyroscope", ta, acc.where)] if one_clock else
-                          [("accelerometer", ta, acc.where), ("gyroscope", tg, gyr.where)]):
-        note = _missing_samples_notice(tt, name, src)
-        if note is not None:
-            warnings.append(note)
-    meta["rates_hz"] = {"accel": _rate(ta), "gyro": _rate(tg)}
-    meta.setdefault("units", {}).update({"accel": au, "gyro": gu, "time": acc.time_unit})
-    meta["units_source"] = {"accel": acc.unit_src if acc.unit else "guessed",
-                            "gyro": gyr.unit_src if gyr.unit else "guessed"}
-    meta.setdefault("device", None)
-    meta.setdefault("platform", None)
-    for name, tt, other in (("accelerometer", ta, tg), ("gyroscope", tg, ta)):
-        lost = max(other[0] - tt[0], 0.0) + max(tt[-1] - other[-1], 0.0)
-        if lost > 1.0:
-            warnings.append(Notice("stream-trimmed", f"{lost:.2f} s of {name} data outside the common time span dropped"))
-    temp_pair = None
-    if temp is not None:
-        temp_pair = (temp.t + _offset(temp.origin, o), temp.xyz[:, 0])
-    same = ta.shape == tg.shape and np.array_equal(ta, tg)
-    rate = opts.rate_hz if acc.time_unit not in ("rate", "counter") else None
-    notices = _notices(warnings)
-    merged = _merge(bridged)
-    if same and rate is None:
-        meta["rate_hz"] = _rate(ta)
-        tt = None if temp_pair is None else np.interp(ta, *temp_pair)
-        return ImuData(ta, a, w, tt, meta, notices, merged)
-    notes.append("accelerometer and gyroscope resampled onto one time base (linear interpolation)")
-    imu = align_streams(ta, a, tg, w, rate_hz=rate, temperature=temp_pair, meta=meta)
-    imu.notices, imu.bridged = notices, merged
-    return imu
+    return ta, a, tg, w, bridged
 
 
 def _check_gyro_guess(acc, a, gyr, w, gu, warnings):
