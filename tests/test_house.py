@@ -24,7 +24,6 @@ LONG_FUNCTIONS = {
     "characterize/static.py": {"characterize": (133, "the static characterisation's sequence; split pending")},
     "characterize/calibration.py": {"calibrate_multiposition": (128, "one multi-position calibration "
                                                                       "solve; split pending")},
-    "io/align.py": {"_finish": (115, "the reader's last step (time base, gaps, notices); split pending")},
 }
 
 
