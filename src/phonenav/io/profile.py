@@ -130,6 +130,9 @@ def resolve_profile(spec) -> SensorProfile:
     """The one profile lookup: a :class:`~phonenav.sensors.SensorProfile` as given, a profile JSON
     (an existing path, or a name ending in ``.json``: :func:`read_profile`), or a preset name.
 
+    Args:
+        spec: a :class:`~phonenav.sensors.SensorProfile`, a path, or a preset name.
+
     Raises:
         ValueError: ``spec`` is none of these (the message names the presets).
     """
