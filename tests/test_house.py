@@ -105,11 +105,11 @@ GLOBALS = {
         motion/styles.py:WANDER_UNDERSHOOT_P motion/styles.py:WANDER_EDGE seed_experiments.py:SIDE
         walk.py:FOOT_SWING_NOISE walk.py:FOOT_GYRO_SCALE_SIGMA walk.py:FOOT_GYRO_MISALIGNMENT_SIGMA
     """,
-    # policy still a module global, to move into its module's config: the walk (track, trackcheck, stance), time alignment and geometry, the readers' heuristics (io), the recorder's waits (cli/record), the profile's prior (calibration, eskf.noise)
+    # policy still a module global, to move into its module's config: the walk (track, trackcheck, stance), time alignment and geometry, the readers' heuristics (io), the recorder's waits (live.Recorder), the profile's prior (calibration, eskf.noise)
     "pending": """
         sensors/calibration.py:OFFSET_SESSION_SIGMA_S cli/measure.py:PROGRESS_MIN_S
-        cli/record.py:TAIL_S cli/record.py:CONNECT_TRIES cli/record.py:START_GRACE_S
-        cli/record.py:NOT_MEASURING_S cli/record.py:STOP_WAIT_S cli/track.py:TRACK_MAX_GAP_S
+        live.py:TAIL_S live.py:CONNECT_TRIES live.py:START_GRACE_S
+        live.py:NOT_MEASURING_S live.py:STOP_WAIT_S api.py:TRACK_MAX_GAP_S
         cli/track.py:MAX_ZUPT_SPEED eskf/noise.py:MOVE_CORRELATION_S geometry.py:FIT_WARN_QUANTILE
         geometry.py:MIN_SIDE_M io/consistency.py:BLOCK_S io/consistency.py:STILL_RATE
         io/consistency.py:STILL_DEVIATION io/consistency.py:MIN_REST_S io/consistency.py:STILL_BLOCKS
@@ -168,8 +168,10 @@ def test_the_moved_policy_stays_in_its_config():
     from phonenav.live import LiveConfig
     from phonenav.rests import RestConfig
 
+    recorder = {"live.py:" + n for n in ("TAIL_S", "CONNECT_TRIES", "START_GRACE_S", "NOT_MEASURING_S", "STOP_WAIT_S")}
     assert not [g for g in _numeric_globals() if g.startswith(("rests/post", "rests/impacts", "rests/handheld",
-                                                                 "rests/result", "live.py", "gates.py"))]
+                                                                 "rests/result", "live.py", "gates.py"))
+                and g not in recorder]
     for bad in ({"margin_s": -0.1}, {"impact_g": 0.0}, {"tremor_band_hz": (15.0, 2.0)}, {"settle_samples": 0},
                 {"low_confidence": 1.5}):
         with pytest.raises(ValueError):
