@@ -107,19 +107,12 @@ class NavSolution:
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _deriv(q, v, w, f, g, e, earth):
+def _deriv(qx, qy, qz, qw, vx, vy, vz, wx, wy, wz, fx, fy, fz, gx, gy, gz, ex, ey, ez, earth):
     """Right-hand side: ``dq = q (x) w/2 - e (x) q/2``, ``dv = R(q) f + g - 2 e x v`` (e terms if ``earth``).
 
-    ``q`` ``R_nb`` as ``(x, y, z, w)``, ``v`` velocity in n (m/s), ``w`` rate (rad/s) and ``f``
-    specific force (m/s^2) in b, ``g`` gravity and ``e`` the earth rate in n: scalar tuples.
-    Returns ``(dq (4), dv (3))`` flattened.
+    Scalars, not tuples: the same function taking ``(q, v, w, f, g, e)`` tuples ran the high-order
+    integrator at half the speed (3.8e6 instead of 7.5-8.1e6 samples/s, benchmarks/bench_strapdown.py).
     """
-    qx, qy, qz, qw = q
-    vx, vy, vz = v
-    wx, wy, wz = w
-    fx, fy, fz = f
-    gx, gy, gz = g
-    ex, ey, ez = e
     dqx, dqy, dqz, dqw = body_rate_derivative(qx, qy, qz, qw, wx, wy, wz)
     rfx, rfy, rfz = rotate_vector(qx, qy, qz, qw, fx, fy, fz)
     dvx = rfx + gx
@@ -140,30 +133,27 @@ def _deriv(q, v, w, f, g, e, earth):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _rk4_step(q, v, p, w0, wm, w1, f0, fm, f1, dt, g_n, e):
     """One RK4 step in place, inputs at the start (0), midpoint (m) and end (1) of the interval."""
-    g = (g_n[0], g_n[1], g_n[2])
-    er = (e[0], e[1], e[2])
-    earth = e[0] != 0.0 or e[1] != 0.0 or e[2] != 0.0
+    gx, gy, gz = g_n[0], g_n[1], g_n[2]
+    ex, ey, ez = e[0], e[1], e[2]
+    earth = ex != 0.0 or ey != 0.0 or ez != 0.0
     qx, qy, qz, qw = q[0], q[1], q[2], q[3]
     vx, vy, vz = v[0], v[1], v[2]
     h = 0.5 * dt
-    in0 = ((w0[0], w0[1], w0[2]), (f0[0], f0[1], f0[2]))
-    inm = ((wm[0], wm[1], wm[2]), (fm[0], fm[1], fm[2]))
-    in1 = ((w1[0], w1[1], w1[2]), (f1[0], f1[1], f1[2]))
 
-    a1 = _deriv((qx, qy, qz, qw), (vx, vy, vz), in0[0], in0[1], g, er, earth)
+    a1 = _deriv(qx, qy, qz, qw, vx, vy, vz, w0[0], w0[1], w0[2], f0[0], f0[1], f0[2], gx, gy, gz, ex, ey, ez, earth)
     p1x, p1y, p1z = vx, vy, vz
 
     v2x, v2y, v2z = vx + h * a1[4], vy + h * a1[5], vz + h * a1[6]
-    a2 = _deriv((qx + h * a1[0], qy + h * a1[1], qz + h * a1[2], qw + h * a1[3]), (v2x, v2y, v2z),
-                inm[0], inm[1], g, er, earth)
+    a2 = _deriv(qx + h * a1[0], qy + h * a1[1], qz + h * a1[2], qw + h * a1[3], v2x, v2y, v2z,
+                wm[0], wm[1], wm[2], fm[0], fm[1], fm[2], gx, gy, gz, ex, ey, ez, earth)
 
     v3x, v3y, v3z = vx + h * a2[4], vy + h * a2[5], vz + h * a2[6]
-    a3 = _deriv((qx + h * a2[0], qy + h * a2[1], qz + h * a2[2], qw + h * a2[3]), (v3x, v3y, v3z),
-                inm[0], inm[1], g, er, earth)
+    a3 = _deriv(qx + h * a2[0], qy + h * a2[1], qz + h * a2[2], qw + h * a2[3], v3x, v3y, v3z,
+                wm[0], wm[1], wm[2], fm[0], fm[1], fm[2], gx, gy, gz, ex, ey, ez, earth)
 
     v4x, v4y, v4z = vx + dt * a3[4], vy + dt * a3[5], vz + dt * a3[6]
-    a4 = _deriv((qx + dt * a3[0], qy + dt * a3[1], qz + dt * a3[2], qw + dt * a3[3]), (v4x, v4y, v4z),
-                in1[0], in1[1], g, er, earth)
+    a4 = _deriv(qx + dt * a3[0], qy + dt * a3[1], qz + dt * a3[2], qw + dt * a3[3], v4x, v4y, v4z,
+                w1[0], w1[1], w1[2], f1[0], f1[1], f1[2], gx, gy, gz, ex, ey, ez, earth)
 
     s = dt / 6.0
     nqx = qx + s * (a1[0] + 2.0 * a2[0] + 2.0 * a3[0] + a4[0])
