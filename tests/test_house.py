@@ -14,6 +14,8 @@ MAX_KERNEL_LINES = 150
 
 #: Functions allowed over the limit, ``module path: {name: reason}``; none may grow past its entry.
 LONG_FUNCTIONS = {
+    "eskf/forward.py": {"forward": (234, "the forward kernel in named njit steps ran 25-30 % slower "
+                                         "(bench_filter), so it stays one loop until a split keeps its speed")},
     "walk.py": {"foot_walk": (164, "the walk simulator; owned by the tracking work this round, split pending")},
     "track.py": {"track": (115, "the walk's passes (stances, noise, monitor); owned by the tracking work this "
                                 "round, split pending")},
