@@ -8,8 +8,6 @@
 """
 
 import importlib
-import sys
-import types
 
 #: Public name -> the module that defines it (imported on first use: a profile needs neither
 #: numba nor scipy.signal, which the simulation modules import).
@@ -28,21 +26,6 @@ __all__ = [
     "lowpass_group_delay", "lsb", "mg", "mps_per_rthr", "mrad", "percent", "preset", "random_walk",
     "sample_times", "simulate", "simulate_imu", "ug", "ug_per_rthz",
 ]
-
-
-#: Public functions whose module has the same name: the package attribute stays the function.
-_FUNCTION_OVER_MODULE = ("simulate",)
-
-
-class _Package(types.ModuleType):
-    def __setattr__(self, name, value):
-        # importing phonenav.imu.simulate sets phonenav.imu.simulate = module; keep the function
-        if name in _FUNCTION_OVER_MODULE and isinstance(value, types.ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str):
