@@ -42,7 +42,7 @@ from typing import Generic, NamedTuple, TypeVar, overload
 
 import numpy as np
 
-from .corner_errors import sensor_error_covariance, sensor_error_jacobian, sensor_error_note
+from .corner_errors import sensor_error_covariance, sensor_error_jacobian, sensor_error_note, side_gradients
 from .data import Notice
 from .frames import skew, so3_exp
 from .shapes import SHAPES, Shape, ShapeError, check_rest_count, get_shape
@@ -211,17 +211,6 @@ def _whitener(C: np.ndarray) -> np.ndarray:
     return np.linalg.solve(Lc, np.eye(n))
 
 
-def _difference_gradients(P: np.ndarray) -> np.ndarray:
-    """(K-1, 3K): row k-1 is the gradient of ``|P_k - P_{k-1}|`` w.r.t. the stacked corners."""
-    K = P.shape[0]
-    d = np.diff(P, axis=0)
-    u = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
-    G = np.zeros((K - 1, K, 3))
-    G[np.arange(K - 1), np.arange(1, K)] = u
-    G[np.arange(K - 1), np.arange(K - 1)] = -u
-    return G.reshape(K - 1, 3 * K)
-
-
 def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
     """Distances between consecutive corners ``|P_k - P_{k-1}|`` and (with ``cov``) their 1-sigma.
 
@@ -234,7 +223,7 @@ def side_lengths(corners: np.ndarray, cov: np.ndarray | None = None):
     s = np.linalg.norm(d, axis=-1)
     if cov is None:
         return s
-    G = _difference_gradients(P)
+    G = side_gradients(P)
     return s, np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", G, cov, G), 0.0))
 
 
@@ -477,7 +466,7 @@ def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra
     C = C_fit if extra_cov is None else C_fit + 0.5 * (np.asarray(extra_cov, float) + np.asarray(extra_cov, float).T)
     sides, sides_sigma = side_lengths(P, C)
     m = ShapeFit(shape=sh, corners=P, corner_cov=C, sides=sides, sides_sigma=sides_sigma)
-    m.gradients["sides"] = _difference_gradients(P)
+    m.gradients["sides"] = side_gradients(P)
     if sh.closed:
         back = len(sh.labels) - 1 - sh.labels[::-1].index("A") if sh.exact else K - 1
         m.closure_m = float(np.linalg.norm(P[back] - P[0]))
@@ -511,7 +500,7 @@ def measure_corners(corners, corner_cov, shape: str | Shape = "rectangle", extra
         m.gradients["area"] = _polygon_area_gradient(X) @ gain
     else:  # path
         m.length = float(sides.sum())
-        g = _difference_gradients(P).sum(axis=0)
+        g = side_gradients(P).sum(axis=0)
         m.length_sigma = float(np.sqrt(max(g @ C @ g, 0.0)))
         m.gradients["length"] = g
     return m
